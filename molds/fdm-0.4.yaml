@@ -1,0 +1,18 @@
+# Mold process profile: FDM printer, 0.4 mm nozzle, PLA or PETG molds, silicone casting.
+# Sources: common practice for small silicone molds (0.2-0.3 mm clearance, 3-4 mm walls,
+# >= 1 deg draft, 3 mm vents, tapered pour hole).
+name: fdm-0.4
+label: FDM, 0.4 mm nozzle (PLA/PETG)
+clearance_mm: 0.25        # gap between mating mold parts
+min_wall_mm: 3.0          # thinnest mold wall
+min_feature_mm: 0.8       # thinnest printable pin or rib (two perimeters)
+min_cast_wall_mm: 1.0     # thinnest elastomer wall the process casts reliably
+draft_deg: 1.5            # draft on cores and pins
+key_diameter_mm: 5.0      # registration pin diameter
+key_height_mm: 4.0
+vent_diameter_mm: 3.0
+pour_diameter_mm: 8.0     # pour hole, top (tapered to the cavity)
+pour_taper_deg: 10.0
+bolt_diameter_mm: 3.4     # M3 clearance holes for clamping screws
+layer_height_mm: 0.2
+bed_mm: [220, 220, 250]   # x, y, z build volume

@@ -1,0 +1,18 @@
+# Mold process profile: MSLA resin printer, standard or tough resin, silicone casting.
+# Cure-inhibition warning: post-cure resin molds fully (or coat them) before casting platinum
+# silicone, otherwise the surface stays tacky.
+name: resin
+label: MSLA resin (post-cured)
+clearance_mm: 0.10
+min_wall_mm: 2.0
+min_feature_mm: 0.4
+min_cast_wall_mm: 0.6
+draft_deg: 1.0
+key_diameter_mm: 4.0
+key_height_mm: 3.0
+vent_diameter_mm: 2.0
+pour_diameter_mm: 6.0
+pour_taper_deg: 10.0
+bolt_diameter_mm: 3.4
+layer_height_mm: 0.05
+bed_mm: [218, 123, 250]

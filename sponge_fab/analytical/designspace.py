@@ -1,0 +1,101 @@
+"""The design-space map: nondimensional pcr/E against R/L for a few h/R, with lobe regions
+(the analytical counterpart of the paper's Fig. 3)."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sponge_fab.analytical.predict import predict
+from sponge_fab.analytical.shell import critical_pressure
+from sponge_fab.design import Design
+from sponge_fab.design.model import DEFAULT_MODEL
+
+DEFAULT_H_OVER_R = (0.10, 0.15, 0.25)
+DEFAULT_RBAR = (0.1, 0.6)
+
+
+@dataclass(frozen=True)
+class MapCurve:
+    """One curve of the map at fixed h/R: R/L, pcr/E, n and m per point."""
+
+    h_over_r: float
+    rbar: np.ndarray
+    pbar: np.ndarray
+    n: np.ndarray
+    m: np.ndarray
+
+
+def design_space(
+    h_over_r: tuple[float, ...] = DEFAULT_H_OVER_R,
+    points: int = 200,
+    rbar_range: tuple[float, float] = DEFAULT_RBAR,
+    d_over_r: float = 3.0,
+    nu: float = 0.49995,
+    model: str = DEFAULT_MODEL,
+) -> list[MapCurve]:
+    """Nondimensional buckling curves. With R = 1 and E = 1 the result is pcr/E directly."""
+    rbar = np.linspace(*rbar_range, points)
+    curves = []
+    for hr in h_over_r:
+        res = [critical_pressure(1.0, 1.0 / rb, hr, d_over_r, 1.0, nu, model) for rb in rbar]
+        curves.append(MapCurve(
+            hr, rbar,
+            np.array([b.pcr_mpa for b in res]),
+            np.array([b.n for b in res]),
+            np.array([b.m for b in res]),
+        ))
+    return curves
+
+
+def write_csv(curves: list[MapCurve], path: Path) -> None:
+    """Write the map's points as CSV: h_over_R, R_over_L, pcr_over_E, n, m."""
+    with path.open("w", newline="") as fh:
+        out = csv.writer(fh)
+        out.writerow(["h_over_R", "R_over_L", "pcr_over_E", "n", "m"])
+        for c in curves:
+            for rb, pb, n, m in zip(c.rbar, c.pbar, c.n, c.m, strict=True):
+                out.writerow([f"{c.h_over_r:g}", f"{rb:.6g}", f"{pb:.6e}", int(n), int(m)])
+
+
+def plot_map(curves: list[MapCurve], path: Path, design: Design | None = None,
+             model: str = DEFAULT_MODEL) -> None:
+    """Draw the map to ``path`` (PNG). Lobe regions are shaded for the middle h/R curve; a
+    design's cells are marked with their own (R/L, pcr/E)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.8), dpi=120)
+    ref = curves[len(curves) // 2]
+    palette = plt.get_cmap("Pastel1")
+    edges = np.flatnonzero(np.diff(ref.n)) + 1
+    starts = np.r_[0, edges]
+    ends = np.r_[edges, len(ref.n)]
+    for s, e in zip(starts, ends, strict=True):
+        lo = ref.rbar[s] if s == 0 else 0.5 * (ref.rbar[s - 1] + ref.rbar[s])
+        hi = ref.rbar[e - 1] if e == len(ref.n) else 0.5 * (ref.rbar[e - 1] + ref.rbar[e])
+        n = int(ref.n[s])
+        ax.axvspan(lo, hi, color=palette((n - 2) % 9), alpha=0.6, lw=0)
+        ax.text(0.5 * (lo + hi), 0.97, f"n = {n}", transform=ax.get_xaxis_transform(),
+                ha="center", va="top", fontsize=8)
+    for c in curves:
+        ax.plot(c.rbar, c.pbar, lw=1.6, label=f"h/R = {c.h_over_r:g}")
+    if design is not None:
+        for cell in predict(design, model):
+            rb = design.R / design.L
+            ax.plot(rb, cell.buckling.pcr_mpa / design.material.E_mpa, "k*", ms=10)
+        ax.plot([], [], "k*", label=f"{design.name} cells")
+    ax.set_yscale("log")
+    ax.set_xlabel("R / L")
+    ax.set_ylabel("p_cr / E")
+    ax.set_title(f"Analytical design space ({model}, d/R = 3, regions for h/R = {ref.h_over_r:g})",
+                 fontsize=9)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

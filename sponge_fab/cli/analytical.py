@@ -1,0 +1,102 @@
+"""``sponge-fab predict`` and ``sponge-fab map``: the analytical model from the command line."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from sponge_fab.analytical import MODELS, actuation_groups, predict
+from sponge_fab.analytical.designspace import DEFAULT_H_OVER_R, design_space, plot_map, write_csv
+from sponge_fab.cli.app import app, console, user_errors
+from sponge_fab.design import load_design
+from sponge_fab.errors import DesignError
+
+DesignArg = Annotated[Path, typer.Argument(help="Design file (YAML).")]
+ModelOpt = Annotated[
+    str | None,
+    typer.Option("--model", help=f"Shell theory: {' | '.join(MODELS)} (default: the design's)."),
+]
+
+
+def _check_model(model: str | None) -> None:
+    if model is not None and model not in MODELS:
+        raise DesignError(f"--model = {model!r}: must be one of {', '.join(MODELS)}")
+
+
+@app.command("predict")
+@user_errors
+def predict_cmd(
+    design_file: DesignArg,
+    model: ModelOpt = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON for scripts.")] = False,
+) -> None:
+    """Per-cell critical pressure (kPa) and lobe count, and the actuation order."""
+    _check_model(model)
+    design = load_design(design_file)
+    cells = predict(design, model)
+    groups = actuation_groups(cells)
+    if as_json:
+        print(json.dumps({
+            "design": design.name,
+            "model": model or design.model,
+            "cells": [c.as_dict() for c in cells],
+            "groups": [
+                {"cells": [list(rc) for rc in g.cells], "pcr_min_kpa": round(g.pcr_min_kpa, 6),
+                 "pcr_max_kpa": round(g.pcr_max_kpa, 6), "n": list(g.n)}
+                for g in groups
+            ],
+            "warnings": design.warnings(),
+        }, indent=2))
+        return
+    for w in design.warnings():
+        console.print(f"[yellow]warning:[/] {w}")
+    table = Table(title=f"{design.name}: analytical buckling ({model or design.model})")
+    for col in ("row", "col", "h (mm)", "pcr (kPa)", "n", "m"):
+        table.add_column(col, justify="right")
+    for c in cells:
+        table.add_row(str(c.row), str(c.col), f"{c.h_mm:g}", f"{c.pcr_kpa:.3f}",
+                      str(c.buckling.n), str(c.buckling.m))
+    console.print(table)
+    console.print("Actuation order (row 0 / col 0 is the corner at the origin):")
+    for k, g in enumerate(groups):
+        cells_txt = " ".join(f"({r},{c})" for r, c in g.cells)
+        console.print(f"  {k + 1}. {g.pcr_min_kpa:.3f}-{g.pcr_max_kpa:.3f} kPa, n = "
+                      f"{'/'.join(map(str, g.n))}: {cells_txt}", highlight=False)
+        if k + 1 < len(groups):
+            nxt = groups[k + 1]
+            console.print(f"     window {g.pcr_max_kpa:.3f} - {nxt.pcr_min_kpa:.3f} kPa: group "
+                          f"{k + 1} buckled, group {k + 2} not", highlight=False)
+
+
+@app.command("map")
+@user_errors
+def map_cmd(
+    output: Annotated[Path, typer.Option("-o", "--output", help="PNG file to write.")] = Path(
+        "design_space.png"),
+    design_file: Annotated[Path | None, typer.Option("--design", help="Mark this design's cells.")]
+    = None,
+    points: Annotated[int, typer.Option(help="Points per curve.", min=10, max=5000)] = 200,
+    h_over_r: Annotated[list[float] | None, typer.Option("--h-over-r", help="Curves (repeat).")]
+    = None,
+    model: ModelOpt = None,
+) -> None:
+    """Draw pcr/E against R/L with lobe regions (PNG) and write the data beside it (CSV)."""
+    _check_model(model)
+    design = load_design(design_file) if design_file else None
+    hr = tuple(h_over_r) if h_over_r else DEFAULT_H_OVER_R
+    if any(not 0 < v < 1 for v in hr):
+        raise DesignError(f"--h-over-r = {list(hr)}: each value must lie in (0, 1)")
+    chosen = model or (design.model if design else None)
+    kwargs = {"model": chosen} if chosen else {}
+    if design is not None:
+        kwargs.update(d_over_r=design.d / design.R, nu=design.material.nu)
+    curves = design_space(hr, points=points, **kwargs)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    plot_map(curves, output, design, **({"model": chosen} if chosen else {}))
+    csv_path = output.with_suffix(".csv")
+    write_csv(curves, csv_path)
+    console.print(f"wrote {output} and {csv_path}")

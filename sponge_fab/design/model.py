@@ -1,0 +1,277 @@
+"""The design: one validated, immutable value parsed once from YAML.
+
+Conventions (see ``docs/conventions.md``):
+
+* the cell array covers ``cols*d`` (x) by ``rows*d`` (y); cell (row i, col j) is centred at
+  ``x = (j + 1/2) d``, ``y = (i + 1/2) d``; row 0 / col 0 is the corner at the origin;
+* the side walls (thickness ``a``) stand outside the array, the plates (thickness ``t``) close it
+  at ``z = 0 .. t`` and ``z = t + L .. L + 2t``;
+* every length is in mm, every modulus and pressure in MPa inside the code.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from sponge_fab.design.materials import Material, material_cards
+from sponge_fab.profiles import profile_names
+from sponge_fab.units import parse_quantity
+
+ShellModel = Literal["donnell", "sanders"]
+DEFAULT_MODEL: ShellModel = "donnell"  # closest to the measured pcr and lobe counts
+Side = Literal["-x", "+x", "-y", "+y"]
+
+# Thin-shell theory is trusted up to this h/R; beyond it the design is built but warned about.
+THIN_SHELL_MAX_H_OVER_R = 0.3
+# Smallest ligament (mm) of elastomer left between the bore and a plate.
+INLET_MARGIN_MM = 0.5
+
+
+def _length(value: Any) -> float:
+    return parse_quantity(value, "length", "mm")
+
+
+def _pressure(value: Any) -> float:
+    return parse_quantity(value, "pressure", "kPa")
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class MaterialSpec(_Frozen):
+    """Explicit elastic constants. ``E`` is a pressure (default unit kPa), ``density`` g/cm^3."""
+
+    E: float = Field(gt=0)
+    nu: float = Field(gt=-1.0, lt=0.5)
+    density: float = Field(default=1.05, gt=0)
+    name: str = "custom"
+
+    @field_validator("E", mode="before")
+    @classmethod
+    def _e_units(cls, v: Any) -> float:
+        return _pressure(v)
+
+
+class Inlet(_Frozen):
+    """The pneumatic inlet: a bore through one side wall, with a boss and a barb for the tube.
+
+    ``side`` names the wall by its outward normal; ``offset`` (mm) runs along the wall from its
+    centre (towards +x or +y); ``z`` (mm) is the bore axis height from the cavity mid-height.
+    """
+
+    side: Side = "-x"
+    offset: float = 0.0
+    z: float = 0.0
+    tube_od: float = Field(default=4.0, gt=0)
+    fitting: Literal["barb", "push-fit"] = "barb"
+
+    @field_validator("offset", "z", "tube_od", mode="before")
+    @classmethod
+    def _units(cls, v: Any) -> float:
+        return _length(v)
+
+    @property
+    def bore_d(self) -> float:
+        """Diameter (mm) of the bore through the wall: half the tube OD, as for a barb's bore."""
+        return 0.5 * self.tube_od
+
+    @property
+    def boss_d(self) -> float:
+        """Outer diameter (mm) of the boss that carries the barb or socket."""
+        return self.tube_od + 4.0
+
+    @property
+    def boss_length(self) -> float:
+        """How far (mm) the boss and barb stand out from the side wall."""
+        return 2.5 * self.tube_od
+
+
+class Design(_Frozen):
+    """A validated SPoNGe design. Lengths in mm, moduli in MPa; ``h`` is a rows x cols matrix."""
+
+    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
+    material: Material
+    rows: int = Field(ge=1, le=64)
+    cols: int = Field(ge=1, le=64)
+    d: float = Field(gt=0)
+    R: float = Field(gt=0)
+    L: float = Field(gt=0)
+    t: float = Field(gt=0)
+    a: float = Field(gt=0)
+    h: tuple[tuple[float, ...], ...]
+    inlet: Inlet = Inlet()
+    process: str = "fdm-0.4"
+    model: ShellModel = DEFAULT_MODEL
+    description: str = ""
+
+    # -- parsing ---------------------------------------------------------------------------
+    @field_validator("d", "R", "L", "t", "a", mode="before")
+    @classmethod
+    def _lengths(cls, v: Any) -> float:
+        return _length(v)
+
+    @field_validator("process")
+    @classmethod
+    def _process(cls, v: str) -> str:
+        known = profile_names()
+        if v not in known:
+            raise ValueError(f"unknown mold process profile; known: {', '.join(known) or 'none'}")
+        return v
+
+    @field_validator("material", mode="before")
+    @classmethod
+    def _material(cls, v: Any) -> Any:
+        if isinstance(v, Material):
+            return v
+        if isinstance(v, str):
+            cards = material_cards()
+            if v not in cards:
+                raise ValueError(f"unknown material card {v!r}; known: {', '.join(sorted(cards))}")
+            return cards[v]
+        if isinstance(v, dict):
+            spec = MaterialSpec(**v)
+            return Material(name=spec.name, E_mpa=spec.E, nu=spec.nu, density_g_cm3=spec.density)
+        raise ValueError("must be a card name or a mapping with E, nu (and density)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _expand_h(cls, data: Any) -> Any:
+        rows, cols = (data.get("rows"), data.get("cols")) if isinstance(data, dict) else (0, 0)
+        if _positive_int(rows) and _positive_int(cols) and "h" in data:
+            data = dict(data)
+            data["h"] = expand_cell_field(data["h"], data.get("rows"), data.get("cols"), "h")
+        return data
+
+    # -- rules that involve several keys --------------------------------------------------
+    @model_validator(mode="after")
+    def _buildable(self) -> Design:
+        for i, row in enumerate(self.h):
+            for j, h in enumerate(row):
+                where = f"h[{i}][{j}]" if self.rows * self.cols > 1 else "h"
+                if h <= 0:
+                    raise ValueError(f"{where} = {h:g} mm: wall thickness must be positive")
+                if h >= self.R:
+                    raise ValueError(
+                        f"{where} = {h:g} mm: wall must be thinner than the radius R = {self.R:g} mm"
+                    )
+                if 2 * self.R + h >= self.d:
+                    raise ValueError(
+                        f"{where} = {h:g} mm: neighbouring pores overlap, 2R + h = "
+                        f"{2 * self.R + h:g} mm must be < d = {self.d:g} mm"
+                    )
+        self._check_inlet()
+        return self
+
+    def _check_inlet(self) -> None:
+        inlet = self.inlet
+        half_bore = inlet.bore_d / 2
+        if abs(inlet.z) + half_bore + INLET_MARGIN_MM > self.L / 2:
+            raise ValueError(
+                f"inlet.z = {inlet.z:g} mm: the bore (diameter {inlet.bore_d:g} mm) would cut a "
+                f"plate; need |z| + {half_bore + INLET_MARGIN_MM:g} mm <= L/2 = {self.L / 2:g} mm"
+            )
+        half_boss = inlet.boss_d / 2
+        if abs(inlet.z) + half_boss > self.L / 2 + self.t:
+            raise ValueError(
+                f"inlet.tube_od = {inlet.tube_od:g} mm: the boss (diameter {inlet.boss_d:g} mm) "
+                f"does not fit on the side wall of height L + 2t = {self.L + 2 * self.t:g} mm"
+            )
+        wall_len = self.cols * self.d if inlet.side in ("-y", "+y") else self.rows * self.d
+        if abs(inlet.offset) + half_boss > wall_len / 2:
+            raise ValueError(
+                f"inlet.offset = {inlet.offset:g} mm: the boss (diameter {inlet.boss_d:g} mm) "
+                f"runs off the {inlet.side} wall; need |offset| <= {wall_len / 2 - half_boss:g} mm"
+            )
+
+    # -- derived quantities ---------------------------------------------------------------
+    @property
+    def cells(self) -> list[Cell]:
+        """All cells, row by row, with their centres (mm) and wall thickness (mm)."""
+        return [
+            Cell(i, j, (j + 0.5) * self.d, (i + 0.5) * self.d, self.h[i][j])
+            for i in range(self.rows)
+            for j in range(self.cols)
+        ]
+
+    @property
+    def outer_size(self) -> tuple[float, float, float]:
+        """Outer size (x, y, z) in mm of the walled block, without the inlet boss."""
+        return (self.cols * self.d + 2 * self.a, self.rows * self.d + 2 * self.a, self.L + 2 * self.t)
+
+    @property
+    def porosity(self) -> float:
+        """Phi = pi R^2 / d^2, as the paper defines it."""
+        return math.pi * self.R**2 / self.d**2
+
+    def warnings(self) -> list[str]:
+        """Non-fatal remarks: where the thin-shell model is outside its validated range."""
+        out = []
+        worst = max(max(row) for row in self.h)
+        if worst / self.R > THIN_SHELL_MAX_H_OVER_R:
+            out.append(
+                f"h/R = {worst / self.R:.2f} exceeds {THIN_SHELL_MAX_H_OVER_R}: thin-shell "
+                "predictions are less reliable (trust the FE result)"
+            )
+        return out
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One unit cell: lattice position, centre (mm) and wall thickness (mm)."""
+
+    row: int
+    col: int
+    x: float
+    y: float
+    h: float
+
+
+def _positive_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 1
+
+
+def expand_cell_field(value: Any, rows: Any, cols: Any, key: str) -> tuple[tuple[float, ...], ...]:
+    """Expand a per-cell length given as a number, ``{rows: [...]}``, ``{cols: [...]}`` or a
+    rows x cols matrix into a full matrix (mm). Raises ``ValueError`` naming the rule broken.
+    """
+    if isinstance(value, dict):
+        if set(value) == {"rows"}:
+            per = _list(value["rows"], rows, f"{key}.rows", "rows")
+            return tuple(tuple(per[i] for _ in range(cols)) for i in range(rows))
+        if set(value) == {"cols"}:
+            per = _list(value["cols"], cols, f"{key}.cols", "cols")
+            return tuple(tuple(per) for _ in range(rows))
+        raise ValueError(f"{key}: a mapping must have exactly one key, 'rows' or 'cols'; got {sorted(value)}")
+    if isinstance(value, list | tuple):
+        if value and all(isinstance(r, list | tuple) for r in value):
+            if len(value) != rows:
+                raise ValueError(f"{key}: matrix has {len(value)} rows, the design has rows = {rows}")
+            return tuple(tuple(_list(r, cols, f"{key}[{i}]", "cols")) for i, r in enumerate(value))
+        raise ValueError(
+            f"{key}: a flat list is ambiguous; write {{rows: [...]}}, {{cols: [...]}} or a "
+            "rows x cols matrix"
+        )
+    try:
+        single = _length(value)
+    except ValueError as exc:
+        raise ValueError(f"{key}: {exc}") from None
+    return tuple(tuple(single for _ in range(cols)) for _ in range(rows))
+
+
+def _list(values: Any, expected: int, key: str, what: str) -> list[float]:
+    if not isinstance(values, list | tuple):
+        raise ValueError(f"{key}: expected a list of {expected} values, got {values!r}")
+    if len(values) != expected:
+        raise ValueError(f"{key}: has {len(values)} values, the design has {what} = {expected}")
+    out = []
+    for k, v in enumerate(values):
+        try:
+            out.append(_length(v))
+        except ValueError as exc:
+            raise ValueError(f"{key}[{k}]: {exc}") from None
+    return out
