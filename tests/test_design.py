@@ -118,7 +118,10 @@ def test_design_is_immutable():
     d = make()
     with pytest.raises(Exception):  # noqa: B017 - pydantic raises its own frozen error
         d.R = 5  # type: ignore[misc]
-    assert d.model_copy(update={"L": 20}).L == 20 and d.L == 36
+    assert d.replace(L=20).L == 20 and d.L == 36
+    assert d.replace(h={"rows": [1, 2]}).h[1] == (2.0, 2.0, 2.0)
+    with pytest.raises(DesignError, match="overlap"):
+        d.replace(d=21)
 
 
 @pytest.mark.parametrize(

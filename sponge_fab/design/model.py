@@ -133,6 +133,8 @@ class Design(_Frozen):
             if v not in cards:
                 raise ValueError(f"unknown material card {v!r}; known: {', '.join(sorted(cards))}")
             return cards[v]
+        if isinstance(v, dict) and "E_mpa" in v:  # a dumped Material (see Design.replace)
+            return Material(**v)
         if isinstance(v, dict):
             spec = MaterialSpec(**v)
             return Material(name=spec.name, E_mpa=spec.E, nu=spec.nu, density_g_cm3=spec.density)
@@ -187,6 +189,15 @@ class Design(_Frozen):
                 f"inlet.offset = {inlet.offset:g} mm: the boss (diameter {inlet.boss_d:g} mm) "
                 f"runs off the {inlet.side} wall; need |offset| <= {wall_len / 2 - half_boss:g} mm"
             )
+
+    def replace(self, **changes: Any) -> Design:
+        """A validated copy with ``changes`` applied (same forms as in a design file).
+
+        Raises :class:`~sponge_fab.errors.DesignError` when the result is not buildable.
+        """
+        from sponge_fab.design.load import design_from_dict
+
+        return design_from_dict({**self.model_dump(), **changes}, source=self.name)
 
     # -- derived quantities ---------------------------------------------------------------
     @property
