@@ -1,6 +1,7 @@
 """Command-line interface: thin wrappers over the library, one module per command."""
 
 from sponge_fab.cli import analytical  # noqa: F401  (registers predict, map)
+from sponge_fab.cli import body as _body  # noqa: F401  (registers body)
 from sponge_fab.cli.app import app
 
 

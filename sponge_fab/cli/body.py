@@ -1,0 +1,35 @@
+"""``sponge-fab body DESIGN -o OUT``: the body as STEP, STL and 3MF, with ``OUT/manifest.json``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from sponge_fab.cli.app import app, console, user_errors
+from sponge_fab.design import load_design
+from sponge_fab.export import export_body
+
+
+@app.command("body")
+@user_errors
+def body_cmd(
+    design_file: Annotated[Path, typer.Argument(help="Design file (YAML).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Output folder (replaced whole).")]
+    = Path("body"),
+) -> None:
+    """Write the body (STEP, binary STL, 3MF) and manifest.json, all checked as volumes."""
+    design = load_design(design_file)
+    manifest = export_body(design, output)
+    d = manifest.derived
+    for part in manifest.parts:
+        for name in part.files.values():
+            console.print(f"wrote {output / name}", highlight=False, soft_wrap=True)
+    console.print(
+        f"body {d['body_volume_mm3'] / 1e3:.2f} cm³ ({d['elastomer_mass_g']:.1f} g of "
+        f"{design.material.name}), cavity {d['cavity_volume_mm3'] / 1e3:.2f} cm³; manifest: "
+        f"{output / 'manifest.json'}",
+        highlight=False,
+        soft_wrap=True,
+    )

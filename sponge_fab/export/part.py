@@ -1,0 +1,69 @@
+"""What the exporters take: a named part (mesh + optional exact solid) and its metadata."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import cadquery as cq
+import trimesh
+
+CellKey = tuple[int, int]
+CellData = Mapping[CellKey, Mapping[str, Any]]
+
+
+@dataclass(frozen=True)
+class Part:
+    """One exported part.
+
+    ``name`` is the file stem (``gripper4x2_body``), ``role`` what it is (``body``, ``mold_top``,
+    ...), ``mesh`` its triangles (mm) for STL/3MF, ``solid`` its exact B-rep (mm) for STEP (None:
+    no STEP), ``expected_volume_mm3`` the closed-form volume both must match, ``face_names`` optional
+    names for the solid's faces (written into STEP).
+    """
+
+    name: str
+    role: str
+    mesh: trimesh.Trimesh
+    expected_volume_mm3: float
+    solid: cq.Shape | None = None
+    face_names: Mapping[str, list[cq.Face]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Metadata:
+    """What every file of a design carries: the design name, a description, and per-cell data
+    ``{(row, col): {"h_mm": 1.5, "pcr_kpa": ..., "n": ...}}`` (later stages add their
+    predictions with :meth:`with_cell_data`)."""
+
+    design_name: str
+    description: str = ""
+    cell_data: Mapping[CellKey, Mapping[str, Any]] = field(default_factory=dict)
+
+    def with_cell_data(self, extra: CellData) -> Metadata:
+        """A copy with ``extra`` merged into the per-cell data (extra wins on equal keys)."""
+        merged = {k: dict(v) for k, v in self.cell_data.items()}
+        for key, values in extra.items():
+            merged.setdefault(key, {}).update(values)
+        return Metadata(self.design_name, self.description, merged)
+
+    def cells(self) -> list[dict[str, Any]]:
+        """The per-cell data as a list of records ``{"row", "col", ...}``, row by row."""
+        return [{"row": r, "col": c, **dict(v)} for (r, c), v in sorted(self.cell_data.items())]
+
+    def cell_lines(self) -> list[str]:
+        """One line of text per cell, ``cell(0,1) h_mm=1.5 pcr_kpa=0.93``, for file headers."""
+        return [
+            f"cell({r},{c}) " + " ".join(f"{k}={_fmt(v)}" for k, v in sorted(values.items()))
+            for (r, c), values in sorted(self.cell_data.items())
+        ]
+
+    def cells_json(self) -> str:
+        """The per-cell data as compact JSON (sorted keys, so the files are reproducible)."""
+        return json.dumps(self.cells(), sort_keys=True, separators=(",", ":"))
+
+
+def _fmt(value: Any) -> str:
+    return f"{value:.6g}" if isinstance(value, float) else str(value)

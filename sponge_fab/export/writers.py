@@ -1,0 +1,113 @@
+"""The one table of file formats: a writer and a read-back check per format, and ``write_part``.
+
+Every file is checked twice: the part (mesh or solid) before it is written, and the file itself
+after, read back with an independent reader (trimesh for STL/3MF, OCC for STEP) and compared
+with the closed-form volume. A failed check raises :class:`StageError`; the caller's
+:func:`~sponge_fab.export.atomic.atomic_output_dir` then discards the whole folder.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from sponge_fab.errors import StageError
+from sponge_fab.export.checks import VOLUME_REL_TOL, check_mesh, check_solid
+from sponge_fab.export.mesh_formats import read_mesh, write_3mf, write_stl
+from sponge_fab.export.part import Metadata, Part
+from sponge_fab.export.step import read_step, write_step
+
+
+@dataclass(frozen=True)
+class Format:
+    """A file format: file suffix, writer, and a reader that returns the file's volume (mm^3)
+    after checking it is a volume."""
+
+    suffix: str
+    write: Callable[[Part, Path, Metadata], None]
+    read_volume: Callable[[Path, Part], float]
+    needs_solid: bool = False
+
+
+def _mesh_volume(path: Path, part: Part) -> float:
+    return check_mesh(read_mesh(path), part.expected_volume_mm3, f"{path.name} (read back)").volume_mm3
+
+
+def _step_volume(path: Path, part: Part) -> float:
+    return check_solid(read_step(path), part.expected_volume_mm3, f"{path.name} (read back)").volume_mm3
+
+
+FORMATS: dict[str, Format] = {
+    "stl": Format(".stl", write_stl, _mesh_volume),
+    "step": Format(".step", write_step, _step_volume, needs_solid=True),
+    "3mf": Format(".3mf", write_3mf, _mesh_volume),
+}
+DEFAULT_FORMATS: tuple[str, ...] = ("stl", "step", "3mf")
+
+
+@dataclass(frozen=True)
+class PartRecord:
+    """What was written for one part: files (relative to the output folder), their sha256, and
+    the volumes (mm^3) measured on the part and on each file read back."""
+
+    name: str
+    role: str
+    files: dict[str, str]
+    sha256: dict[str, str]
+    volume_mm3: dict[str, float]
+    bbox_mm: tuple[tuple[float, float, float], tuple[float, float, float]]
+
+    def as_dict(self) -> dict:
+        """The manifest entry of this part."""
+        return {
+            "name": self.name,
+            "role": self.role,
+            "files": dict(self.files),
+            "sha256": dict(self.sha256),
+            "volume_mm3": dict(self.volume_mm3),
+            "bbox_mm": [list(self.bbox_mm[0]), list(self.bbox_mm[1])],
+        }
+
+
+def sha256_file(path: Path) -> str:
+    """Hex sha256 of a file's bytes."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def write_part(
+    part: Part,
+    out_dir: Path,
+    meta: Metadata,
+    formats: Sequence[str] = DEFAULT_FORMATS,
+    rel_tol: float = VOLUME_REL_TOL,
+) -> PartRecord:
+    """Check ``part``, write it in each of ``formats`` as ``out_dir/<part.name>.<suffix>``, read
+    every file back and check it; return the manifest record. Raises :class:`StageError`."""
+    unknown = [f for f in formats if f not in FORMATS]
+    if unknown:
+        raise StageError(f"formats {unknown}: unknown; choose from {', '.join(FORMATS)}")
+    volumes = {"closed_form": part.expected_volume_mm3}
+    volumes["mesh"] = check_mesh(part.mesh, part.expected_volume_mm3, part.name, rel_tol).volume_mm3
+    if part.solid is not None:
+        volumes["solid"] = check_solid(part.solid, part.expected_volume_mm3, part.name, rel_tol).volume_mm3
+    files, hashes = {}, {}
+    for key in formats:
+        fmt = FORMATS[key]
+        if fmt.needs_solid and part.solid is None:
+            continue
+        path = Path(out_dir) / f"{part.name}{fmt.suffix}"
+        fmt.write(part, path, meta)
+        volumes[key] = fmt.read_volume(path, part)
+        files[key] = path.name
+        hashes[key] = sha256_file(path)
+    if not files:
+        raise StageError(f"{part.name}: nothing was written (formats {list(formats)})")
+    lo, hi = part.mesh.bounds
+    bbox = (tuple(float(v) for v in lo), tuple(float(v) for v in hi))
+    return PartRecord(part.name, part.role, files, hashes, volumes, bbox)  # type: ignore[arg-type]
