@@ -16,8 +16,8 @@ from sponge_fab.export import export_body
 @user_errors
 def body_cmd(
     design_file: Annotated[Path, typer.Argument(help="Design file (YAML).")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="Output folder (replaced whole).")]
-    = Path("body"),
+    output: Annotated[Path, typer.Option("-o", "--output", help="Output folder (replaced whole; "
+                                         "must be new, empty, or an earlier sponge-fab output).")],
 ) -> None:
     """Write the body (STEP, binary STL, 3MF) and manifest.json, all checked as volumes."""
     design = load_design(design_file)

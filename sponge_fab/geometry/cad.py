@@ -15,10 +15,8 @@ import cadquery as cq
 
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
-from sponge_fab.geometry.inlet import Profile, outer_profile, passage_profile
-from sponge_fab.geometry.layout import InletFrame, array_size, cavity_gap, inlet_frame, pores
-
-_OVERSHOOT_MM = 1.0
+from sponge_fab.geometry.inlet import Profile, fitting_tool, passage_tool
+from sponge_fab.geometry.layout import InletFrame, array_size, inlet_frame, pores
 
 
 def _rect_wire(x0: float, y0: float, x1: float, y1: float, z: float = 0.0) -> cq.Wire:
@@ -49,44 +47,36 @@ def cavity(design: Design) -> cq.Solid:
 
 
 def _revolve(profile: Profile, frame: InletFrame) -> cq.Solid:
-    """Revolve r(s) about the inlet axis, placed in the body's frame."""
+    """Revolve r(s) about the inlet axis, built directly in the body's frame (no placement
+    transform, so every face stays free of OCC locations and keeps its STEP name)."""
     pts = [(0.0, profile.points[0][0])] + [(r, s) for s, r in profile.points]
     pts.append((0.0, profile.points[-1][0]))
     # drop repeated points (a step in r(s) is two points at one s, never two equal points)
     clean = [pts[0]] + [p for q, p in zip(pts, pts[1:], strict=False) if p != q]
-    wire = cq.Wire.makePolygon([cq.Vector(r, 0.0, s) for r, s in clean], close=True)
-    solid = cq.Solid.revolve(wire, [], 360.0, cq.Vector(0, 0, 0), cq.Vector(0, 0, 1))
-    ax = cq.Vector(*frame.axis)
-    plane = cq.Plane(origin=cq.Vector(*frame.origin), xDir=cq.Vector(0, 0, 1).cross(ax) * -1, normal=ax)
-    return solid.transformShape(plane.rG)
+    origin, axis = cq.Vector(*frame.origin), cq.Vector(*frame.axis)
+    radial = cq.Vector(0, 0, 1)  # the axis is horizontal, so +z is a radial direction
+    wire = cq.Wire.makePolygon([origin + radial * r + axis * s for r, s in clean], close=True)
+    return cq.Solid.revolve(wire, [], 360.0, origin, origin + axis)
 
 
 def fitting(design: Design) -> cq.Solid:
     """The boss with its barb or socket (passage not cut), reaching ``a/2`` into the wall."""
-    prof = outer_profile(design)
-    embedded = Profile(((-design.a / 2, prof.points[0][1]), *prof.points))
-    return _revolve(embedded, inlet_frame(design))
+    return _revolve(fitting_tool(design), inlet_frame(design))
 
 
 def passage(design: Design) -> cq.Solid:
     """The air passage: bore through the side wall (a little into the cavity) and the fitting."""
-    prof = passage_profile(design)
-    into_cavity = -design.a - min(0.25, cavity_gap(design) / 2)
-    s_end, r_end = prof.points[-1]
-    full = Profile(((into_cavity, prof.points[0][1]), *prof.points, (s_end + _OVERSHOOT_MM, r_end)))
-    return _revolve(full, inlet_frame(design))
+    return _revolve(passage_tool(design), inlet_frame(design))
 
 
 def body_solid(design: Design) -> cq.Solid:
     """The whole elastomer body as one exact solid (mm). Raises :class:`StageError` if OCC does
-    not return one valid solid."""
+    not return exactly one solid (its validity is checked by
+    :func:`sponge_fab.export.check_solid` before anything is written)."""
     shape = block_with_pores(design).cut(cavity(design)).fuse(fitting(design)).cut(passage(design))
     solids = shape.Solids()
-    if len(solids) != 1 or not solids[0].isValid():
-        raise StageError(
-            f"{design.name}: the CAD kernel returned {len(solids)} solid(s) "
-            f"(valid: {[s.isValid() for s in solids]}); expected one valid solid"
-        )
+    if len(solids) != 1:
+        raise StageError(f"{design.name}: the CAD kernel returned {len(solids)} solids, expected one")
     return solids[0]
 
 

@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 from sponge_fab.design import Design
+from sponge_fab.geometry.layout import cavity_gap
 
 BARB_BOSS = 1.0  # boss length before the barb, x D
 BARB_SHANK_D = 0.70
@@ -30,6 +31,8 @@ BARB_MAX_D = 0.80
 BARB_TIP_D = 0.65
 SOCKET_D = 0.95
 SOCKET_DEPTH = 2.0
+# How far (mm) the passage tool reaches past the fitting's tip, so no boolean meets a coplanar face.
+OVERSHOOT_MM = 1.0
 
 
 @dataclass(frozen=True)
@@ -38,6 +41,10 @@ class Profile:
     two points at the same s)."""
 
     points: tuple[tuple[float, float], ...]
+
+    def max_radius(self) -> float:
+        """Largest radius (mm) of the profile."""
+        return max(r for _, r in self.points)
 
     def volume(self) -> float:
         """Volume (mm^3) of the solid of revolution under r(s): a sum of frustums."""
@@ -74,3 +81,20 @@ def fitting_volume(design: Design) -> float:
     """Elastomer volume (mm^3) of the fitting outside the wall (boss + barb/socket, minus the
     passage)."""
     return outer_profile(design).volume() - passage_profile(design).volume()
+
+
+def fitting_tool(design: Design) -> Profile:
+    """The fitting as a boolean tool: :func:`outer_profile` reaching ``a/2`` back into the side
+    wall, so the union shares no face with the wall (that part adds no volume)."""
+    prof = outer_profile(design)
+    return Profile(((-design.a / 2, prof.points[0][1]), *prof.points))
+
+
+def passage_tool(design: Design) -> Profile:
+    """The passage as a boolean tool: the bore through the wall (s = -a) and a little into the
+    cavity (never reaching a cylinder: half the cylinder-to-wall gap at most), the fitting's
+    passage, and past the tip by ``OVERSHOOT_MM``."""
+    prof = passage_profile(design)
+    into_cavity = -design.a - min(0.25, cavity_gap(design) / 2)
+    s_end, r_end = prof.points[-1]
+    return Profile(((into_cavity, prof.points[0][1]), *prof.points, (s_end + OVERSHOOT_MM, r_end)))

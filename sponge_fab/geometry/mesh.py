@@ -20,19 +20,15 @@ import numpy as np
 import trimesh
 
 from sponge_fab.design import Design
-from sponge_fab.geometry.inlet import Profile, outer_profile, passage_profile
+from sponge_fab.geometry.inlet import Profile, fitting_tool, passage_tool
 from sponge_fab.geometry.layout import (
     CHORD_TOL_MM,
     InletFrame,
     array_size,
-    cavity_gap,
     inlet_frame,
     pores,
     segments,
 )
-
-# How far (mm) the tools reach past the faces they open, so no boolean meets a coplanar face.
-_OVERSHOOT_MM = 1.0
 
 
 def circle(x: float, y: float, r: float, n: int) -> np.ndarray:
@@ -87,21 +83,14 @@ def _place(solid: mf.Manifold, frame: InletFrame) -> mf.Manifold:
 
 def fitting(design: Design, tol_mm: float = CHORD_TOL_MM) -> mf.Manifold:
     """The boss with its barb or socket (solid, passage not cut), reaching ``a/2`` into the wall."""
-    prof = outer_profile(design)
-    rb = prof.points[0][1]
-    embedded = Profile(((-design.a / 2, rb), *prof.points))
-    return _place(_revolve(embedded, segments(rb, tol_mm)), inlet_frame(design))
+    prof = fitting_tool(design)
+    return _place(_revolve(prof, segments(prof.max_radius(), tol_mm)), inlet_frame(design))
 
 
 def passage(design: Design, tol_mm: float = CHORD_TOL_MM) -> mf.Manifold:
     """The air passage: bore through the side wall (a little into the cavity) and the fitting."""
-    prof = passage_profile(design)
-    r0 = prof.points[0][1]
-    into_cavity = -design.a - min(0.25, cavity_gap(design) / 2)
-    s_end, r_end = prof.points[-1]
-    full = Profile(((into_cavity, r0), *prof.points, (s_end + _OVERSHOOT_MM, r_end)))
-    r_max = max(r for _, r in prof.points)
-    return _place(_revolve(full, segments(r_max, tol_mm)), inlet_frame(design))
+    prof = passage_tool(design)
+    return _place(_revolve(prof, segments(prof.max_radius(), tol_mm)), inlet_frame(design))
 
 
 def body_manifold(design: Design, tol_mm: float = CHORD_TOL_MM) -> mf.Manifold:
