@@ -18,3 +18,11 @@ inlet:
   side: -y
   tube_od: 4
 process: fdm-0.4
+actuation:
+  # Measured values from the paper (not predicted by sponge-fab): the pressure that pinches each
+  # tube shut, and each tube's flow rate.
+  grasp:
+    cols: [3.30, 0.92]   # kPa
+  flow:
+    cols: [2.5, 4.0]     # mL/s
+  source: measured, Barvenik et al. 2025, Fig. 7 (pinch pressures and flow rates)

@@ -19,3 +19,9 @@ inlet:
   side: -x
   tube_od: 4
 process: fdm-0.4
+actuation:
+  # Measured values from the paper (not predicted by sponge-fab): the pressure at which each row
+  # holds a test tube.
+  grasp:
+    rows: [1.69, 4.05]   # kPa
+  source: measured, Barvenik et al. 2025, Fig. 6 (grasp pressures)

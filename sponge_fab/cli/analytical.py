@@ -9,11 +9,12 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from sponge_fab.analytical import MODELS, actuation_groups, predict
+from sponge_fab.analytical import MODELS, predict
 from sponge_fab.analytical.designspace import DEFAULT_H_OVER_R, design_space, plot_map, write_csv
 from sponge_fab.cli.app import app, console, user_errors
 from sponge_fab.design import load_design
 from sponge_fab.errors import DesignError
+from sponge_fab.planning import WindowPlan, pressure_windows
 
 DesignArg = Annotated[Path, typer.Argument(help="Design file (YAML).")]
 ModelOpt = Annotated[
@@ -34,11 +35,13 @@ def predict_cmd(
     model: ModelOpt = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON for scripts.")] = False,
 ) -> None:
-    """Per-cell critical pressure (kPa) and lobe count, and the actuation order."""
+    """Per-cell critical pressure (kPa) and lobe count, the actuation order and pressure windows."""
     _check_model(model)
     design = load_design(design_file)
     cells = predict(design, model)
-    groups = actuation_groups(cells)
+    plan = pressure_windows(design, model, cells)
+    groups = plan.groups
+    warnings = design.warnings() + list(plan.warnings)
     if as_json:
         print(json.dumps({
             "design": design.name,
@@ -49,11 +52,12 @@ def predict_cmd(
                  "pcr_max_kpa": round(g.pcr_max_kpa, 6), "n": list(g.n)}
                 for g in groups
             ],
-            "warnings": design.warnings(),
+            **{k: v for k, v in plan.as_dict().items() if k != "warnings"},
+            "warnings": warnings,
         }, indent=2))
         return
-    for w in design.warnings():
-        console.print(f"[yellow]warning:[/] {w}")
+    for w in warnings:
+        console.print(f"[yellow]warning:[/] {w}", highlight=False)
     table = Table(title=f"{design.name}: analytical buckling ({model or design.model})")
     for col in ("row", "col", "h (mm)", "pcr (kPa)", "n", "m"):
         table.add_column(col, justify="right")
@@ -61,15 +65,34 @@ def predict_cmd(
         table.add_row(str(c.row), str(c.col), f"{c.h_mm:g}", f"{c.pcr_kpa:.3f}",
                       str(c.buckling.n), str(c.buckling.m))
     console.print(table)
+    _print_windows(plan, design)
+
+
+def _print_windows(plan: WindowPlan, design) -> None:
+    m = 100 * plan.margin.rel
     console.print("Actuation order (row 0 / col 0 is the corner at the origin):")
-    for k, g in enumerate(groups):
+    for k, g in enumerate(plan.groups):
         cells_txt = " ".join(f"({r},{c})" for r, c in g.cells)
-        console.print(f"  {k + 1}. {g.pcr_min_kpa:.3f}-{g.pcr_max_kpa:.3f} kPa, n = "
+        console.print(f"  {k + 1}. predicted pcr {g.pcr_min_kpa:.3f}-{g.pcr_max_kpa:.3f} kPa, n = "
                       f"{'/'.join(map(str, g.n))}: {cells_txt}", highlight=False)
-        if k + 1 < len(groups):
-            nxt = groups[k + 1]
-            console.print(f"     window {g.pcr_max_kpa:.3f} - {nxt.pcr_min_kpa:.3f} kPa: group "
-                          f"{k + 1} buckled, group {k + 2} not", highlight=False)
+        if k < len(plan.windows):
+            w = plan.windows[k]
+            b = w.buckling
+            flag = "" if b.selective else "  [red]TOO NARROW[/]"
+            console.print(f"     window {k + 1}-{k + 2}: group {k + 1} buckled, group {k + 2} not: predicted "
+                          f"{w.predicted.lo_kpa:.3f}-{w.predicted.hi_kpa:.3f} kPa, with the +-{m:.1f} % "
+                          f"margin {b.lo_kpa:.3f}-{b.hi_kpa:.3f} kPa{flag}", highlight=False)
+            if w.grasp is not None:
+                flag = "" if w.grasp.selective else "  [red]TOO NARROW[/]"
+                console.print(f"     grasp window {k + 1}-{k + 2}: group {k + 1} grasps, group {k + 2} does "
+                              f"not: {w.grasp.lo_kpa:.3f}-{w.grasp.hi_kpa:.3f} kPa "
+                              f"({plan.grasp_source}){flag}", highlight=False)
+    console.print(f"Every cell buckled above {plan.all_buckled_above_kpa:.3f} kPa, none below "
+                  f"{plan.none_buckled_below_kpa:.3f} kPa (margin included).", highlight=False)
+    console.print(f"Model margin +-{m:.1f} %: {plan.margin.source}.", highlight=False)
+    if plan.grasp_source is not None:
+        src = design.actuation.source or "no source given in actuation.source"
+        console.print(f"Grasp pressures are {plan.grasp_source} ({src}), not predicted.", highlight=False)
 
 
 @app.command("map")

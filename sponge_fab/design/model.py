@@ -12,11 +12,13 @@ Conventions (see ``docs/conventions.md``):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from sponge_fab.design.actuation import ACTUATION_CELL_FIELDS, Actuation
 from sponge_fab.design.materials import Material, material_cards
 from sponge_fab.profiles import profile_names
 from sponge_fab.units import parse_quantity
@@ -108,6 +110,7 @@ class Design(_Frozen):
     process: str = "fdm-0.4"
     model: ShellModel = DEFAULT_MODEL
     description: str = ""
+    actuation: Actuation | None = None
 
     # -- parsing ---------------------------------------------------------------------------
     @field_validator("d", "R", "L", "t", "a", mode="before")
@@ -145,6 +148,12 @@ class Design(_Frozen):
         if _positive_int(rows) and _positive_int(cols) and "h" in data:
             data = dict(data)
             data["h"] = expand_cell_field(data["h"], data.get("rows"), data.get("cols"), "h")
+        if _positive_int(rows) and _positive_int(cols) and isinstance(data.get("actuation"), dict):
+            act = dict(data["actuation"])
+            for key, parse in ACTUATION_CELL_FIELDS.items():
+                if key in act:
+                    act[key] = expand_cell_field(act[key], rows, cols, f"actuation.{key}", parse)
+            data = {**data, "actuation": act}
         return data
 
     # -- rules that involve several keys --------------------------------------------------
@@ -235,35 +244,38 @@ def _positive_int(value: Any) -> bool:
     return isinstance(value, int) and not isinstance(value, bool) and value >= 1
 
 
-def expand_cell_field(value: Any, rows: Any, cols: Any, key: str) -> tuple[tuple[float, ...], ...]:
-    """Expand a per-cell length given as a number, ``{rows: [...]}``, ``{cols: [...]}`` or a
-    rows x cols matrix into a full matrix (mm). Raises ``ValueError`` naming the rule broken.
+def expand_cell_field(
+    value: Any, rows: Any, cols: Any, key: str, parse: Callable[[Any], float] = _length
+) -> tuple[tuple[float, ...], ...]:
+    """Expand a per-cell quantity given as a number, ``{rows: [...]}``, ``{cols: [...]}`` or a
+    rows x cols matrix into a full matrix. ``parse`` turns one entry into internal units (default:
+    a length in mm). Raises ``ValueError`` naming the rule broken.
     """
     if isinstance(value, dict):
         if set(value) == {"rows"}:
-            per = _list(value["rows"], rows, f"{key}.rows", "rows")
+            per = _list(value["rows"], rows, f"{key}.rows", "rows", parse)
             return tuple(tuple(per[i] for _ in range(cols)) for i in range(rows))
         if set(value) == {"cols"}:
-            per = _list(value["cols"], cols, f"{key}.cols", "cols")
+            per = _list(value["cols"], cols, f"{key}.cols", "cols", parse)
             return tuple(tuple(per) for _ in range(rows))
         raise ValueError(f"{key}: a mapping must have exactly one key, 'rows' or 'cols'; got {sorted(value)}")
     if isinstance(value, list | tuple):
         if value and all(isinstance(r, list | tuple) for r in value):
             if len(value) != rows:
                 raise ValueError(f"{key}: matrix has {len(value)} rows, the design has rows = {rows}")
-            return tuple(tuple(_list(r, cols, f"{key}[{i}]", "cols")) for i, r in enumerate(value))
+            return tuple(tuple(_list(r, cols, f"{key}[{i}]", "cols", parse)) for i, r in enumerate(value))
         raise ValueError(
             f"{key}: a flat list is ambiguous; write {{rows: [...]}}, {{cols: [...]}} or a "
             "rows x cols matrix"
         )
     try:
-        single = _length(value)
+        single = parse(value)
     except ValueError as exc:
         raise ValueError(f"{key}: {exc}") from None
     return tuple(tuple(single for _ in range(cols)) for _ in range(rows))
 
 
-def _list(values: Any, expected: int, key: str, what: str) -> list[float]:
+def _list(values: Any, expected: int, key: str, what: str, parse: Callable[[Any], float]) -> list[float]:
     if not isinstance(values, list | tuple):
         raise ValueError(f"{key}: expected a list of {expected} values, got {values!r}")
     if len(values) != expected:
@@ -271,7 +283,7 @@ def _list(values: Any, expected: int, key: str, what: str) -> list[float]:
     out = []
     for k, v in enumerate(values):
         try:
-            out.append(_length(v))
+            out.append(parse(v))
         except ValueError as exc:
             raise ValueError(f"{key}[{k}]: {exc}") from None
     return out
