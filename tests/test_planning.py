@@ -224,6 +224,18 @@ def test_narrow_window_flagged_and_ratio_widened():
     assert wide.windows[0].buckling.hi_kpa >= wide.windows[0].buckling.lo_kpa * (1 + MIN_WINDOW_REL)
 
 
+def test_predict_text_flags_narrow_windows_and_names_sources(tmp_path, templates):
+    res = run("predict", templates / "gripper4x2.yaml")
+    assert res.returncode == 0, res.stderr
+    text = " ".join(res.stdout.split())
+    assert "with the +-24.6 % margin 1.156-2.558 kPa" in text and "TOO NARROW" not in text
+    assert "grasp window 1-2" in text and "1.690-4.050 kPa" in text and "user-supplied" in text
+    narrow = tmp_path / "narrow.yaml"
+    narrow.write_text(yaml.safe_dump({**BASE, "name": "narrow", "h": {"rows": [1.5, 1.6]}}))
+    res = run("predict", narrow)
+    assert res.returncode == 0 and "TOO NARROW" in res.stdout and "too narrow" in res.stdout
+
+
 def test_measured_grasp_below_pcr_is_questioned():
     plan = pressure_windows(make(actuation={"grasp": 0.2}))
     assert any("below its predicted pcr" in s for s in plan.warnings)

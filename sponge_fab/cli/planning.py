@@ -25,17 +25,22 @@ from sponge_fab.planning.schedule import mixing_schedule, plot_program, write_pr
 NAME = re.compile(r"^[A-Za-z0-9_.\-]+$")
 
 
-def _atomic(path: Path, write: Callable[[Path], None]) -> None:
-    """Write ``path`` through a temporary file beside it, so a failure leaves no half-written file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
+def _atomic(*outputs: tuple[Path, Callable[[Path], None]]) -> None:
+    """Write each ``(path, writer)`` to a temporary file beside it, then move them all in place: a
+    failure in any writer leaves no half-written file and the earlier files untouched."""
+    temps = []
     try:
-        write(Path(tmp))
-        os.replace(tmp, path)
+        for path, write in outputs:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+            os.close(fd)
+            temps.append(Path(tmp))
+            write(Path(tmp))
+        for (path, _), tmp in zip(outputs, temps, strict=True):
+            os.replace(tmp, path)
     finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        for tmp in temps:
+            tmp.unlink(missing_ok=True)
 
 
 @app.command("design")
@@ -84,7 +89,7 @@ def design_cmd(
     if base.actuation is not None and base.actuation.grasp is not None:
         header.append("# actuation.grasp was dropped: it was measured on the base design's walls.")
     text = "\n".join(header) + "\n" + yaml.safe_dump(mapping, sort_keys=False)
-    _atomic(output, lambda p: p.write_text(text))
+    _atomic((output, lambda p: p.write_text(text)))
     record = {"design": mapping["name"], "output": str(output), "model": model or base.model,
               **result.as_dict(), "targets_kpa": {g.label: g.pcr_kpa for g in targets.groups},
               "fe_check": check.as_dict() if check else None}
@@ -122,9 +127,9 @@ def schedule_cmd(
     sched = mixing_schedule(design, eta, volume_ml=volume, total_time_s=total_time, model=model)
     csv_path = output or Path(f"{design.name}_schedule.csv")
     png_path = csv_path.with_suffix(".png")
-    _atomic(csv_path, lambda p: write_program_csv(sched, p))
-    _atomic(png_path, lambda p: plot_program(sched, p, f"{design.name}: eta = {100 * eta:.3g} %, "
-                                                       f"T = {sched.T:.3f}"))
+    title = f"{design.name}: eta = {100 * eta:.3g} %, T = {sched.T:.3f}"
+    _atomic((csv_path, lambda p: write_program_csv(sched, p)),
+            (png_path, lambda p: plot_program(sched, p, title)))
     if as_json:
         print(json.dumps({**sched.as_dict(), "csv": str(csv_path), "png": str(png_path)}, indent=2))
         return
