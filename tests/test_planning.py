@@ -11,6 +11,8 @@ from functools import partial
 import numpy as np
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sponge_fab.analytical import MODELS, critical_pressure, predict
 from sponge_fab.design import design_from_dict, load_design, material_cards
@@ -67,6 +69,14 @@ def test_round_trip_predict_inverse_same_h(h, model):
         for j in range(2):
             assert solved.h[i][j] == pytest.approx(h[i][j], rel=0.01)
             assert solved.h[i][j] == pytest.approx(h[i][j], abs=2e-4)  # much better than 1 %
+
+
+@settings(max_examples=40, deadline=None)
+@given(h=st.floats(1.0, 3.0), L=st.floats(17.0, 100.0), model=st.sampled_from(MODELS))
+def test_round_trip_any_printable_wall(h, L, model):
+    design = make(h=h, L=L, model=model)
+    solved = inverse_h(design, parse_targets(predict(design)[0].pcr_kpa, design)).design
+    assert solved.h[1][1] == pytest.approx(h, rel=1e-3)
 
 
 def test_published_gripper_targets_give_the_rows(templates, published, report):

@@ -12,7 +12,7 @@ from rich.table import Table
 from sponge_fab.analytical import MODELS, predict
 from sponge_fab.analytical.designspace import DEFAULT_H_OVER_R, design_space, plot_map, write_csv
 from sponge_fab.cli.app import app, console, user_errors
-from sponge_fab.design import load_design
+from sponge_fab.design import Design, load_design
 from sponge_fab.errors import DesignError
 from sponge_fab.planning import WindowPlan, pressure_windows
 
@@ -68,7 +68,7 @@ def predict_cmd(
     _print_windows(plan, design)
 
 
-def _print_windows(plan: WindowPlan, design) -> None:
+def _print_windows(plan: WindowPlan, design: Design) -> None:
     m = 100 * plan.margin.rel
     console.print("Actuation order (row 0 / col 0 is the corner at the origin):")
     for k, g in enumerate(plan.groups):

@@ -151,7 +151,7 @@ class Design(_Frozen):
         if _positive_int(rows) and _positive_int(cols) and isinstance(data.get("actuation"), dict):
             act = dict(data["actuation"])
             for key, parse in ACTUATION_CELL_FIELDS.items():
-                if key in act:
+                if act.get(key) is not None:
                     act[key] = expand_cell_field(act[key], rows, cols, f"actuation.{key}", parse)
             data = {**data, "actuation": act}
         return data
