@@ -179,6 +179,17 @@ def test_fe_correction_with_another_theory(report):
            f"{direct.h[0][0]:.4f} / {direct.h[1][0]:.4f} mm")
 
 
+def test_fe_corrected_target_out_of_reach_is_explained():
+    design = make()
+    targets = parse_targets("{rows: [0.7, 5.0]}", design)  # row 1 near the thickest wall already
+
+    def fe(d):
+        return {(c.row, c.col): 0.5 * c.pcr_kpa for c in predict(d)}
+
+    with pytest.raises(DesignError, match="after the FE correction .* out of reach.*nearest reachable"):
+        fe_corrected(partial(inverse_h, design), targets, fe)
+
+
 def test_fe_stage_hook_fails_cleanly_without_solve():
     try:
         import sponge_fab.solve as solve  # noqa: F401
@@ -372,6 +383,12 @@ def test_design_cli_writes_a_design_that_loads_back(tmp_path, templates):
     pcr = {(c.row, c.col): c.pcr_kpa for c in predict(new)}
     assert pcr[(0, 2)] == pytest.approx(0.94, rel=1e-3) and pcr[(1, 3)] == pytest.approx(3.71, rel=1e-3)
     assert "dropped" in out.read_text()
+    res = run("design", templates / "gripper4x2.yaml", "--target", "{rows: [0.94, 3.71]}", "-o", out,
+              "--model", "sanders", "--json")
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["model"] == "sanders"
+    new = load_design(out)
+    assert new.model == "sanders" and predict(new)[4].pcr_kpa == pytest.approx(3.71, rel=1e-3)
 
 
 def test_design_cli_bad_input_exit_2_keeps_earlier_output(tmp_path, templates):

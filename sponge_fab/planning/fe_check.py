@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from sponge_fab.design import Design
-from sponge_fab.errors import StageError
+from sponge_fab.errors import DesignError, StageError
 from sponge_fab.planning.inverse import Inverse, Targets
 
 FePcr = Callable[[Design], dict[tuple[int, int], float]]
@@ -71,7 +71,15 @@ def fe_corrected(
         if done or len(steps) > max_steps:
             return FeCheck(result, tuple(steps), done, tol)
         current = current.scaled({g.label: g.pcr_kpa / fe_g[g.label] for g in targets.groups})
-        result = solve(current)
+        try:
+            result = solve(current)
+        except DesignError as exc:
+            raise DesignError(f"after the FE correction (FE pcr {_fe_text(fe_g)}), the analytical "
+                              f"target moved out of reach: {exc}") from None
+
+
+def _fe_text(fe_g: dict[str, float]) -> str:
+    return ", ".join(f"{k} {v:.3f} kPa" for k, v in fe_g.items())
 
 
 def solve_fe_pcr() -> FePcr:

@@ -4,6 +4,10 @@ The margin is computed, not typed in: each published 4 x 4 sample of ``validate/
 (geometry and measured pcr) is predicted with the chosen shell theory, and the margin is the largest
 relative error ``|pcr_model / pcr_measured - 1|`` over the samples. A predicted pcr is then read as
 the band ``pcr * (1 - margin) .. pcr * (1 + margin)``.
+
+The band is symmetric on purpose: both theories over-predicted most samples, but three samples
+that share one wall (h = 1.5 mm) cannot pin down a bias for other walls and lengths, so the
+largest error is used on both sides.
 """
 
 from __future__ import annotations
