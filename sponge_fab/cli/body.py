@@ -9,7 +9,6 @@ import typer
 
 from sponge_fab.cli.app import app, console, user_errors
 from sponge_fab.design import load_design
-from sponge_fab.export import export_body
 
 
 @app.command("body")
@@ -20,6 +19,8 @@ def body_cmd(
                                          "must be new, empty, or an earlier sponge-fab output).")],
 ) -> None:
     """Write the body (STEP, binary STL, 3MF) and manifest.json, all checked as volumes."""
+    from sponge_fab.export import export_body  # CAD kernel: imported only when needed
+
     design = load_design(design_file)
     manifest = export_body(design, output)
     d = manifest.derived
