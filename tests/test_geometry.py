@@ -17,6 +17,7 @@ from sponge_fab.geometry import (
     cavity_volume_mm3,
     face_names,
     segments,
+    to_trimesh,
 )
 from sponge_fab.geometry.mesh import circle
 
@@ -160,3 +161,18 @@ def test_segments_keep_the_chordal_tolerance(radius):
     assert sagitta <= tol or n == 1024
     pts = circle(0.0, 0.0, radius, n)
     assert pts[0] == pytest.approx((radius, 0.0))
+
+
+@pytest.mark.parametrize("side", ["-x", "+y"])
+@pytest.mark.parametrize(("z", "offset"), [(13.0, 0.0), (-13.0, 26.0), (0.0, -26.0)])
+def test_inlet_at_the_edge_of_its_allowed_range(side, z, offset):
+    """The boss touching the top or bottom face (|z| + boss_d/2 = L/2 + t) or the end of the
+    array (|offset| + boss_d/2 = wall length / 2): tangent contacts, still one clean volume."""
+    design = design_from_dict({**CHECKERBOARD, "rows": 2, "cols": 2, "h": 1.5, "L": 30, "t": 2,
+                               "inlet": {"side": side, "z": z, "offset": offset}})
+    solid = body_manifold(design)
+    mesh = to_trimesh(solid)
+    assert mesh.is_volume and mesh.body_count == 1 and solid.genus() == 8
+    assert abs(mesh.volume / body_volume_mm3(design) - 1) < REL_TOL
+    exact = body_solid(design)
+    assert exact.isValid() and exact.Volume() == pytest.approx(body_volume_mm3(design), rel=1e-9)

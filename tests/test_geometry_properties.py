@@ -7,7 +7,7 @@ import math
 
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
@@ -18,6 +18,7 @@ from sponge_fab.design.model import INLET_MARGIN_MM
 from sponge_fab.errors import DesignError
 from sponge_fab.geometry import body_bounds, body_manifold, body_solid, body_volume_mm3, to_trimesh
 
+INSIDE = 1 - 1e-9  # keeps a value drawn at its limit inside it despite rounding
 SETTINGS = settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -25,25 +26,26 @@ SETTINGS = settings(max_examples=15, deadline=None, suppress_health_check=[Healt
 def valid_designs(draw) -> dict:
     """Designs inside every rule of the design model, drawn across its whole range."""
     rows, cols = draw(st.integers(1, 3)), draw(st.integers(1, 3))
-    R = draw(st.floats(5.0, 15.0))
+    R = draw(st.floats(2.0, 20.0))
     h = [[draw(st.floats(0.05, 0.35)) * R for _ in range(cols)] for _ in range(rows)]
     d = 2 * R + max(map(max, h)) + draw(st.floats(0.3, 10.0))
     t, a = draw(st.floats(1.0, 5.0)), draw(st.floats(1.0, 6.0))
-    tube = draw(st.sampled_from([2.0, 3.0, 4.0, 6.0]))
+    tube = draw(st.floats(1.0, 6.0))
     bore_d, boss_d = tube / 2, tube + 4
     L_min = max(bore_d + 2 * INLET_MARGIN_MM, boss_d - 2 * t) + 0.1
     L = draw(st.floats(L_min, 80.0))
     z_max = min(L / 2 - bore_d / 2 - INLET_MARGIN_MM, L / 2 + t - boss_d / 2)
     side = draw(st.sampled_from(["-x", "+x", "-y", "+y"]))
     wall = cols * d if side.endswith("y") else rows * d
+    assume(wall >= boss_d)  # otherwise no offset keeps the boss on the wall
     return {
         "name": "prop", "material": "elite-double-8", "rows": rows, "cols": cols, "d": d, "R": R,
         "L": L, "t": t, "a": a, "h": h,
         "inlet": {
             "side": side, "tube_od": tube,
             "fitting": draw(st.sampled_from(["barb", "push-fit"])),
-            "z": draw(st.floats(-1.0, 1.0)) * z_max,
-            "offset": draw(st.floats(-1.0, 1.0)) * (wall / 2 - boss_d / 2),
+            "z": draw(st.floats(-1.0, 1.0)) * z_max * INSIDE,
+            "offset": draw(st.floats(-1.0, 1.0)) * (wall / 2 - boss_d / 2) * INSIDE,
         },
     }
 
