@@ -114,6 +114,15 @@ def test_step_names_and_metadata(out, gripper):
     assert "cell(1,1) h_mm=2.5" in header
 
 
+def test_step_header_is_ascii_whatever_the_description(gripper, tmp_path):
+    design = gripper.model_copy(update={"description": "Grïp × 2 'quoted'"})
+    export_body(design, tmp_path / "o", formats=("step",))
+    data = (tmp_path / "o" / "gripper4x2_body.step").read_bytes()
+    assert data.isascii()
+    assert b"Grip ? 2 quoted" in data
+    assert read_step(tmp_path / "o" / "gripper4x2_body.step").isValid()
+
+
 def test_3mf_metadata(out):
     meta = read_3mf_metadata(out / "gripper4x2_body.3mf")
     assert meta["Title"] == "gripper4x2" and meta["sf:role"] == "body"

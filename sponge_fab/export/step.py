@@ -8,6 +8,7 @@ FILE_NAME. The header time stamp is fixed so the same design gives the same file
 
 from __future__ import annotations
 
+import unicodedata
 from pathlib import Path
 
 import cadquery as cq
@@ -73,8 +74,14 @@ def write_step(part: Part, path: Path, meta: Metadata) -> None:
 def _ascii_array(lines: list[str]) -> Interface_HArray1OfHAsciiString:
     arr = Interface_HArray1OfHAsciiString(1, len(lines))
     for k, line in enumerate(lines, start=1):
-        arr.SetValue(k, TCollection_HAsciiString(line.replace("'", "")))
+        arr.SetValue(k, TCollection_HAsciiString(_ascii(line)))
     return arr
+
+
+def _ascii(text: str) -> str:
+    """Header strings must be plain ASCII without quotes: accents dropped, others become '?'."""
+    bare = "".join(c for c in unicodedata.normalize("NFKD", text) if not unicodedata.combining(c))
+    return bare.encode("ascii", "replace").decode("ascii").replace("'", "")
 
 
 def read_step(path: Path) -> cq.Shape:

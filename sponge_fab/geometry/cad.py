@@ -49,13 +49,10 @@ def cavity(design: Design) -> cq.Solid:
 def _revolve(profile: Profile, frame: InletFrame) -> cq.Solid:
     """Revolve r(s) about the inlet axis, built directly in the body's frame (no placement
     transform, so every face stays free of OCC locations and keeps its STEP name)."""
-    pts = [(0.0, profile.points[0][0])] + [(r, s) for s, r in profile.points]
-    pts.append((0.0, profile.points[-1][0]))
-    # drop repeated points (a step in r(s) is two points at one s, never two equal points)
-    clean = [pts[0]] + [p for q, p in zip(pts, pts[1:], strict=False) if p != q]
     origin, axis = cq.Vector(*frame.origin), cq.Vector(*frame.axis)
     radial = cq.Vector(0, 0, 1)  # the axis is horizontal, so +z is a radial direction
-    wire = cq.Wire.makePolygon([origin + radial * r + axis * s for r, s in clean], close=True)
+    pts = [origin + radial * r + axis * s for r, s in profile.half_section()]
+    wire = cq.Wire.makePolygon(pts, close=True)
     return cq.Solid.revolve(wire, [], 360.0, origin, origin + axis)
 
 
@@ -79,49 +76,3 @@ def body_solid(design: Design) -> cq.Solid:
         raise StageError(f"{design.name}: the CAD kernel returned {len(solids)} solids, expected one")
     return solids[0]
 
-
-def face_names(design: Design, solid: cq.Solid) -> dict[str, list[cq.Face]]:
-    """Name the faces of :func:`body_solid`: ``pore_r{i}_c{j}`` (a pore's bore),
-    ``shell_r{i}_c{j}`` (a cylinder wall's face towards the cavity), ``cavity`` (the rest of the
-    cavity's boundary), ``outside`` (the block's outer faces) and ``inlet`` (the fitting and the
-    passage). Returns name -> faces."""
-    wx, wy = array_size(design)
-    height = design.L + 2 * design.t
-    by_cell = {(p.row, p.col): p for p in pores(design)}
-    tol = 1e-6 * max(wx, wy, height)
-    names: dict[str, list[cq.Face]] = {}
-    for face in solid.Faces():
-        names.setdefault(_face_name(face, design, by_cell, wx, wy, height, tol), []).append(face)
-    return names
-
-
-def _face_name(face: cq.Face, design: Design, by_cell: dict, wx: float, wy: float, height: float,
-               tol: float) -> str:
-    kind = face.geomType()
-    if kind == "CYLINDER":
-        cyl = face._geomAdaptor().Cylinder()
-        axis, loc, r = cyl.Axis().Direction(), cyl.Location(), cyl.Radius()
-        if abs(abs(axis.Z()) - 1.0) < 1e-9:
-            cell = (round(loc.Y() / design.d - 0.5), round(loc.X() / design.d - 0.5))
-            pore = by_cell.get(cell)
-            if pore is not None and abs(r - pore.r_in) < tol:
-                return f"pore_r{cell[0]}_c{cell[1]}"
-            if pore is not None and abs(r - pore.r_out) < tol:
-                return f"shell_r{cell[0]}_c{cell[1]}"
-        return "inlet"
-    if kind != "PLANE":
-        return "inlet"
-    c = face.Center()
-    n = face.normalAt(c)
-    if abs(abs(n.z) - 1.0) < 1e-9:
-        if abs(c.z) < tol or abs(c.z - height) < tol:
-            return "outside"
-        return "cavity"
-    inner = (abs(c.x) < tol or abs(c.x - wx) < tol or abs(c.y) < tol or abs(c.y - wy) < tol)
-    outer = (abs(c.x + design.a) < tol or abs(c.x - wx - design.a) < tol
-             or abs(c.y + design.a) < tol or abs(c.y - wy - design.a) < tol)
-    if inner and design.t - tol < c.z < design.t + design.L + tol:
-        return "cavity"
-    if outer:
-        return "outside"
-    return "inlet"

@@ -46,6 +46,12 @@ class Profile:
         """Largest radius (mm) of the profile."""
         return max(r for _, r in self.points)
 
+    def half_section(self) -> list[tuple[float, float]]:
+        """The closed polygon (r, s) between the axis and r(s), repeated points dropped: what is
+        revolved about the axis to make the solid."""
+        pts = [(0.0, self.points[0][0]), *((r, s) for s, r in self.points), (0.0, self.points[-1][0])]
+        return [pts[0]] + [p for q, p in zip(pts, pts[1:], strict=False) if p != q]
+
     def volume(self) -> float:
         """Volume (mm^3) of the solid of revolution under r(s): a sum of frustums."""
         vol = 0.0

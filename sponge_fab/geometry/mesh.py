@@ -66,10 +66,8 @@ def cavity(design: Design, tol_mm: float = CHORD_TOL_MM) -> mf.Manifold:
 
 def _revolve(profile: Profile, n: int) -> mf.Manifold:
     """Revolve r(s) about the local z axis (z = s)."""
-    pts = [(0.0, profile.points[0][0])]
-    pts += [(r, s) for s, r in profile.points]
-    pts.append((0.0, profile.points[-1][0]))
-    return mf.Manifold.revolve(mf.CrossSection([np.array(pts)], mf.FillRule.Positive), n)
+    section = mf.CrossSection([np.array(profile.half_section())], mf.FillRule.Positive)
+    return mf.Manifold.revolve(section, n)
 
 
 def _place(solid: mf.Manifold, frame: InletFrame) -> mf.Manifold:
