@@ -14,6 +14,7 @@ import trimesh
 from typer.testing import CliRunner
 
 import sponge_fab.export.body as body_stage
+from sponge_fab.analytical import predict
 from sponge_fab.cli.app import app
 from sponge_fab.design import load_design
 from sponge_fab.errors import DesignError, StageError
@@ -223,7 +224,16 @@ def test_body_command(tmp_path, templates):
     res = CliRunner().invoke(app, ["body", str(templates / "fluidic2x1.yaml"), "-o", str(tmp_path / "b")])
     assert res.exit_code == 0, res.output
     assert (tmp_path / "b" / "fluidic2x1_body.step").is_file()
-    assert read_manifest(tmp_path / "b")["parts"][0]["role"] == "body"
+    man = read_manifest(tmp_path / "b")
+    assert man["parts"][0]["role"] == "body"
+    # the analytical predictions ride along as per-cell metadata
+    expected = {(p.row, p.col): p for p in predict(load_design(templates / "fluidic2x1.yaml"))}
+    for cell in man["cells"]:
+        pred = expected[(cell["row"], cell["col"])]
+        assert cell["pcr_kpa_analytical"] == pytest.approx(pred.pcr_kpa, rel=1e-6)
+        assert cell["n_analytical"] == pred.buckling.n
+    header = (tmp_path / "b" / "fluidic2x1_body.step").read_text().split("ENDSEC;")[0]
+    assert "n_analytical=" in header and "pcr_kpa_analytical=" in header
 
 
 def test_body_command_refuses_bad_input_with_one_line(tmp_path, templates, monkeypatch):

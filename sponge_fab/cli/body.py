@@ -7,9 +7,10 @@ from typing import Annotated
 
 import typer
 
+from sponge_fab.analytical import predict
 from sponge_fab.cli.app import app, console, user_errors
 from sponge_fab.design import load_design
-from sponge_fab.export import export_body
+from sponge_fab.export import export_body, predictions_cell_data
 
 
 @app.command("body")
@@ -19,9 +20,11 @@ def body_cmd(
     output: Annotated[Path, typer.Option("-o", "--output", help="Output folder (replaced whole; "
                                          "must be new, empty, or an earlier sponge-fab output).")],
 ) -> None:
-    """Write the body (STEP, binary STL, 3MF) and manifest.json, all checked as volumes."""
+    """Write the body (STEP, binary STL, 3MF) and manifest.json, all checked as volumes.
+
+    Each cell's analytical pcr and lobe count go into the files' metadata and the manifest."""
     design = load_design(design_file)
-    manifest = export_body(design, output)
+    manifest = export_body(design, output, predictions_cell_data(predict(design), "analytical"))
     d = manifest.derived
     for part in manifest.parts:
         for name in part.files.values():

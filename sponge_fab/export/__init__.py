@@ -14,7 +14,7 @@ from sponge_fab.export.body import BODY_ROLE, body_part, export_body, write_body
 from sponge_fab.export.checks import VOLUME_REL_TOL, VolumeCheck, check_mesh, check_solid
 from sponge_fab.export.manifest import Manifest, read_manifest
 from sponge_fab.export.mesh_formats import read_3mf_metadata, read_mesh
-from sponge_fab.export.part import CellData, Metadata, Part
+from sponge_fab.export.part import CellData, Metadata, Part, predictions_cell_data
 from sponge_fab.export.step import read_step
 from sponge_fab.export.writers import DEFAULT_FORMATS, FORMATS, PartRecord, sha256_file, write_part
 
@@ -36,6 +36,7 @@ __all__ = [
     "check_output_dir",
     "check_solid",
     "export_body",
+    "predictions_cell_data",
     "read_3mf_metadata",
     "read_manifest",
     "read_mesh",

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -63,6 +63,16 @@ class Metadata:
     def cells_json(self) -> str:
         """The per-cell data as compact JSON (sorted keys, so the files are reproducible)."""
         return json.dumps(self.cells(), sort_keys=True, separators=(",", ":"))
+
+
+def predictions_cell_data(predictions: Iterable[Any], source: str) -> dict[CellKey, dict[str, Any]]:
+    """Per-cell data from predictions that have ``row``, ``col``, ``pcr_kpa`` and
+    ``buckling.n`` (e.g. :func:`sponge_fab.analytical.predict`), keyed ``pcr_kpa_<source>`` and
+    ``n_<source>`` so that predictions from different models can sit side by side."""
+    return {
+        (p.row, p.col): {f"pcr_kpa_{source}": round(float(p.pcr_kpa), 6), f"n_{source}": int(p.buckling.n)}
+        for p in predictions
+    }
 
 
 def _fmt(value: Any) -> str:
