@@ -218,6 +218,16 @@ def test_atomic_dir_refuses_a_foreign_folder_or_a_file(tmp_path):
     assert (tmp_path / "mine" / "thesis.tex").read_text() == "precious"
 
 
+def test_atomic_dir_turns_os_errors_into_one_line_errors(tmp_path):
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(DesignError, match="cannot create"), atomic_output_dir(tmp_path / "f" / "o"):
+        pytest.fail("must refuse before yielding")
+    with pytest.raises(StageError, match="writing the output failed"), \
+            atomic_output_dir(tmp_path / "o") as tmp:
+        (tmp / "sub" / "x").write_text("no such folder")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]
+
+
 # -- the command ------------------------------------------------------------------------------
 
 def test_body_command(tmp_path, templates):

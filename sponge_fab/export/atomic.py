@@ -12,7 +12,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from sponge_fab.errors import DesignError
+from sponge_fab.errors import DesignError, StageError
 
 MANIFEST_NAME = "manifest.json"
 
@@ -38,19 +38,31 @@ def check_output_dir(out: str | Path) -> Path:
 def atomic_output_dir(out: str | Path) -> Iterator[Path]:
     """Yield a fresh temp folder beside ``out``; on success it replaces ``out`` in one rename.
 
-    On any exception the temp folder is removed and ``out`` is untouched. ``out`` is checked with
-    :func:`check_output_dir` first (before any work is done).
+    On any exception the temp folder is removed and ``out`` is untouched; an ``OSError`` (disk
+    full, permissions) becomes a :class:`StageError`, a folder that cannot be created a
+    :class:`DesignError`. ``out`` is checked with :func:`check_output_dir` first (before any work
+    is done).
     """
     out = check_output_dir(out)
     parent = out.absolute().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=parent))
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=parent))
+    except OSError as exc:
+        raise DesignError(f"-o {out}: cannot create the output folder ({exc.strerror})") from None
     try:
         yield tmp
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise StageError(f"{out}: writing the output failed ({exc.strerror or exc})") from None
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    _swap_in(tmp, out.absolute())
+    try:
+        _swap_in(tmp, out.absolute())
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise StageError(f"{out}: cannot move the finished output into place ({exc.strerror})") from None
 
 
 def _swap_in(tmp: Path, out: Path) -> None:
