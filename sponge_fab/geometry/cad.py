@@ -1,9 +1,10 @@
-"""The body as an exact CadQuery (OCC B-rep) solid, for STEP: three booleans in all.
+"""The body as an exact CadQuery (OCC B-rep) solid, for STEP: two booleans in all.
 
 * the block with its pores: one planar face (outer rectangle with every pore as an inner wire),
   extruded once;
 * the cavity: one face (array rectangle with every cylinder's outer circle as an inner wire),
-  extruded once and cut once: it lies wholly inside the block, so OCC finds no intersections;
+  extruded once and added as the block's inner shell (:func:`with_void`; no boolean: it lies
+  wholly inside the block);
 * the inlet fitting revolved and fused, the passage revolved and cut (both local to the wall).
 
 The number of booleans does not depend on the number of cells, so the cost grows about linearly.
@@ -12,6 +13,8 @@ The number of booleans does not depend on the number of cells, so the cost grows
 from __future__ import annotations
 
 import cadquery as cq
+from OCP.BRep import BRep_Builder
+from OCP.TopoDS import TopoDS_Solid
 
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
@@ -70,9 +73,22 @@ def body_solid(design: Design) -> cq.Solid:
     """The whole elastomer body as one exact solid (mm). Raises :class:`StageError` if OCC does
     not return exactly one solid (its validity is checked by
     :func:`sponge_fab.export.check_solid` before anything is written)."""
-    shape = block_with_pores(design).cut(cavity(design)).fuse(fitting(design)).cut(passage(design))
+    block = with_void(block_with_pores(design), cavity(design))
+    shape = block.fuse(fitting(design)).cut(passage(design))
     solids = shape.Solids()
     if len(solids) != 1:
         raise StageError(f"{design.name}: the CAD kernel returned {len(solids)} solids, expected one")
     return solids[0]
 
+
+def with_void(outer: cq.Solid, void: cq.Solid) -> cq.Solid:
+    """``outer`` with ``void`` as an internal cavity, built as a solid of two shells (the outer
+    one, and the void's reversed) instead of a boolean cut: valid because the void lies strictly
+    inside ``outer`` and touches none of its faces, and it costs nothing however many holes the
+    faces carry."""
+    builder = BRep_Builder()
+    solid = TopoDS_Solid()
+    builder.MakeSolid(solid)
+    builder.Add(solid, outer.Shells()[0].wrapped)
+    builder.Add(solid, void.Shells()[0].wrapped.Reversed())
+    return cq.Solid(solid)
