@@ -50,16 +50,21 @@ def check_mesh(
 
 
 def check_solid(
-    solid: cq.Shape, expected_volume_mm3: float, what: str, rel_tol: float = VOLUME_REL_TOL
+    solid: cq.Shape,
+    expected_volume_mm3: float,
+    what: str,
+    rel_tol: float = VOLUME_REL_TOL,
+    brep_check: bool = True,
 ) -> VolumeCheck:
-    """Check that ``solid`` is one valid B-rep solid within ``rel_tol`` of the expected volume.
+    """Check that ``solid`` is one B-rep solid within ``rel_tol`` of the expected volume, and
+    (``brep_check``) that OCC's BRepCheck finds it valid.
 
     Raises :class:`StageError` naming ``what`` and the failed rule.
     """
     solids = solid.Solids()
     if len(solids) != 1:
         raise StageError(f"{what}: the shape holds {len(solids)} solids, expected exactly one")
-    if not solids[0].isValid():
+    if brep_check and not solids[0].isValid():
         raise StageError(f"{what}: the CAD kernel reports the solid as invalid")
     volume = float(solids[0].Volume())
     if volume <= 0:

@@ -36,7 +36,19 @@ def _mesh_volume(path: Path, part: Part) -> float:
 
 
 def _step_volume(path: Path, part: Part) -> float:
-    return check_solid(read_step(path), part.expected_volume_mm3, f"{path.name} (read back)").volume_mm3
+    # The solid passed BRepCheck before it was written; the file must give back the same solid:
+    # one, with the same faces and volume. (BRepCheck again would cost more than linear time in
+    # the cells: OCC checks every pair of a face's hole wires.)
+    shape = read_step(path)
+    what = f"{path.name} (read back)"
+    check = check_solid(shape, part.expected_volume_mm3, what, brep_check=False)
+    n_in, n_out = len(part.solid.Faces()) if part.solid is not None else 0, len(shape.Faces())
+    if n_in != n_out:
+        raise StageError(f"{what}: {n_out} faces, the written solid has {n_in}")
+    if part.solid is not None and abs(check.volume_mm3 / part.solid.Volume() - 1) > 1e-6:
+        raise StageError(f"{what}: volume {check.volume_mm3:.6g} mm^3 differs from the written "
+                         f"solid's {part.solid.Volume():.6g} mm^3")
+    return check.volume_mm3
 
 
 FORMATS: dict[str, Format] = {
