@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import cadquery as cq
 import numpy as np
 import pytest
 import trimesh
@@ -20,6 +21,9 @@ from sponge_fab.design import load_design
 from sponge_fab.errors import DesignError, StageError
 from sponge_fab.export import (
     MANIFEST_NAME,
+    Manifest,
+    Metadata,
+    Part,
     atomic_output_dir,
     check_mesh,
     export_body,
@@ -28,6 +32,8 @@ from sponge_fab.export import (
     read_mesh,
     read_step,
     sha256_file,
+    write_body,
+    write_part,
 )
 from sponge_fab.geometry import body_bounds, body_volume_mm3, cavity_volume_mm3, derived
 
@@ -143,6 +149,36 @@ def test_same_design_gives_identical_files_in_a_fresh_process(out, tmp_path):
     subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True)
     for name in ("gripper4x2_body.stl", "gripper4x2_body.3mf", "gripper4x2_body.step", MANIFEST_NAME):
         assert sha256_file(again / name) == sha256_file(out / name), name
+
+
+def test_a_later_stage_adds_its_parts_and_predictions(gripper, tmp_path):
+    """The hook the molds, FE and build stages use: more parts and per-cell data, one manifest."""
+    box = Part("gripper4x2_block", "mold_top", trimesh.creation.box((10, 20, 30)), 6000.0,
+               cq.Solid.makeBox(10, 20, 30, cq.Vector(-5, -10, -15)), shells=1)
+    manifest = Manifest.for_design(gripper)
+    with atomic_output_dir(tmp_path / "o") as tmp:
+        write_body(gripper, tmp, manifest, formats=("stl",))
+        manifest.add_cell_data({(0, 1): {"pcr_kpa_fe": 1.01}})
+        manifest.add_part(write_part(box, tmp, manifest.metadata, formats=("stl", "step")))
+        manifest.add_derived({"pcr_min_kpa": 0.93})
+        with pytest.raises(ValueError, match="already"):
+            manifest.add_part(write_part(box, tmp, manifest.metadata, formats=("stl",)))
+        manifest.write(tmp)
+    man = read_manifest(tmp_path / "o")
+    assert [p["role"] for p in man["parts"]] == ["body", "mold_top"]
+    assert set(man["parts"][1]["files"]) == {"stl", "step"}
+    assert man["parts"][1]["volume_mm3"]["step"] == pytest.approx(6000.0)
+    assert man["derived"]["pcr_min_kpa"] == 0.93
+    assert {(c["row"], c["col"]): c for c in man["cells"]}[(0, 1)]["pcr_kpa_fe"] == 1.01
+    assert "cell(0,1) h_mm=1.5 pcr_kpa_fe=1.01" in (tmp_path / "o" / "gripper4x2_block.step").read_text()
+
+
+def test_a_part_of_the_wrong_volume_is_never_written(tmp_path):
+    box = Part("box", "mold_top", trimesh.creation.box((10, 20, 30)), 6100.0)
+    with pytest.raises(StageError, match="differs from the expected"), \
+            atomic_output_dir(tmp_path / "o") as tmp:
+        write_part(box, tmp, Metadata("x"))
+    assert list(tmp_path.iterdir()) == []
 
 
 # -- checks -----------------------------------------------------------------------------------

@@ -26,6 +26,7 @@ def body_part(design: Design, with_solid: bool = True) -> Part:
         expected_volume_mm3=body_volume_mm3(design),
         solid=solid,
         face_names=face_names(design, solid) if solid is not None else {},
+        shells=1,  # the bore joins the cavity's surface to the outer one
     )
 
 

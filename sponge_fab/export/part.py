@@ -10,6 +10,8 @@ from typing import Any
 import cadquery as cq
 import trimesh
 
+from sponge_fab.export.checks import VOLUME_REL_TOL
+
 CellKey = tuple[int, int]
 CellData = Mapping[CellKey, Mapping[str, Any]]
 
@@ -20,8 +22,9 @@ class Part:
 
     ``name`` is the file stem (``gripper4x2_body``), ``role`` what it is (``body``, ``mold_top``,
     ...), ``mesh`` its triangles (mm) for STL/3MF, ``solid`` its exact B-rep (mm) for STEP (None:
-    no STEP), ``expected_volume_mm3`` the closed-form volume both must match, ``face_names`` optional
-    names for the solid's faces (written into STEP).
+    no STEP), ``expected_volume_mm3`` the closed-form volume both must match within ``rel_tol``,
+    ``shells`` the number of connected pieces the mesh must have (None: not checked),
+    ``face_names`` optional names for the solid's faces (written into STEP).
     """
 
     name: str
@@ -30,6 +33,8 @@ class Part:
     expected_volume_mm3: float
     solid: cq.Shape | None = None
     face_names: Mapping[str, list[cq.Face]] = field(default_factory=dict)
+    shells: int | None = None
+    rel_tol: float = VOLUME_REL_TOL
 
 
 @dataclass(frozen=True)

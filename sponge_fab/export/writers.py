@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sponge_fab.errors import StageError
-from sponge_fab.export.checks import VOLUME_REL_TOL, check_mesh, check_solid
+from sponge_fab.export.checks import check_mesh, check_solid
 from sponge_fab.export.mesh_formats import read_mesh, write_3mf, write_stl
 from sponge_fab.export.part import Metadata, Part
 from sponge_fab.export.step import read_step, write_step
@@ -32,7 +32,8 @@ class Format:
 
 
 def _mesh_volume(path: Path, part: Part) -> float:
-    return check_mesh(read_mesh(path), part.expected_volume_mm3, f"{path.name} (read back)").volume_mm3
+    what = f"{path.name} (read back)"
+    return check_mesh(read_mesh(path), part.expected_volume_mm3, what, part.rel_tol, part.shells).volume_mm3
 
 
 def _step_volume(path: Path, part: Part) -> float:
@@ -41,7 +42,7 @@ def _step_volume(path: Path, part: Part) -> float:
     # the cells: OCC checks every pair of a face's hole wires.)
     shape = read_step(path)
     what = f"{path.name} (read back)"
-    check = check_solid(shape, part.expected_volume_mm3, what, brep_check=False)
+    check = check_solid(shape, part.expected_volume_mm3, what, part.rel_tol, brep_check=False)
     n_in, n_out = len(part.solid.Faces()) if part.solid is not None else 0, len(shape.Faces())
     if n_in != n_out:
         raise StageError(f"{what}: {n_out} faces, the written solid has {n_in}")
@@ -97,17 +98,18 @@ def write_part(
     out_dir: Path,
     meta: Metadata,
     formats: Sequence[str] = DEFAULT_FORMATS,
-    rel_tol: float = VOLUME_REL_TOL,
 ) -> PartRecord:
-    """Check ``part``, write it in each of ``formats`` as ``out_dir/<part.name>.<suffix>``, read
-    every file back and check it; return the manifest record. Raises :class:`StageError`."""
+    """Check ``part``, write it in each of ``formats`` as ``out_dir/<part.name>.<suffix>`` (STEP
+    only if the part has a solid), read every file back and check it; return the manifest record.
+    Raises :class:`StageError`."""
     unknown = [f for f in formats if f not in FORMATS]
     if unknown:
         raise StageError(f"formats {unknown}: unknown; choose from {', '.join(FORMATS)}")
     volumes = {"closed_form": part.expected_volume_mm3}
-    volumes["mesh"] = check_mesh(part.mesh, part.expected_volume_mm3, part.name, rel_tol).volume_mm3
+    expected, tol = part.expected_volume_mm3, part.rel_tol
+    volumes["mesh"] = check_mesh(part.mesh, expected, part.name, tol, part.shells).volume_mm3
     if part.solid is not None:
-        volumes["solid"] = check_solid(part.solid, part.expected_volume_mm3, part.name, rel_tol).volume_mm3
+        volumes["solid"] = check_solid(part.solid, expected, part.name, tol).volume_mm3
     files, hashes = {}, {}
     for key in formats:
         fmt = FORMATS[key]
@@ -120,6 +122,5 @@ def write_part(
         hashes[key] = sha256_file(path)
     if not files:
         raise StageError(f"{part.name}: nothing was written (formats {list(formats)})")
-    lo, hi = part.mesh.bounds
-    bbox = (tuple(float(v) for v in lo), tuple(float(v) for v in hi))
-    return PartRecord(part.name, part.role, files, hashes, volumes, bbox)  # type: ignore[arg-type]
+    (x0, y0, z0), (x1, y1, z1) = part.mesh.bounds.tolist()
+    return PartRecord(part.name, part.role, files, hashes, volumes, ((x0, y0, z0), (x1, y1, z1)))
