@@ -12,12 +12,13 @@ import cadquery as cq
 import numpy as np
 import pytest
 import trimesh
+from test_geometry import CHECKERBOARD
 from typer.testing import CliRunner
 
 import sponge_fab.export.body as body_stage
 from sponge_fab.analytical import predict
 from sponge_fab.cli.app import app
-from sponge_fab.design import load_design
+from sponge_fab.design import design_from_dict, load_design
 from sponge_fab.errors import DesignError, StageError
 from sponge_fab.export import (
     MANIFEST_NAME,
@@ -105,6 +106,18 @@ def test_step_round_trip_is_one_valid_solid(out, gripper):
     (solid,) = shape.Solids()
     assert solid.isValid()
     assert solid.Volume() == pytest.approx(body_volume_mm3(gripper), rel=1e-7)
+
+
+@pytest.mark.parametrize("name", ["paper_L25", "paper_L36", "paper_L46", "fluidic2x1", "checkerboard"])
+def test_every_template_round_trips_through_step_and_3mf(templates, name, tmp_path):
+    design = (design_from_dict(CHECKERBOARD) if name == "checkerboard"
+              else load_design(templates / f"{name}.yaml"))
+    export_body(design, tmp_path / "o", formats=("step", "3mf"))
+    (solid,) = read_step(tmp_path / "o" / f"{design.name}_body.step").Solids()
+    assert solid.isValid()
+    assert solid.Volume() == pytest.approx(body_volume_mm3(design), rel=1e-7)
+    mesh = read_mesh(tmp_path / "o" / f"{design.name}_body.3mf")
+    assert mesh.is_volume and abs(mesh.volume / body_volume_mm3(design) - 1) < 0.005
 
 
 def test_step_names_and_metadata(out, gripper):
