@@ -12,7 +12,7 @@ import cadquery as cq
 import numpy as np
 import pytest
 import trimesh
-from test_geometry import CHECKERBOARD
+import yaml
 from typer.testing import CliRunner
 
 import sponge_fab.export.body as body_stage
@@ -39,6 +39,7 @@ from sponge_fab.export import (
 from sponge_fab.geometry import body_bounds, body_volume_mm3, cavity_volume_mm3, derived
 
 ROOT = Path(__file__).resolve().parents[1]
+CHECKERBOARD = yaml.safe_load((Path(__file__).parent / "data" / "checker3x3.yaml").read_text())
 CELL_DATA = {(0, 0): {"pcr_kpa": 0.93, "n": 2}, (1, 3): {"pcr_kpa": 3.39, "n": 3}}
 
 

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
+import yaml
 
 from sponge_fab.design import design_from_dict, load_design
 from sponge_fab.geometry import (
@@ -24,19 +26,7 @@ from sponge_fab.geometry.mesh import circle
 TEMPLATE_NAMES = ["paper_L25", "paper_L36", "paper_L46", "gripper4x2", "fluidic2x1"]
 REL_TOL = 0.005  # the bound on tessellated volumes
 
-CHECKERBOARD = {
-    "name": "checker3x3",
-    "material": "elite-double-8",
-    "rows": 3,
-    "cols": 3,
-    "d": 30,
-    "R": 10,
-    "L": 30,
-    "t": 3,
-    "a": 3,
-    "h": [[1.5, 2.5, 1.5], [2.5, 1.5, 2.5], [1.5, 2.5, 1.5]],
-    "inlet": {"side": "+y", "offset": 5, "z": 2, "fitting": "push-fit"},
-}
+CHECKERBOARD = yaml.safe_load((Path(__file__).parent / "data" / "checker3x3.yaml").read_text())
 
 
 def _designs(templates):
