@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import manifold3d as mf
 import pytest
 import yaml
 from hypothesis import HealthCheck, assume, given, settings
@@ -16,7 +17,15 @@ from sponge_fab.cli.app import app
 from sponge_fab.design import design_from_dict
 from sponge_fab.design.model import INLET_MARGIN_MM
 from sponge_fab.errors import DesignError
-from sponge_fab.geometry import body_bounds, body_manifold, body_solid, body_volume_mm3, to_trimesh
+from sponge_fab.geometry import (
+    body_bounds,
+    body_manifold,
+    body_solid,
+    body_volume_mm3,
+    pores,
+    to_trimesh,
+)
+from sponge_fab.geometry.mesh import passage
 
 INSIDE = 1 - 1e-9  # keeps a value drawn at its limit inside it despite rounding
 SETTINGS = settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -64,6 +73,23 @@ def test_valid_designs_give_a_valid_volume(data):
     exact = body_solid(design)
     assert exact.isValid()
     assert exact.Volume() == pytest.approx(body_volume_mm3(design), rel=1e-7)
+    assert _passage_cuts(design) == (0.0, 0.0)
+
+
+def _passage_cuts(design) -> tuple[float, float]:
+    """Volumes (mm^3) the inlet passage takes out of the plates and out of the cylinders."""
+    a, t, L = design.a, design.t, design.L
+    wx, wy = design.cols * design.d, design.rows * design.d
+    tool = passage(design)
+    plates = mf.Manifold.compose([
+        mf.Manifold.cube((wx + 2 * a, wy + 2 * a, t)).translate((-a, -a, 0.0)),
+        mf.Manifold.cube((wx + 2 * a, wy + 2 * a, t)).translate((-a, -a, t + L)),
+    ])
+    cylinders = mf.Manifold.compose([
+        mf.Manifold.cylinder(L + 2 * t, p.r_out, p.r_out, 64).translate((p.x, p.y, 0.0))
+        for p in pores(design)
+    ])
+    return (tool ^ plates).volume(), (tool ^ cylinders).volume()
 
 
 def _break(data: dict, rule: str, amount: float) -> dict:
