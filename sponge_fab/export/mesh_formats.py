@@ -74,8 +74,9 @@ def _model_xml(part: Part, meta: Metadata) -> str:
     )
     verts = np.asarray(part.mesh.vertices, dtype=np.float64)
     faces = np.asarray(part.mesh.faces, dtype=np.int64)
-    vert_xml = "".join(f'<vertex x="{x:.6f}" y="{y:.6f}" z="{z:.6f}"/>' for x, y, z in verts.tolist())
-    tri_xml = "".join(f'<triangle v1="{a}" v2="{b}" v3="{c}"/>' for a, b, c in faces.tolist())
+    # one %-format over the whole array runs in C, several times faster than a loop of f-strings
+    vert_xml = ('<vertex x="%.6f" y="%.6f" z="%.6f"/>' * len(verts)) % tuple(verts.ravel().tolist())
+    tri_xml = ('<triangle v1="%d" v2="%d" v3="%d"/>' * len(faces)) % tuple(faces.ravel().tolist())
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         f'<model unit="millimeter" xml:lang="en-US" xmlns="{_CORE}" xmlns:sf="{SF_NAMESPACE}">\n'
