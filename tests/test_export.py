@@ -8,17 +8,23 @@ import subprocess
 import sys
 from pathlib import Path
 
+import cadquery as cq
 import numpy as np
 import pytest
 import trimesh
+import yaml
 from typer.testing import CliRunner
 
 import sponge_fab.export.body as body_stage
+from sponge_fab.analytical import predict
 from sponge_fab.cli.app import app
-from sponge_fab.design import load_design
+from sponge_fab.design import design_from_dict, load_design
 from sponge_fab.errors import DesignError, StageError
 from sponge_fab.export import (
     MANIFEST_NAME,
+    Manifest,
+    Metadata,
+    Part,
     atomic_output_dir,
     check_mesh,
     export_body,
@@ -27,10 +33,13 @@ from sponge_fab.export import (
     read_mesh,
     read_step,
     sha256_file,
+    write_body,
+    write_part,
 )
 from sponge_fab.geometry import body_bounds, body_volume_mm3, cavity_volume_mm3, derived
 
 ROOT = Path(__file__).resolve().parents[1]
+CHECKERBOARD = yaml.safe_load((Path(__file__).parent / "data" / "checker3x3.yaml").read_text())
 CELL_DATA = {(0, 0): {"pcr_kpa": 0.93, "n": 2}, (1, 3): {"pcr_kpa": 3.39, "n": 3}}
 
 
@@ -100,6 +109,18 @@ def test_step_round_trip_is_one_valid_solid(out, gripper):
     assert solid.Volume() == pytest.approx(body_volume_mm3(gripper), rel=1e-7)
 
 
+@pytest.mark.parametrize("name", ["paper_L25", "paper_L36", "paper_L46", "fluidic2x1", "checkerboard"])
+def test_every_template_round_trips_through_step_and_3mf(templates, name, tmp_path):
+    design = (design_from_dict(CHECKERBOARD) if name == "checkerboard"
+              else load_design(templates / f"{name}.yaml"))
+    export_body(design, tmp_path / "o", formats=("step", "3mf"))
+    (solid,) = read_step(tmp_path / "o" / f"{design.name}_body.step").Solids()
+    assert solid.isValid()
+    assert solid.Volume() == pytest.approx(body_volume_mm3(design), rel=1e-7)
+    mesh = read_mesh(tmp_path / "o" / f"{design.name}_body.3mf")
+    assert mesh.is_volume and abs(mesh.volume / body_volume_mm3(design) - 1) < 0.005
+
+
 def test_step_names_and_metadata(out, gripper):
     text = (out / "gripper4x2_body.step").read_text()
     assert "AUTOMOTIVE_DESIGN" in text  # AP214
@@ -112,6 +133,15 @@ def test_step_names_and_metadata(out, gripper):
     assert "design gripper4x2" in header
     assert "cell(0,0) h_mm=1.5 n=2 pcr_kpa=0.93" in header
     assert "cell(1,1) h_mm=2.5" in header
+
+
+def test_step_header_is_ascii_whatever_the_description(gripper, tmp_path):
+    design = gripper.model_copy(update={"description": "Grïp × 2 'quoted'"})
+    export_body(design, tmp_path / "o", formats=("step",))
+    data = (tmp_path / "o" / "gripper4x2_body.step").read_bytes()
+    assert data.isascii()
+    assert b"Grip ? 2 quoted" in data
+    assert read_step(tmp_path / "o" / "gripper4x2_body.step").isValid()
 
 
 def test_3mf_metadata(out):
@@ -133,6 +163,36 @@ def test_same_design_gives_identical_files_in_a_fresh_process(out, tmp_path):
     subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True)
     for name in ("gripper4x2_body.stl", "gripper4x2_body.3mf", "gripper4x2_body.step", MANIFEST_NAME):
         assert sha256_file(again / name) == sha256_file(out / name), name
+
+
+def test_a_later_stage_adds_its_parts_and_predictions(gripper, tmp_path):
+    """The hook the molds, FE and build stages use: more parts and per-cell data, one manifest."""
+    box = Part("gripper4x2_block", "mold_top", trimesh.creation.box((10, 20, 30)), 6000.0,
+               cq.Solid.makeBox(10, 20, 30, cq.Vector(-5, -10, -15)), shells=1)
+    manifest = Manifest.for_design(gripper)
+    with atomic_output_dir(tmp_path / "o") as tmp:
+        write_body(gripper, tmp, manifest, formats=("stl",))
+        manifest.add_cell_data({(0, 1): {"pcr_kpa_fe": 1.01}})
+        manifest.add_part(write_part(box, tmp, manifest.metadata, formats=("stl", "step")))
+        manifest.add_derived({"pcr_min_kpa": 0.93})
+        with pytest.raises(ValueError, match="already"):
+            manifest.add_part(write_part(box, tmp, manifest.metadata, formats=("stl",)))
+        manifest.write(tmp)
+    man = read_manifest(tmp_path / "o")
+    assert [p["role"] for p in man["parts"]] == ["body", "mold_top"]
+    assert set(man["parts"][1]["files"]) == {"stl", "step"}
+    assert man["parts"][1]["volume_mm3"]["step"] == pytest.approx(6000.0)
+    assert man["derived"]["pcr_min_kpa"] == 0.93
+    assert {(c["row"], c["col"]): c for c in man["cells"]}[(0, 1)]["pcr_kpa_fe"] == 1.01
+    assert "cell(0,1) h_mm=1.5 pcr_kpa_fe=1.01" in (tmp_path / "o" / "gripper4x2_block.step").read_text()
+
+
+def test_a_part_of_the_wrong_volume_is_never_written(tmp_path):
+    box = Part("box", "mold_top", trimesh.creation.box((10, 20, 30)), 6100.0)
+    with pytest.raises(StageError, match="differs from the expected"), \
+            atomic_output_dir(tmp_path / "o") as tmp:
+        write_part(box, tmp, Metadata("x"))
+    assert list(tmp_path.iterdir()) == []
 
 
 # -- checks -----------------------------------------------------------------------------------
@@ -208,13 +268,32 @@ def test_atomic_dir_refuses_a_foreign_folder_or_a_file(tmp_path):
     assert (tmp_path / "mine" / "thesis.tex").read_text() == "precious"
 
 
+def test_atomic_dir_turns_os_errors_into_one_line_errors(tmp_path):
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(DesignError, match="cannot create"), atomic_output_dir(tmp_path / "f" / "o"):
+        pytest.fail("must refuse before yielding")
+    with pytest.raises(StageError, match="writing the output failed"), \
+            atomic_output_dir(tmp_path / "o") as tmp:
+        (tmp / "sub" / "x").write_text("no such folder")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]
+
+
 # -- the command ------------------------------------------------------------------------------
 
 def test_body_command(tmp_path, templates):
     res = CliRunner().invoke(app, ["body", str(templates / "fluidic2x1.yaml"), "-o", str(tmp_path / "b")])
     assert res.exit_code == 0, res.output
     assert (tmp_path / "b" / "fluidic2x1_body.step").is_file()
-    assert read_manifest(tmp_path / "b")["parts"][0]["role"] == "body"
+    man = read_manifest(tmp_path / "b")
+    assert man["parts"][0]["role"] == "body"
+    # the analytical predictions ride along as per-cell metadata
+    expected = {(p.row, p.col): p for p in predict(load_design(templates / "fluidic2x1.yaml"))}
+    for cell in man["cells"]:
+        pred = expected[(cell["row"], cell["col"])]
+        assert cell["pcr_kpa_analytical"] == pytest.approx(pred.pcr_kpa, rel=1e-6)
+        assert cell["n_analytical"] == pred.buckling.n
+    header = (tmp_path / "b" / "fluidic2x1_body.step").read_text().split("ENDSEC;")[0]
+    assert "n_analytical=" in header and "pcr_kpa_analytical=" in header
 
 
 def test_body_command_refuses_bad_input_with_one_line(tmp_path, templates, monkeypatch):

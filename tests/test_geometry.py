@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
+import yaml
 
 from sponge_fab.design import design_from_dict, load_design
 from sponge_fab.geometry import (
@@ -17,25 +19,14 @@ from sponge_fab.geometry import (
     cavity_volume_mm3,
     face_names,
     segments,
+    to_trimesh,
 )
 from sponge_fab.geometry.mesh import circle
 
 TEMPLATE_NAMES = ["paper_L25", "paper_L36", "paper_L46", "gripper4x2", "fluidic2x1"]
 REL_TOL = 0.005  # the issue's bound on tessellated volumes
 
-CHECKERBOARD = {
-    "name": "checker3x3",
-    "material": "elite-double-8",
-    "rows": 3,
-    "cols": 3,
-    "d": 30,
-    "R": 10,
-    "L": 30,
-    "t": 3,
-    "a": 3,
-    "h": [[1.5, 2.5, 1.5], [2.5, 1.5, 2.5], [1.5, 2.5, 1.5]],
-    "inlet": {"side": "+y", "offset": 5, "z": 2, "fitting": "push-fit"},
-}
+CHECKERBOARD = yaml.safe_load((Path(__file__).parent / "data" / "checker3x3.yaml").read_text())
 
 
 def _designs(templates):
@@ -160,3 +151,18 @@ def test_segments_keep_the_chordal_tolerance(radius):
     assert sagitta <= tol or n == 1024
     pts = circle(0.0, 0.0, radius, n)
     assert pts[0] == pytest.approx((radius, 0.0))
+
+
+@pytest.mark.parametrize("side", ["-x", "+y"])
+@pytest.mark.parametrize(("z", "offset"), [(13.0, 0.0), (-13.0, 26.0), (0.0, -26.0)])
+def test_inlet_at_the_edge_of_its_allowed_range(side, z, offset):
+    """The boss touching the top or bottom face (|z| + boss_d/2 = L/2 + t) or the end of the
+    array (|offset| + boss_d/2 = wall length / 2): tangent contacts, still one clean volume."""
+    design = design_from_dict({**CHECKERBOARD, "rows": 2, "cols": 2, "h": 1.5, "L": 30, "t": 2,
+                               "inlet": {"side": side, "z": z, "offset": offset}})
+    solid = body_manifold(design)
+    mesh = to_trimesh(solid)
+    assert mesh.is_volume and mesh.body_count == 1 and solid.genus() == 8
+    assert abs(mesh.volume / body_volume_mm3(design) - 1) < REL_TOL
+    exact = body_solid(design)
+    assert exact.isValid() and exact.Volume() == pytest.approx(body_volume_mm3(design), rel=1e-9)

@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from sponge_fab.analytical import predict
 from sponge_fab.cli.app import app, console, user_errors
 from sponge_fab.design import load_design
 
@@ -18,11 +19,13 @@ def body_cmd(
     output: Annotated[Path, typer.Option("-o", "--output", help="Output folder (replaced whole; "
                                          "must be new, empty, or an earlier sponge-fab output).")],
 ) -> None:
-    """Write the body (STEP, binary STL, 3MF) and manifest.json, all checked as volumes."""
-    from sponge_fab.export import export_body  # CAD kernel: imported only when needed
+    """Write the body (STEP, binary STL, 3MF) and manifest.json, all checked as volumes.
+
+    Each cell's analytical pcr and lobe count go into the files' metadata and the manifest."""
+    from sponge_fab.export import export_body, predictions_cell_data  # CAD kernel: only when needed
 
     design = load_design(design_file)
-    manifest = export_body(design, output)
+    manifest = export_body(design, output, predictions_cell_data(predict(design), "analytical"))
     d = manifest.derived
     for part in manifest.parts:
         for name in part.files.values():

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import cadquery as cq
 import trimesh
+
+from sponge_fab.export.checks import VOLUME_REL_TOL
 
 CellKey = tuple[int, int]
 CellData = Mapping[CellKey, Mapping[str, Any]]
@@ -20,8 +22,9 @@ class Part:
 
     ``name`` is the file stem (``gripper4x2_body``), ``role`` what it is (``body``, ``mold_top``,
     ...), ``mesh`` its triangles (mm) for STL/3MF, ``solid`` its exact B-rep (mm) for STEP (None:
-    no STEP), ``expected_volume_mm3`` the closed-form volume both must match, ``face_names`` optional
-    names for the solid's faces (written into STEP).
+    no STEP), ``expected_volume_mm3`` the closed-form volume both must match within ``rel_tol``,
+    ``shells`` the number of connected pieces the mesh must have (None: not checked),
+    ``face_names`` optional names for the solid's faces (written into STEP).
     """
 
     name: str
@@ -30,6 +33,8 @@ class Part:
     expected_volume_mm3: float
     solid: cq.Shape | None = None
     face_names: Mapping[str, list[cq.Face]] = field(default_factory=dict)
+    shells: int | None = None
+    rel_tol: float = VOLUME_REL_TOL
 
 
 @dataclass(frozen=True)
@@ -63,6 +68,16 @@ class Metadata:
     def cells_json(self) -> str:
         """The per-cell data as compact JSON (sorted keys, so the files are reproducible)."""
         return json.dumps(self.cells(), sort_keys=True, separators=(",", ":"))
+
+
+def predictions_cell_data(predictions: Iterable[Any], source: str) -> dict[CellKey, dict[str, Any]]:
+    """Per-cell data from predictions that have ``row``, ``col``, ``pcr_kpa`` and
+    ``buckling.n`` (e.g. :func:`sponge_fab.analytical.predict`), keyed ``pcr_kpa_<source>`` and
+    ``n_<source>`` so that predictions from different models can sit side by side."""
+    return {
+        (p.row, p.col): {f"pcr_kpa_{source}": round(float(p.pcr_kpa), 6), f"n_{source}": int(p.buckling.n)}
+        for p in predictions
+    }
 
 
 def _fmt(value: Any) -> str:
