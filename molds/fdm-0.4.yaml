@@ -16,3 +16,10 @@ pour_taper_deg: 10.0
 bolt_diameter_mm: 3.4     # M3 clearance holes for clamping screws
 layer_height_mm: 0.2
 bed_mm: [220, 220, 250]   # x, y, z build volume
+# Casting keys (sponge-fab molds; see README "Casting molds"):
+pin_draft_deg: 0.0        # draft on pore pins and the core's holes; 0 keeps R and h exact (see README)
+socket_depth_mm: 2.0      # how deep each pore pin's tip sits in the core's base
+align_depth_mm: 6.0       # how far mold B's alignment pins reach into the tray's pores
+bond_layer_mm: 0.3        # fresh elastomer brushed on to bond the tray to the top plate
+waste_margin: 0.15        # extra elastomer mixed per pour (cup, stirrer, froth)
+min_batch_g: 5.0          # smallest batch worth mixing

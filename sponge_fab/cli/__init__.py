@@ -2,6 +2,7 @@
 
 from sponge_fab.cli import analytical  # noqa: F401  (registers predict, map)
 from sponge_fab.cli import body as _body  # noqa: F401  (registers body)
+from sponge_fab.cli import molds as _molds  # noqa: F401  (registers molds)
 from sponge_fab.cli.app import app
 
 

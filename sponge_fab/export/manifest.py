@@ -29,6 +29,7 @@ class Manifest:
     metadata: Metadata
     derived: dict[str, float] = field(default_factory=dict)
     parts: list[PartRecord] = field(default_factory=list)
+    sections: dict[str, Any] = field(default_factory=dict)  # stage sections, e.g. "casting"
 
     @classmethod
     def for_design(cls, design: Design, cell_data: CellData | None = None) -> Manifest:
@@ -53,9 +54,16 @@ class Manifest:
         """Add derived figures (units in the key names, e.g. ``pcr_min_kpa``)."""
         self.derived.update(figures)
 
+    def add_section(self, name: str, data: Any) -> None:
+        """Add a top-level section written by a later stage (e.g. ``casting``); names are unique."""
+        if name in self.sections or name in ("schema", "sponge_fab", "design", "parts", "derived", "cells"):
+            raise ValueError(f"manifest section {name!r} already exists")
+        self.sections[name] = data
+
     def as_dict(self) -> dict[str, Any]:
         """The manifest as plain JSON-ready data."""
         return {
+            **self.sections,
             "schema": SCHEMA,
             "sponge_fab": __version__,
             "design": self.design.model_dump(mode="json"),

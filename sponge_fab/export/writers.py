@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from sponge_fab.errors import StageError
 from sponge_fab.export.checks import VOLUME_REL_TOL, check_mesh, check_solid
@@ -58,10 +59,12 @@ class PartRecord:
     sha256: dict[str, str]
     volume_mm3: dict[str, float]
     bbox_mm: tuple[tuple[float, float, float], tuple[float, float, float]]
+    extra: dict[str, Any] = field(default_factory=dict)  # stage-specific keys (e.g. a mold's pour)
 
     def as_dict(self) -> dict:
-        """The manifest entry of this part."""
+        """The manifest entry of this part (``extra`` keys merged in)."""
         return {
+            **self.extra,
             "name": self.name,
             "role": self.role,
             "files": dict(self.files),

@@ -1,0 +1,33 @@
+"""The casting stage's entry point: ``build_molds(design) -> MoldSet`` (parts on the bed)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+from sponge_fab.casting.checks import place_on_bed
+from sponge_fab.casting.model import MoldSet
+from sponge_fab.casting.strategy import DEFAULT_STRATEGY, STRATEGIES
+from sponge_fab.design import Design
+from sponge_fab.errors import DesignError
+from sponge_fab.profiles import load_profile, profile_names
+
+
+def resolve_profile(design: Design, process: str | None = None) -> dict[str, Any]:
+    """The process profile to use: ``process`` if given, else ``design.process``."""
+    name = process or design.process
+    try:
+        return load_profile(name)
+    except KeyError:
+        raise DesignError(f"process {name!r}: unknown; known: {', '.join(profile_names())}") from None
+
+
+def build_molds(design: Design, process: str | None = None, strategy: str = DEFAULT_STRATEGY) -> MoldSet:
+    """The molds of ``design``: parts in cast pose (body coordinates, mm) with print poses that
+    fit the process's bed, and the pours. Raises :class:`DesignError` for an unknown strategy or
+    process, a part too large for the bed, or an inlet the strategy cannot mold."""
+    if strategy not in STRATEGIES:
+        raise DesignError(f"strategy {strategy!r}: unknown; choose from {', '.join(STRATEGIES)}")
+    profile = resolve_profile(design, process)
+    molds = STRATEGIES[strategy](design, profile)
+    return replace(molds, parts=tuple(place_on_bed(p, profile) for p in molds.parts))

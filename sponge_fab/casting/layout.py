@@ -1,0 +1,180 @@
+"""Where the mold features sit: numbers only, from the design and the process profile.
+
+Body coordinates throughout (docs/conventions.md). Mold A (the tray) is parted on the horizontal
+plane through the inlet axis, ``z_in``: the lid below it (pins, bottom face, lower half of the
+fitting) and the core above it (cavity core, base, upper half of the fitting). Mold B (the top
+plate) is an open tray above ``z = t + L``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from sponge_fab.design import Design
+from sponge_fab.errors import DesignError
+from sponge_fab.geometry.inlet import BARB_BOSS, BARB_MAX_D, BARB_SHANK_LEN
+from sponge_fab.geometry.layout import array_size, body_bounds, inlet_frame, pores
+
+Point = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class TrayLayout:
+    """Numbers of mold A (mm): outline (x0, y0, x1, y1) of the mold block, ring width, the z
+    levels, and where the keys, bolts, spout and vents are (x, y)."""
+
+    outline: tuple[float, float, float, float]
+    ring: float
+    z_bottom: float  # underside of the lid
+    z_part: float  # parting plane (the inlet axis)
+    z_open: float  # the tray's open face, t + L
+    z_top: float  # top of the core's base
+    socket_depth: float
+    keys: tuple[Point, ...]
+    bolts: tuple[Point, ...]
+    spout: Point
+    spout_r: float  # radius at the lid's outer face
+    vents: tuple[Point, ...]  # through the lid into the bottom plate
+    fitting_vents: tuple[tuple[Point, float, float], ...]  # (x, y), radius, z of the fitting top
+    seat: float  # how deep the inlet pin sits in the cavity core
+
+
+@dataclass(frozen=True)
+class PlateLayout:
+    """Numbers of mold B (mm): outline, floor thickness, alignment pin depth into the tray."""
+
+    outline: tuple[float, float, float, float]
+    z_rim: float
+    z_floor: float  # the pocket floor (the top plate's top face, L + 2t)
+    z_top: float  # the outer face of the floor
+    align_depth: float
+
+
+def profile_value(profile: dict[str, Any], key: str, default: float | None = None) -> float:
+    """A number from the process profile; missing without default -> DesignError naming it."""
+    if key not in profile:
+        if default is None:
+            raise DesignError(f"process profile {profile.get('name')!r}: key {key!r} is missing")
+        return default
+    return float(profile[key])
+
+
+def tray_layout(design: Design, profile: dict[str, Any]) -> TrayLayout:
+    """Mold A's numbers. Raises :class:`DesignError` when the inlet boss reaches above the
+    tray's open face (the two-pour molds need the whole fitting in the tray)."""
+    wall = profile_value(profile, "min_wall_mm")
+    hole = max(profile_value(profile, "key_diameter_mm"), profile_value(profile, "bolt_diameter_mm"))
+    ring = hole + 2 * wall
+    (bx0, by0, _), (bx1, by1, _) = body_bounds(design)
+    z_open = design.t + design.L
+    frame = inlet_frame(design)
+    z_in = frame.origin[2]
+    inlet = design.inlet
+    if z_in + inlet.boss_d / 2 > z_open:
+        raise DesignError(
+            f"inlet.z = {inlet.z:g} mm: the boss (diameter {inlet.boss_d:g} mm) reaches "
+            f"z = {z_in + inlet.boss_d / 2:g} mm, above the tray's open face z = t + L = {z_open:g} mm; "
+            f"the two-pour molds need inlet.z <= {z_open - inlet.boss_d / 2 - design.t - design.L / 2:g} mm"
+        )
+    socket = profile_value(profile, "socket_depth_mm", 2.0)
+    outline = (bx0 - ring, by0 - ring, bx1 + ring, by1 + ring)
+    x0, y0, x1, y1 = outline
+    half = ring / 2
+    bolts = ((x0 + half, y0 + half), (x1 - half, y0 + half), (x1 - half, y1 - half), (x0 + half, y1 - half))
+    keys = _keys(design, outline, ring)
+    spout, spout_r = _spout(design, profile, 2 * wall)
+    vents = _plate_vents(design, profile, spout)
+    return TrayLayout(
+        outline=outline, ring=ring, z_bottom=-2 * wall, z_part=z_in, z_open=z_open,
+        z_top=z_open + max(2 * wall, socket + wall), socket_depth=socket, keys=keys, bolts=bolts,
+        spout=spout, spout_r=spout_r, vents=vents, fitting_vents=_fitting_vents(design, profile),
+        seat=min(1.0, 0.5 * _cavity_gap(design)),
+    )
+
+
+def plate_layout(design: Design, profile: dict[str, Any]) -> PlateLayout:
+    """Mold B's numbers: a ring of one minimum wall around the block, a floor of two."""
+    wall = profile_value(profile, "min_wall_mm")
+    wx, wy = array_size(design)
+    a = design.a
+    outline = (-a - wall, -a - wall, wx + a + wall, wy + a + wall)
+    z_rim = design.t + design.L
+    z_floor = design.L + 2 * design.t
+    align = min(profile_value(profile, "align_depth_mm", 6.0), design.L / 2)
+    return PlateLayout(outline, z_rim, z_floor, z_floor + 2 * wall, align)
+
+
+def _cavity_gap(design: Design) -> float:
+    return min(design.d / 2 - p.r_out for p in pores(design))
+
+
+def _keys(design: Design, outline: tuple[float, float, float, float], ring: float) -> tuple[Point, ...]:
+    """Three registration keys on the two ring sides parallel to the inlet axis (so they never
+    meet the inlet pin's channel): two on one side at 1/4 and 3/4, one on the other at 1/4. No
+    half-turn or mirror of the core maps this set onto itself, so it cannot go on the wrong way."""
+    x0, y0, x1, y1 = outline
+    half = ring / 2
+    if design.inlet.side in ("-x", "+x"):
+        xa, xb = x0 + ring, x1 - ring
+        xs = [xa + f * (xb - xa) for f in (0.25, 0.75, 0.25)]
+        return ((xs[0], y0 + half), (xs[1], y0 + half), (xs[2], y1 - half))
+    ya, yb = y0 + ring, y1 - ring
+    ys = [ya + f * (yb - ya) for f in (0.25, 0.75, 0.25)]
+    return ((x0 + half, ys[0]), (x0 + half, ys[1]), (x1 - half, ys[2]))
+
+
+def _free_radius(design: Design, x: float, y: float) -> float:
+    """Distance (mm) from (x, y) to the nearest pore wall (pin surface) on the bottom plate."""
+    return min(math.hypot(p.x - x, p.y - y) - p.r_in for p in pores(design))
+
+
+def _nodes(design: Design) -> list[Point]:
+    return [(k * design.d, m * design.d) for m in range(design.rows + 1) for k in range(design.cols + 1)]
+
+
+def _spout(design: Design, profile: dict[str, Any], lid: float) -> tuple[Point, float]:
+    """The pour spout: at the lattice node nearest the array centre (the plate between four
+    pores), radius at the lid's face from the profile, shrunk if its narrow end would touch a
+    pin (0.5 mm of plate kept around it)."""
+    wx, wy = array_size(design)
+    node = min(_nodes(design), key=lambda q: (math.hypot(q[0] - wx / 2, q[1] - wy / 2), q))
+    r_wide = profile_value(profile, "pour_diameter_mm") / 2
+    taper = math.tan(math.radians(profile_value(profile, "pour_taper_deg")))
+    room = _free_radius(design, *node) - 0.5
+    r_narrow = max(0.5 * r_wide, r_wide - lid * taper)
+    if r_narrow > room:
+        r_wide *= room / r_narrow
+    return node, r_wide
+
+
+def _plate_vents(design: Design, profile: dict[str, Any], spout: Point) -> tuple[Point, ...]:
+    """Vents through the lid at the four corners of the array (the plate's far points from the
+    spout, where air collects last), skipping any that would touch a pin or the spout."""
+    wx, wy = array_size(design)
+    r = profile_value(profile, "vent_diameter_mm") / 2
+    out = []
+    for q in ((0.0, 0.0), (wx, 0.0), (wx, wy), (0.0, wy)):
+        if q != spout and _free_radius(design, *q) >= r + 0.5 and q not in out:
+            out.append(q)
+    return tuple(out)
+
+
+def _fitting_vents(design: Design, profile: dict[str, Any]) -> tuple[tuple[Point, float, float], ...]:
+    """Vents at the fitting's high points while the tray cures upside down (its lowest z in body
+    coordinates): the middle of the boss, and the crest of the barb."""
+    inlet = design.inlet
+    frame = inlet_frame(design)
+    ox, oy, z_in = frame.origin
+    ax, ay, _ = frame.axis
+    r_vent = profile_value(profile, "vent_diameter_mm") / 2
+    rb = inlet.boss_d / 2
+    if inlet.fitting == "barb":
+        spots = [(BARB_BOSS * inlet.tube_od / 2, min(r_vent, 0.75 * rb), rb)]
+        s_crest = (BARB_BOSS + BARB_SHANK_LEN) * inlet.tube_od
+        r_crest = BARB_MAX_D * inlet.tube_od / 2
+        spots.append((s_crest, min(r_vent, 0.75 * r_crest), r_crest))
+    else:
+        spots = [(inlet.boss_length / 2, min(r_vent, 0.75 * rb), rb)]
+    return tuple(((ox + ax * s, oy + ay * s), r, z_in - rr) for s, r, rr in spots)

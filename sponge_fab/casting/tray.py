@@ -1,0 +1,203 @@
+"""Mold A: casts the open tray (bottom plate, side walls, cylinder walls, inlet fitting).
+
+Three printed parts, parted on the horizontal plane through the inlet axis:
+
+* ``tray_lid`` (leaves along -z): the bottom face, the side walls' outer faces below the inlet
+  axis, the lower half of the fitting, one pin per pore (radius ``R - h_ij/2``) whose tip sits in
+  a socket of the core's base, three registration keys, the pour spout and the vents;
+* ``tray_core`` (leaves along +z): the negative of the cavity with a hole of radius ``R + h_ij/2``
+  at each cell, hung from a base that forms the tray's open face, the side walls' outer faces
+  above the inlet axis and the upper half of the fitting;
+* ``inlet_pin`` (leaves along the inlet axis): forms the bore through the side wall and the
+  fitting; its tip sits in the core, its head stops on the mold's face.
+
+Draft: the core's four outer faces (the side walls' inner faces) lean by ``draft_deg`` with the
+nominal size at mid-height. Pins and the core's holes lean by ``pin_draft_deg`` (0 in the shipped
+profiles), both the same way, so the wall thickness ``h`` stays exact and only ``R`` moves.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import manifold3d as mf
+import numpy as np
+
+from sponge_fab.casting import features as ft
+from sponge_fab.casting.layout import TrayLayout, profile_value
+from sponge_fab.casting.model import MoldPart
+from sponge_fab.design import Design
+from sponge_fab.geometry.inlet import Profile, passage_profile
+from sponge_fab.geometry.layout import array_size, inlet_frame, pores
+from sponge_fab.geometry.mesh import fitting
+
+HEAD_THICKNESS_MM = 3.0
+
+
+def envelope(design: Design) -> mf.Manifold:
+    """The tray's outside (mm): the walled block up to the open face, with the inlet fitting."""
+    wx, wy = array_size(design)
+    a = design.a
+    block = ft.box((-a, -a, 0.0), (wx + a, wy + a, design.t + design.L))
+    return block + fitting(design)
+
+
+def pin_radii(design: Design, profile: dict[str, Any], r_nominal: float, z0: float, z1: float
+              ) -> tuple[float, float]:
+    """Radii at z0 and z1 of a pore pin or core hole of nominal radius ``r_nominal`` (mm),
+    narrowing upwards by ``pin_draft_deg``, nominal at the cylinders' mid-height."""
+    k = math.tan(math.radians(profile_value(profile, "pin_draft_deg", 0.0)))
+    z_mid = design.t + design.L / 2
+    return r_nominal - k * (z0 - z_mid), r_nominal - k * (z1 - z_mid)
+
+
+def pore_pins(design: Design, profile: dict[str, Any], z0: float, z1: float, grow: float = 0.0
+              ) -> mf.Manifold:
+    """One pin per pore from z0 to z1 (radius ``R - h_ij/2``, drafted), grown by ``grow`` (mm)."""
+    solids = []
+    for p in pores(design):
+        r0, r1 = pin_radii(design, profile, p.r_in, z0, z1)
+        solids.append(ft.pin(p.x, p.y, z0, z1, r0 + grow, r1 + grow))
+    return mf.Manifold.compose(solids)
+
+
+def cavity_core(design: Design, profile: dict[str, Any]) -> mf.Manifold:
+    """The negative of the cavity (z = t .. t + L, reaching 1 mm into the base): outer faces
+    drafted by ``draft_deg``, a hole of radius ``R + h_ij/2`` at each cell."""
+    wx, wy = array_size(design)
+    z0, z1 = design.t, design.t + design.L
+    draft = profile_value(profile, "draft_deg")
+    block = ft.drafted_block(0.0, 0.0, wx, wy, z0, z1, draft, narrow_at_bottom=True)
+    block = block + ft.box((0.0, 0.0, z1 - 0.5), (wx, wy, z1 + 1.0))
+    holes = []
+    for p in pores(design):
+        r0, r1 = pin_radii(design, profile, p.r_out, z0 - 1.0, z1 + 1.0)
+        holes.append(ft.pin(p.x, p.y, z0 - 1.0, z1 + 1.0, r0, r1))
+    return block - mf.Manifold.compose(holes)
+
+
+def _pin_profile(design: Design, lay: TrayLayout, grow: float = 0.0) -> tuple[Profile, float]:
+    """The inlet pin's r(s) in the inlet frame: seated ``lay.seat`` in the core, the passage
+    through the wall and fitting, on through the mold ring, then a head. Returns the profile and
+    the s of the mold's outer face."""
+    passage = passage_profile(design)
+    s_face = design.inlet.boss_length + lay.ring
+    r_end = passage.points[-1][1]
+    r_head = max(2.5 * r_end, r_end + 3.0)
+    pts = [(-design.a - lay.seat - grow, passage.points[0][1] + grow)]
+    pts += [(s, r + grow) for s, r in passage.points]
+    if grow:
+        pts.append((s_face + HEAD_THICKNESS_MM + 1.0, r_end + grow))
+    else:
+        pts += [(s_face, r_end), (s_face, r_head), (s_face + HEAD_THICKNESS_MM, r_head)]
+    return Profile(tuple(pts)), s_face
+
+
+def _on_axis(design: Design, solid: mf.Manifold) -> mf.Manifold:
+    frame = inlet_frame(design)
+    return solid.transform(ft.axis_matrix(frame.origin, frame.axis))
+
+
+def inlet_pin(design: Design, lay: TrayLayout) -> mf.Manifold:
+    """The inlet pin in cast pose (mm)."""
+    prof, _ = _pin_profile(design, lay)
+    return _on_axis(design, ft.revolve_x(prof))
+
+
+def inlet_channel(design: Design, lay: TrayLayout, clearance: float) -> mf.Manifold:
+    """The pin grown by ``clearance``: what the lid and the core leave free for it."""
+    prof, _ = _pin_profile(design, lay, grow=clearance)
+    return _on_axis(design, ft.revolve_x(prof))
+
+
+def tray_cast(design: Design, profile: dict[str, Any], lay: TrayLayout) -> mf.Manifold:
+    """The tray as this mold casts it (mm): the envelope minus the drafted core, the pins and the
+    inlet pin."""
+    pins = pore_pins(design, profile, -1.0, lay.z_open + 1.0)
+    return envelope(design) - cavity_core(design, profile) - pins - inlet_pin(design, lay)
+
+
+def tray_parts(design: Design, profile: dict[str, Any], lay: TrayLayout) -> list[MoldPart]:
+    """The three parts of mold A in cast pose, with their pull directions and print poses."""
+    c = profile_value(profile, "clearance_mm")
+    x0, y0, x1, y1 = lay.outline
+    env = envelope(design)
+    channel = inlet_channel(design, lay, c)
+    bolts = mf.Manifold.compose([
+        ft.pin(x, y, lay.z_bottom - 1, lay.z_top + 1, profile_value(profile, "bolt_diameter_mm") / 2)
+        for x, y in lay.bolts
+    ])
+    key_r = profile_value(profile, "key_diameter_mm") / 2
+    key_h = profile_value(profile, "key_height_mm")
+    draft = profile_value(profile, "draft_deg")
+    # keys: full radius at the parting plane, drafted towards the tip
+    k = math.tan(math.radians(draft))
+    keys = mf.Manifold.compose([
+        ft.pin(x, y, lay.z_part - 1.0, lay.z_part + key_h, key_r + k, key_r - k * key_h)
+        for x, y in lay.keys
+    ])
+    key_sockets = mf.Manifold.compose([
+        ft.pin(x, y, lay.z_part - 1.0, lay.z_part + key_h + c, key_r + c) for x, y in lay.keys
+    ])
+
+    lid = ft.box((x0, y0, lay.z_bottom), (x1, y1, lay.z_part)) - env
+    lid = lid + pore_pins(design, profile, lay.z_bottom / 2, lay.z_open + lay.socket_depth)
+    lid = lid + keys
+    lid = lid - channel - bolts - _lid_holes(design, profile, lay)
+
+    core = ft.box((x0, y0, lay.z_part), (x1, y1, lay.z_top)) - env
+    core = core + cavity_core(design, profile)
+    core = core - pore_pins(design, profile, lay.z_part - 1.0, lay.z_open + lay.socket_depth + c, grow=c)
+    core = core - key_sockets - channel - bolts
+
+    pin = inlet_pin(design, lay)
+    return [
+        MoldPart("tray_lid", "tray", lid, (0.0, 0.0, -1.0), 1, _flat(lid, flip=False),
+                 "lid of mold A: bottom face, pore pins, keys, pour spout and vents"),
+        MoldPart("tray_core", "tray", core, (0.0, 0.0, 1.0), 2, _flat(core, flip=True),
+                 "core of mold A: cavity core with a hole per cell, base and upper frame"),
+        MoldPart("inlet_pin", "tray", pin, inlet_frame(design).axis, 0, _pin_pose(design, pin),
+                 "inlet pin: forms the bore through the side wall and the fitting"),
+    ]
+
+
+def _lid_holes(design: Design, profile: dict[str, Any], lay: TrayLayout) -> mf.Manifold:
+    """The pour spout (tapered) and the vents, through the lid from its outer face."""
+    taper = profile_value(profile, "pour_taper_deg")
+    holes = [ft.cone_hole(*lay.spout, lay.z_bottom - 0.5, 0.5, lay.spout_r, taper)]
+    r_vent = profile_value(profile, "vent_diameter_mm") / 2
+    holes += [ft.pin(x, y, lay.z_bottom - 1.0, 0.5, r_vent) for x, y in lay.vents]
+    holes += [ft.pin(x, y, lay.z_bottom - 1.0, z_high + 0.5, r) for (x, y), r, z_high in lay.fitting_vents]
+    return mf.Manifold.compose(holes)
+
+
+def sprue_volume(design: Design, profile: dict[str, Any], lay: TrayLayout) -> float:
+    """Elastomer (mm^3) that fills the spout and the vents through the lid (outside the body)."""
+    lid_slab = ft.box((-1e4, -1e4, lay.z_bottom), (1e4, 1e4, 0.0))
+    in_slab = (_lid_holes(design, profile, lay) ^ lid_slab).volume()
+    boss_vents = sum(math.pi * r * r * max(0.0, z_high) for _, r, z_high in lay.fitting_vents)
+    return in_slab + boss_vents
+
+
+def _flat(solid: mf.Manifold, flip: bool) -> np.ndarray:
+    """Print pose: as cast (lid) or turned over about x (core, its base then lies on the bed),
+    moved so its minimum corner is at the origin."""
+    rot = np.diag([1.0, -1.0, -1.0, 1.0]) if flip else np.eye(4)
+    return _to_origin(solid, rot)
+
+
+def _to_origin(solid: mf.Manifold, rot: np.ndarray) -> np.ndarray:
+    lo = np.array(solid.transform(rot[:3, :]).bounding_box()[:3])
+    move = np.eye(4)
+    move[:3, 3] = -lo
+    return move @ rot
+
+
+def _pin_pose(design: Design, pin: mf.Manifold) -> np.ndarray:
+    """Print pose of the inlet pin: head down on the bed, the rod standing up."""
+    frame = inlet_frame(design)
+    m = np.eye(4)
+    m[:3, :] = ft.axis_matrix(frame.origin, frame.axis)  # local -> body
+    flip = np.diag([1.0, -1.0, -1.0, 1.0])  # local s -> -z: the head (largest s) at the bottom
+    return _to_origin(pin, flip @ np.linalg.inv(m))

@@ -1,0 +1,43 @@
+"""``sponge-fab molds DESIGN -o OUT``: print-ready casting molds beside the body, with the pours,
+the amounts of elastomer and the casting steps (``OUT/manifest.json``, ``OUT/casting.md``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from sponge_fab.casting import DEFAULT_STRATEGY
+from sponge_fab.casting.export import CASTING_TEXT, export_molds, plan
+from sponge_fab.cli.app import app, console, user_errors
+from sponge_fab.design import load_design
+
+
+@app.command("molds")
+@user_errors
+def molds_cmd(
+    design_file: Annotated[Path, typer.Argument(help="Design file (YAML).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Output folder (replaced whole; "
+                                         "must be new, empty, or an earlier sponge-fab output).")],
+    process: Annotated[str | None, typer.Option("--process", help="Process profile (default: the "
+                                                "design's `process`).")] = None,
+    strategy: Annotated[str, typer.Option("--strategy", help="Casting strategy.")] = DEFAULT_STRATEGY,
+) -> None:
+    """Write the body and its two-part casting molds (STL, 3MF, print-oriented), checked."""
+    design = load_design(design_file)
+    manifest, molds, checks = export_molds(design, output, process, strategy)
+    for part in manifest.parts:
+        for name in part.files.values():
+            console.print(f"wrote {output / name}", highlight=False, soft_wrap=True)
+    for pour in molds.pours:
+        m = plan.mix(pour, design, molds.profile)
+        console.print(f"pour {pour.name}: mix {m['mix_g']:.1f} g ({m['mix_ml']:.1f} mL) of "
+                      f"{design.material.name}", highlight=False, soft_wrap=True)
+    counts = {s: sum(c.status == s for c in checks) for s in ("pass", "warn", "fail")}
+    console.print(f"checks: {counts['pass']} pass, {counts['warn']} warn, {counts['fail']} fail; steps: "
+                  f"{output / CASTING_TEXT}", highlight=False, soft_wrap=True)
+    for c in checks:
+        if c.status == "warn":
+            console.print(f"warning: {c.name} {c.subject}: {c.value:g} (limit {c.limit:g}) {c.detail}",
+                          highlight=False, soft_wrap=True)
