@@ -33,6 +33,7 @@ from sponge_fab.geometry.mesh import to_trimesh
 INTERFERENCE_TOL_MM3 = 0.01
 ENCLOSED_REL_TOL = 0.01
 RAY_INSET_MM = 0.02
+CONTACT_MM = 1e-4
 SURFACE_SAMPLES = 4000
 
 
@@ -57,10 +58,13 @@ def _status(ok: bool) -> str:
 
 
 def volumes(molds: MoldSet) -> list[Check]:
-    """Every part is a closed, consistently wound solid of positive volume."""
+    """Every part is a closed, consistently wound solid of positive volume, without pinches."""
     out = []
     for part in molds.parts:
+        # merged by position, as a slicer or an STL reader sees it: a face pinched to a line
+        # shows up as an edge of four triangles
         mesh = to_trimesh(part.solid)
+        mesh = trimesh.Trimesh(mesh.vertices, mesh.faces, process=True)
         try:
             vc = check_mesh(mesh, part.solid.volume(), part.name)
             out.append(Check("is_volume", part.name, "pass", vc.volume_mm3, 0.0,
@@ -189,7 +193,9 @@ def undercut_points(part: mf.Manifold, pull: np.ndarray, obstacles: mf.Manifold,
         return 0
     hits = 0
     for p in _sample_inside(obstacles, n):
-        if part.ray_cast(tuple(p), tuple(p - reach * pull)):
+        # a hit at the start point is a contact on a shared face (a point left on it when its
+        # vertex normal lies in that face), not an undercut
+        if any(h.distance > CONTACT_MM for h in part.ray_cast(tuple(p), tuple(p - reach * pull))):
             hits += 1
     return hits
 

@@ -163,18 +163,22 @@ def _plate_vents(design: Design, profile: dict[str, Any], spout: Point) -> tuple
 
 def _fitting_vents(design: Design, profile: dict[str, Any]) -> tuple[tuple[Point, float, float], ...]:
     """Vents at the fitting's high points while the tray cures upside down (its lowest z in body
-    coordinates): the middle of the boss, and the crest of the barb."""
+    coordinates): on the boss (at least ``min_feature_mm`` of mold away from the side wall, so no
+    face of the lid is pinched to nothing), and at the crest of the barb."""
     inlet = design.inlet
     frame = inlet_frame(design)
     ox, oy, z_in = frame.origin
     ax, ay, _ = frame.axis
     r_vent = profile_value(profile, "vent_diameter_mm") / 2
+    keep = profile_value(profile, "min_feature_mm")  # mold left between the vent and the side wall
     rb = inlet.boss_d / 2
+    r_boss = min(r_vent, 0.75 * rb)
+    s_boss = max(BARB_BOSS * inlet.tube_od / 2, r_boss + keep)
     if inlet.fitting == "barb":
-        spots = [(BARB_BOSS * inlet.tube_od / 2, min(r_vent, 0.75 * rb), rb)]
+        spots = [(s_boss, r_boss, rb)]
         s_crest = (BARB_BOSS + BARB_SHANK_LEN) * inlet.tube_od
         r_crest = BARB_MAX_D * inlet.tube_od / 2
         spots.append((s_crest, min(r_vent, 0.75 * r_crest), r_crest))
     else:
-        spots = [(inlet.boss_length / 2, min(r_vent, 0.75 * rb), rb)]
+        spots = [(max(inlet.boss_length / 2, r_boss + keep), r_boss, rb)]
     return tuple(((ox + ax * s, oy + ay * s), r, z_in - rr) for s, r, rr in spots)

@@ -21,7 +21,7 @@ from sponge_fab.casting.layout import PlateLayout, profile_value
 from sponge_fab.casting.model import MoldPart
 from sponge_fab.casting.tray import _to_origin, pin_radii
 from sponge_fab.design import Design
-from sponge_fab.geometry.layout import array_size, pores
+from sponge_fab.geometry.layout import array_size, pores, segments
 
 
 def plate_pins(design: Design, profile: dict[str, Any], lay: PlateLayout, with_alignment: bool = True
@@ -35,7 +35,8 @@ def plate_pins(design: Design, profile: dict[str, Any], lay: PlateLayout, with_a
     solids = []
     for p in pores(design):
         r_rim = p.r_in + k * (lay.z_rim - z_mid)
-        solids.append(ft.pin(p.x, p.y, lay.z_rim, z_root, r_rim, p.r_in + k * (z_root - z_mid)))
+        n = segments(p.r_out)  # the body's pore polygon
+        solids.append(ft.pin(p.x, p.y, lay.z_rim, z_root, r_rim, p.r_in + k * (z_root - z_mid), n))
         if with_alignment:
             r_tray = pin_radii(design, profile, p.r_in, lay.z_rim, lay.z_rim)[0]
             r_align = min(r_tray - c, r_rim)

@@ -29,7 +29,7 @@ from sponge_fab.casting.layout import TrayLayout, profile_value
 from sponge_fab.casting.model import MoldPart
 from sponge_fab.design import Design
 from sponge_fab.geometry.inlet import Profile, passage_profile
-from sponge_fab.geometry.layout import array_size, inlet_frame, pores
+from sponge_fab.geometry.layout import array_size, inlet_frame, pores, segments
 from sponge_fab.geometry.mesh import fitting
 
 HEAD_THICKNESS_MM = 3.0
@@ -58,7 +58,8 @@ def pore_pins(design: Design, profile: dict[str, Any], z0: float, z1: float, gro
     solids = []
     for p in pores(design):
         r0, r1 = pin_radii(design, profile, p.r_in, z0, z1)
-        solids.append(ft.pin(p.x, p.y, z0, z1, r0 + grow, r1 + grow))
+        # the body's pores use the outer radius's segment count: the same polygon, no slivers
+        solids.append(ft.pin(p.x, p.y, z0, z1, r0 + grow, r1 + grow, segments(p.r_out)))
     return mf.Manifold.compose(solids)
 
 
