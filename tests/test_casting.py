@@ -253,6 +253,28 @@ def test_inlet_boss_above_the_tray_face_is_refused():
         build_molds(design_from_dict(high))
 
 
+def test_a_core_too_thin_to_print_is_refused():
+    dense = {**CHECKER, "d": 18, "R": 8, "h": 1.5}  # valid body, 0.5 mm of core between holes
+    with pytest.raises(DesignError, match=r"h\[0\]\[0\] = 1.5 mm: the cavity core .* 0.50 mm, thinner than "
+                                          r"the 0.8 mm process 'fdm-0.4' can print"):
+        build_molds(design_from_dict(dense))
+
+
+@pytest.mark.parametrize("inlet", [
+    {"side": "-x", "offset": -3, "z": -2, "fitting": "barb", "tube_od": 4},
+    {"side": "+x", "offset": 4, "fitting": "push-fit", "tube_od": 4},
+    {"side": "+y", "z": 2, "fitting": "push-fit", "tube_od": 3},
+])
+def test_every_inlet_side_and_fitting_molds_cleanly(inlet):
+    design = design_from_dict({**CHECKER, "rows": 1, "h": {"cols": [1.2, 2.0]}, "inlet": inlet})
+    molds = build_molds(design)
+    found = run_all(design, molds)
+    assert [c for c in found if c.status == "fail"] == []
+    pin = next(p for p in molds.parts if p.name == "inlet_pin")
+    assert pin.pull == pytest.approx(
+        {"-x": (-1, 0, 0), "+x": (1, 0, 0), "-y": (0, -1, 0), "+y": (0, 1, 0)}[inlet["side"]])
+
+
 # -- the per-cell radii, measured on the written files ----------------------------------------------
 
 def _loop_radii(solid: mf.Manifold, z: float, centres):

@@ -78,6 +78,7 @@ def tray_layout(design: Design, profile: dict[str, Any]) -> TrayLayout:
             f"z = {z_in + inlet.boss_d / 2:g} mm, above the tray's open face z = t + L = {z_open:g} mm; "
             f"the two-pour molds need inlet.z <= {z_open - inlet.boss_d / 2 - design.t - design.L / 2:g} mm"
         )
+    _check_core_webs(design, profile)
     socket = profile_value(profile, "socket_depth_mm", 2.0)
     outline = (bx0 - ring, by0 - ring, bx1 + ring, by1 + ring)
     x0, y0, x1, y1 = outline
@@ -104,6 +105,29 @@ def plate_layout(design: Design, profile: dict[str, Any]) -> PlateLayout:
     z_floor = design.L + 2 * design.t
     align = min(profile_value(profile, "align_depth_mm", 6.0), design.L / 2)
     return PlateLayout(outline, z_rim, z_floor, z_floor + 2 * wall, align)
+
+
+def _check_core_webs(design: Design, profile: dict[str, Any]) -> None:
+    """The cavity core must stay printable: between two neighbouring holes, and between an outer
+    hole and the core's drafted side face at its narrow tip, at least ``min_feature_mm`` of core.
+    Raises :class:`DesignError` naming the cell and the rule."""
+    least = profile_value(profile, "min_feature_mm")
+    half_l = design.L / 2
+    grow = half_l * math.tan(math.radians(profile_value(profile, "pin_draft_deg", 0.0)))  # hole at the tip
+    side = half_l * math.tan(math.radians(profile_value(profile, "draft_deg")))  # face moves in
+    by_cell = {(p.row, p.col): p for p in pores(design)}
+    for (i, j), p in by_cell.items():
+        webs = [design.d - p.r_out - by_cell[n].r_out - 2 * grow
+                for n in ((i, j + 1), (i + 1, j)) if n in by_cell]
+        webs += [design.d / 2 - p.r_out - grow - side
+                 for edge in (j == 0, i == 0, j == design.cols - 1, i == design.rows - 1) if edge]
+        for web in webs:
+            if web < least:
+                raise DesignError(
+                    f"h[{i}][{j}] = {design.h[i][j]:g} mm: the cavity core between this cell and its "
+                    f"neighbour or the side wall is {web:.2f} mm, thinner than the {least:g} mm process "
+                    f"{profile.get('name')!r} can print (min_feature_mm); increase d or reduce R or h"
+                )
 
 
 def _cavity_gap(design: Design) -> float:
