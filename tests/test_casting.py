@@ -104,7 +104,11 @@ def test_no_two_parts_and_no_part_and_the_cast_overlap(molds, gripper_checks, re
 
 def test_mating_parts_keep_their_clearance_and_the_keys_register(molds, gripper_checks):
     clear = _of(gripper_checks, "clearance")
-    assert len(clear) == 3 and all(c.status == "pass" for c in clear)
+    # lid/core, pin/lid, pin/core, and mold B's alignment pins in the cured tray's pores
+    assert len(clear) == 4 and all(c.status == "pass" for c in clear)
+    plate = next(p for p in molds.parts if p.name == "top_plate")
+    shifted = plate.solid.translate((2 * molds.profile["clearance_mm"] + 0.1, 0, 0))
+    assert (shifted ^ molds.pour("tray").cast).volume() > 1.0  # the alignment pins do register
     (reg,) = _of(gripper_checks, "registration")
     assert reg.status == "pass" and reg.value > 1.0
 

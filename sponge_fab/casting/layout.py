@@ -174,15 +174,11 @@ def _spout(design: Design, profile: dict[str, Any], lid: float) -> tuple[Point, 
 
 
 def _plate_vents(design: Design, profile: dict[str, Any], spout: Point) -> tuple[Point, ...]:
-    """Vents through the lid at the four corners of the array (the plate's far points from the
-    spout, where air collects last), skipping any that would touch a pin or the spout."""
-    wx, wy = array_size(design)
+    """Vents through the lid at every lattice node but the spout's: while the tray cures upside
+    down the bottom plate is a flat layer under the lid, so every patch of plate between four
+    pores is a high point where air would stay. Nodes where a vent would touch a pin are skipped."""
     r = profile_value(profile, "vent_diameter_mm") / 2
-    out = []
-    for q in ((0.0, 0.0), (wx, 0.0), (wx, wy), (0.0, wy)):
-        if q != spout and _free_radius(design, *q) >= r + 0.5 and q not in out:
-            out.append(q)
-    return tuple(out)
+    return tuple(q for q in _nodes(design) if q != spout and _free_radius(design, *q) >= r + 0.5)
 
 
 def _fitting_vents(design: Design, profile: dict[str, Any]) -> tuple[tuple[Point, float, float], ...]:

@@ -68,10 +68,12 @@ def steps(design: Design, molds: MoldSet) -> list[str]:
         "Mold A: stand tray_core on its base (cavity core up); lower tray_lid onto it, pins first, so "
         "the three keys enter their sockets and every pin enters its socket in the core's base.",
         f"Clamp mold A with four M3 x {bolt_len} mm screws and nuts through the corner holes.",
-        "Push inlet_pin through the hole in the side of mold A until its head rests on the mold.",
+        "Push inlet_pin through the hole in the side of mold A until its head rests on the mold "
+        "(a smooth rod of the same diameter, e.g. a drill shank, does the same job).",
         f"Mix {amounts['tray']['mix_g']:.1f} g of {mat} ({amounts['tray']['mix_ml']:.1f} mL), degas it, and "
-        "pour it slowly in a thin stream into the pour spout until elastomer rises in every vent.",
-        "Let it cure for the material's full demolding time, mold A standing as poured (lid up).",
+        "pour it slowly in one thin stream into the pour spout until elastomer stands in every vent; "
+        "tap the mold on the bench (or degas the filled mold, spout up) to free trapped air.",
+        "Let it cure for the material's full demolding time, mold A standing as poured (lid up, level).",
         "Pull inlet_pin out along its axis; remove the screws; lift tray_lid off (its pins leave the "
         "pores); peel the tray off tray_core.",
         "Cut the spout and vent stubs flush with the tray's bottom face and the boss.",
