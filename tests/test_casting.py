@@ -412,13 +412,15 @@ def test_cli_refuses_an_oversize_design_and_keeps_earlier_output(tmp_path, out):
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
-def test_failed_check_stops_before_anything_is_written(checker, tmp_path, monkeypatch):
+def test_failed_check_exits_1_and_writes_nothing(tmp_path, templates, monkeypatch):
     import sponge_fab.casting.export as stage
 
     def broken(design, molds):
         return [replace(c, status="fail") if c.name == "withdrawal" else c for c in run_all(design, molds)]
 
     monkeypatch.setattr(stage, "run_all", broken)
-    with pytest.raises(Exception, match="mold check withdrawal failed"):
-        stage.export_molds(checker, tmp_path / "x", body_formats=("stl",))
-    assert not (tmp_path / "x").exists()
+    out = tmp_path / "x"
+    res = CliRunner().invoke(app, ["molds", str(templates / "fluidic2x1.yaml"), "-o", str(out)])
+    assert res.exit_code == 1 and "mold check withdrawal failed" in res.output
+    assert len(res.output.strip().splitlines()) == 1
+    assert not out.exists() and list(tmp_path.iterdir()) == []

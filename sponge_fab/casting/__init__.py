@@ -11,6 +11,7 @@
 
 from sponge_fab.casting.build import build_molds, resolve_profile
 from sponge_fab.casting.checks import Check, run_all
+from sponge_fab.casting.export import export_molds, write_molds
 from sponge_fab.casting.model import MOLD_ROLE, MoldPart, MoldSet, Pour
 from sponge_fab.casting.strategy import DEFAULT_STRATEGY, STRATEGIES
 
@@ -23,6 +24,8 @@ __all__ = [
     "MoldSet",
     "Pour",
     "build_molds",
+    "export_molds",
     "resolve_profile",
     "run_all",
+    "write_molds",
 ]
