@@ -67,11 +67,12 @@ def plate_part(design: Design, profile: dict[str, Any], lay: PlateLayout) -> Mol
 
 
 def _inlet_mark(design: Design, lay: PlateLayout, wall: float) -> mf.Manifold:
-    """A notch, half a wall deep, in the middle of the ring's outer face on the inlet side."""
+    """A notch, half a wall deep, in the middle of the floor's edge on the inlet side (below the
+    pocket, so the pocket's wall keeps its full thickness)."""
     x0, y0, x1, y1 = lay.outline
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     depth, w = wall / 2, 2 * wall
-    z0, z1 = lay.z_rim - 1.0, lay.z_top + 1.0
+    z0, z1 = lay.z_floor + 0.5 * (lay.z_top - lay.z_floor), lay.z_top + 1.0
     return {
         "-x": ft.box((x0 - 1, cy - w / 2, z0), (x0 + depth, cy + w / 2, z1)),
         "+x": ft.box((x1 - depth, cy - w / 2, z0), (x1 + 1, cy + w / 2, z1)),
