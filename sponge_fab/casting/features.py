@@ -14,6 +14,7 @@ import numpy as np
 
 from sponge_fab.geometry.inlet import Profile
 from sponge_fab.geometry.layout import segments
+from sponge_fab.geometry.mesh import _revolve  # the body's inlet revolve, reused as is
 
 
 def box(lo: tuple[float, float, float], hi: tuple[float, float, float]) -> mf.Manifold:
@@ -56,13 +57,9 @@ def drafted_block(x0: float, y0: float, x1: float, y1: float, z0: float, z1: flo
 
 
 def revolve_x(profile: Profile, n: int | None = None) -> mf.Manifold:
-    """The solid of revolution of r(s) about the local z axis (z = s), as the geometry layer
-    builds its inlet (same orientation), for :func:`place_on_axis`."""
-    pts = [(0.0, profile.points[0][0])] + [(r, s) for s, r in profile.points]
-    pts.append((0.0, profile.points[-1][0]))
-    clean = [pts[0]] + [p for q, p in zip(pts, pts[1:], strict=False) if p != q]
-    n = n or segments(profile.max_radius())
-    return mf.Manifold.revolve(mf.CrossSection([np.array(clean)], mf.FillRule.Positive), n)
+    """The solid of revolution of r(s) about the local z axis (z = s), built by the geometry
+    layer's own revolve (same polygon as the body's inlet), for :func:`axis_matrix`."""
+    return _revolve(profile, n or segments(profile.max_radius()))
 
 
 def axis_matrix(origin: tuple[float, float, float], axis: tuple[float, float, float]) -> np.ndarray:
