@@ -33,7 +33,7 @@ from sponge_fab.geometry.mesh import to_trimesh
 INTERFERENCE_TOL_MM3 = 0.01
 ENCLOSED_REL_TOL = 0.01
 RAY_INSET_MM = 0.02
-CONTACT_MM = 1e-4
+PENETRATION_MM = 0.1  # well below any printable feature (min_feature_mm >= 0.4)
 SURFACE_SAMPLES = 4000
 
 
@@ -178,12 +178,14 @@ def region_box(design: Design, pour: str) -> mf.Manifold:
 
 
 def enclosed_space(design: Design, molds: MoldSet, pour: str) -> mf.Manifold:
-    """What the assembled mold of ``pour`` leaves empty inside the pour's region of the body."""
-    parts = molds.parts_of(molds.pour(pour).mold_of)
-    assembly = ft.union([p.solid for p in parts])
+    """What the assembled mold of ``pour`` leaves empty inside the pour's region of the body,
+    less the pour's spout and vent channels (they are the pour's sprue, counted apart)."""
+    p = molds.pour(pour)
+    assembly = ft.union([part.solid for part in molds.parts_of(p.mold_of)])
     lo, hi = np.array(assembly.bounding_box()[:3]), np.array(assembly.bounding_box()[3:])
     mold_box = ft.box(tuple(lo - 1.0), tuple(hi + 1.0))
-    return (mold_box - assembly) ^ region_box(design, pour)
+    space = (mold_box - assembly) ^ region_box(design, pour)
+    return space if p.sprues is None else space - p.sprues
 
 
 def _sample_inside(solid: mf.Manifold, n: int, seed: int = 0) -> np.ndarray:
@@ -195,17 +197,35 @@ def _sample_inside(solid: mf.Manifold, n: int, seed: int = 0) -> np.ndarray:
     return np.vstack([mesh.vertices, pts]) - RAY_INSET_MM * normals
 
 
+def _inside_length(hits: list, start: np.ndarray, direction: np.ndarray) -> float:
+    """Length (mm) of a ray from ``start`` that runs inside the solid, from its hits sorted along
+    the ray (entry: the face normal opposes the ray; exit: it follows it); a ray that starts
+    inside counts from its start. Lengths come from the hit positions (manifold3d's ``distance``
+    is a fraction of the segment)."""
+    total, entered = 0.0, None
+    for k, h in enumerate(hits):
+        at = float(np.dot(np.asarray(h.position) - start, direction))
+        if float(np.dot(h.normal, direction)) < 0:
+            entered = at if entered is None else entered
+        else:
+            total += at - (entered if entered is not None else (0.0 if k == 0 else at))
+            entered = None
+    return total
+
+
 def undercut_points(part: mf.Manifold, pull: np.ndarray, obstacles: mf.Manifold, reach: float,
                     n: int = SURFACE_SAMPLES) -> int:
-    """How many sample points of ``obstacles`` the part would hit when moved along ``pull`` by up
-    to ``reach`` mm (each point is cast back along -pull against the part)."""
+    """How many sample points of ``obstacles`` the part would sweep through when moved along
+    ``pull`` by up to ``reach`` mm: each point is cast back along -pull against the part, and
+    counts if the ray runs inside the part for more than ``PENETRATION_MM`` (a ray that only
+    grazes a shared edge, where a sample point sits on the contact, runs inside for microns)."""
     if obstacles.is_empty():
         return 0
+    direction = -np.asarray(pull, dtype=float)
     hits = 0
     for p in _sample_inside(obstacles, n):
-        # a hit at the start point is a contact on a shared face (a point left on it when its
-        # vertex normal lies in that face), not an undercut
-        if any(h.distance > CONTACT_MM for h in part.ray_cast(tuple(p), tuple(p - reach * pull))):
+        found = sorted(part.ray_cast(tuple(p), tuple(p + reach * direction)), key=lambda h: h.distance)
+        if found and _inside_length(found, p, direction) > PENETRATION_MM:
             hits += 1
     return hits
 

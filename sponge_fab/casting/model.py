@@ -48,17 +48,22 @@ class MoldPart:
 @dataclass(frozen=True)
 class Pour:
     """One pour of elastomer: the body region it forms, the solid it casts (body coordinates),
-    the closed-form volume of that region of the body, the extra elastomer that fills the pour
-    spout and vents (``sprue_mm3``), and which way is up while it cures (body coordinates)."""
+    the closed-form volume of that region of the body, the spout and vent channels that fill
+    beyond it (``sprues``, body coordinates), and which way is up while it cures."""
 
     name: str
     region: str
     cast: mf.Manifold | None
     nominal_volume_mm3: float
-    sprue_mm3: float
+    sprues: mf.Manifold | None
     up: Vec3
     present: tuple[str, ...] = ()  # earlier pours that sit in the mold during this one
     mold: str = ""  # the pour whose mold parts hold this one ("" = its own)
+
+    @property
+    def sprue_mm3(self) -> float:
+        """Elastomer (mm^3) that fills the spout and vents beyond the pour's region."""
+        return 0.0 if self.sprues is None else self.sprues.volume()
 
     @property
     def mold_of(self) -> str:

@@ -14,7 +14,7 @@ from sponge_fab.casting import plan
 from sponge_fab.casting.layout import plate_layout, profile_value, tray_layout
 from sponge_fab.casting.model import MoldSet, Pour
 from sponge_fab.casting.top_plate import plate_cast, plate_part
-from sponge_fab.casting.tray import sprue_volume, tray_cast, tray_parts
+from sponge_fab.casting.tray import sprue_channels, tray_cast, tray_parts
 from sponge_fab.design import Design
 
 DEFAULT_STRATEGY = "two-pour"
@@ -30,12 +30,12 @@ def two_pour(design: Design, profile: dict[str, Any]) -> MoldSet:
     pours = (
         Pour("tray", f"bottom plate, side walls, cylinder walls and inlet fitting (z = 0 .. {z_open:g} mm)",
              tray_cast(design, profile, lay_a), plan.tray_volume_mm3(design),
-             sprue_volume(design, profile, lay_a), up=(0.0, 0.0, -1.0)),
+             sprue_channels(profile, lay_a), up=(0.0, 0.0, -1.0)),
         Pour("top-plate", f"top plate with its pores (z = {z_open:g} .. {z_open + design.t:g} mm)",
-             plate_cast(design, profile, lay_b), plan.top_plate_volume_mm3(design), 0.0,
+             plate_cast(design, profile, lay_b), plan.top_plate_volume_mm3(design), None,
              up=(0.0, 0.0, -1.0)),
         Pour("bond", f"joint between the tray's open face and the top plate (z = {z_open:g} mm)",
-             None, plan.joint_area_mm2(design) * profile_value(profile, "bond_layer_mm", 0.3), 0.0,
+             None, plan.joint_area_mm2(design) * profile_value(profile, "bond_layer_mm", 0.3), None,
              up=(0.0, 0.0, -1.0), present=("tray", "top-plate"), mold="top-plate"),
     )
     info = {"tray": lay_a, "plate": lay_b}

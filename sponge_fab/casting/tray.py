@@ -145,7 +145,7 @@ def tray_parts(design: Design, profile: dict[str, Any], lay: TrayLayout) -> list
     lid = ft.box((x0, y0, lay.z_bottom), (x1, y1, lay.z_part)) - env
     lid = lid + pore_pins(design, profile, lay.z_bottom / 2, lay.z_open + lay.socket_depth)
     lid = lid + keys
-    lid = lid - channel - bolts - _lid_holes(design, profile, lay)
+    lid = lid - channel - bolts - _lid_holes(profile, lay)
 
     core = ft.box((x0, y0, lay.z_part), (x1, y1, lay.z_top)) - env
     core = core + cavity_core(design, profile)
@@ -163,22 +163,30 @@ def tray_parts(design: Design, profile: dict[str, Any], lay: TrayLayout) -> list
     ]
 
 
-def _lid_holes(design: Design, profile: dict[str, Any], lay: TrayLayout) -> mf.Manifold:
-    """The pour spout (tapered) and the vents, through the lid from its outer face."""
+def _plate_holes(profile: dict[str, Any], lay: TrayLayout) -> list[mf.Manifold]:
+    """The tapered pour spout and the plate vents, through the lid slab and 0.5 mm on."""
     taper = profile_value(profile, "pour_taper_deg")
-    holes = [ft.cone_hole(*lay.spout, lay.z_bottom - 0.5, 0.5, lay.spout_r, taper)]
     r_vent = profile_value(profile, "vent_diameter_mm") / 2
-    holes += [ft.pin(x, y, lay.z_bottom - 1.0, 0.5, r_vent) for x, y in lay.vents]
-    holes += [ft.pin(x, y, lay.z_bottom - 1.0, z_high + 0.5, r) for (x, y), r, z_high in lay.fitting_vents]
-    return mf.Manifold.compose(holes)
+    holes = [ft.cone_hole(*lay.spout, lay.z_bottom - 0.5, 0.5, lay.spout_r, taper)]
+    return holes + [ft.pin(x, y, lay.z_bottom - 1.0, 0.5, r_vent) for x, y in lay.vents]
 
 
-def sprue_volume(design: Design, profile: dict[str, Any], lay: TrayLayout) -> float:
-    """Elastomer (mm^3) that fills the spout and the vents through the lid (outside the body)."""
-    lid_slab = ft.box((-1e4, -1e4, lay.z_bottom), (1e4, 1e4, 0.0))
-    in_slab = (_lid_holes(design, profile, lay) ^ lid_slab).volume()
-    boss_vents = sum(math.pi * r * r * max(0.0, z_high) for _, r, z_high in lay.fitting_vents)
-    return in_slab + boss_vents
+def _fitting_vent_holes(lay: TrayLayout, z0: float, reach: float) -> list[mf.Manifold]:
+    """The fitting's vents from ``z0`` up to ``reach`` mm past the fitting's lowest point."""
+    return [ft.pin(x, y, z0, z_high + reach, r) for (x, y), r, z_high in lay.fitting_vents]
+
+
+def _lid_holes(profile: dict[str, Any], lay: TrayLayout) -> mf.Manifold:
+    """Everything cut through the lid from its outer face: spout and vents."""
+    return mf.Manifold.compose(_plate_holes(profile, lay) + _fitting_vent_holes(lay, lay.z_bottom - 1.0, 0.5))
+
+
+def sprue_channels(profile: dict[str, Any], lay: TrayLayout) -> mf.Manifold:
+    """The spout and vent channels outside the body (mm): what fills with elastomer beyond the
+    tray and is cut off after demolding."""
+    slab = ft.box((-1e4, -1e4, lay.z_bottom), (1e4, 1e4, 0.0))
+    plate = mf.Manifold.compose(_plate_holes(profile, lay)) ^ slab
+    return plate + mf.Manifold.compose(_fitting_vent_holes(lay, lay.z_bottom, 0.0))
 
 
 def _flat(solid: mf.Manifold, flip: bool) -> np.ndarray:
