@@ -1,0 +1,100 @@
+"""``analyse(design)``: the FE validation of a design, as one :class:`FEResult`.
+
+Runs the model at the chosen fidelity and once more at the next finer level (mesh convergence),
+reads mode 1 cell by cell, and compares each cell with the analytical model.
+"""
+
+from __future__ import annotations
+
+from sponge_fab.analytical import predict
+from sponge_fab.design import Design
+from sponge_fab.errors import DesignError
+from sponge_fab.mesh import FIDELITIES, fidelity_table
+from sponge_fab.solve.model import N_MODES, ModelRun, run_model
+from sponge_fab.solve.modes import CellMode, classify, participating
+from sponge_fab.solve.result import RATIO_FLAG, Convergence, FECell, FEMode, FEResult
+
+# A mode is "collective" when at least this fraction of the cells take part in it.
+COLLECTIVE = 0.75
+
+
+def analyse(
+    design: Design, fidelity: str = "default", periodic: bool = False, n_modes: int = N_MODES,
+    convergence: bool = True,
+) -> tuple[FEResult, ModelRun]:
+    """FE buckling of ``design``; returns the result and the solved run (for the output files).
+
+    ``convergence=False`` skips the refined run (then ``result.convergence`` is None).
+    """
+    if fidelity not in FIDELITIES:
+        raise DesignError(f"--fidelity = {fidelity!r}: must be one of {', '.join(FIDELITIES)}")
+    run = run_model(design, fidelity, periodic, n_modes)
+    pcr_kpa = [float(p) * 1000.0 for p in run.solution.pcr_mpa]
+    modes = tuple(_mode(p, r) for p, r in zip(pcr_kpa, run.readings, strict=True))
+    cells = _cells(design, run.readings, pcr_kpa, periodic)
+    conv = None
+    timings = {f"{k}": v for k, v in run.seconds.items()}
+    if convergence:
+        finer = fidelity_table()[fidelity]["refine"]
+        if finer == fidelity:
+            finer = FIDELITIES[min(FIDELITIES.index(fidelity) + 1, len(FIDELITIES) - 1)]
+        ref = run_model(design, finer, periodic, n_modes=min(n_modes, 4))
+        conv = Convergence(fidelity, pcr_kpa[0], run.solution.ndof, finer,
+                           float(ref.solution.pcr_mpa[0]) * 1000.0, ref.solution.ndof)
+        timings["refined_total"] = ref.seconds["total"]
+    notes = _notes(modes, len(cells))
+    result = FEResult(
+        design=design.name, model="shell",
+        supports="periodic 2x2" if periodic else "side walls fixed",
+        fidelity=fidelity, dofs=run.solution.ndof, modes=modes, cells=cells, timings_s=timings,
+        convergence=conv, notes=notes,
+    )
+    return result, run
+
+
+def _mode(pcr_kpa: float, reading: list[CellMode]) -> FEMode:
+    part = participating(reading)
+    counts: dict[int, int] = {}
+    for c in part:
+        counts[c.n] = counts.get(c.n, 0) + 1
+    n = max(counts, key=counts.get)
+    return FEMode(pcr_kpa, classify(reading), n, tuple((c.row, c.col) for c in part))
+
+
+def _cells(design: Design, readings, pcr_kpa, periodic: bool) -> tuple[FECell, ...]:
+    analytical = {(c.row, c.col): c.pcr_kpa for c in predict(design)}
+    first: dict[tuple[int, int], float] = {}
+    for p, reading in zip(pcr_kpa, readings, strict=True):
+        for c in participating(reading):
+            first.setdefault((c.row, c.col), p)
+    out = []
+    mode1 = {(c.row, c.col) for c in participating(readings[0])}
+    for c in readings[0]:
+        key = (c.row, c.col)
+        ana = analytical[(0, 0)] if periodic else analytical[key]
+        pcr = first.get(key)
+        ratio = pcr / ana if pcr is not None else None
+        out.append(FECell(c.row, c.col, c.n, c.share, c.orientation_deg, key in mode1, pcr, ana, ratio,
+                          ratio is not None and abs(ratio - 1.0) > RATIO_FLAG))
+    return tuple(out)
+
+
+def _notes(modes: tuple[FEMode, ...], n_cells: int) -> tuple[str, ...]:
+    notes = []
+    m1 = modes[0]
+    close = [m for m in modes[1:] if m.pcr_kpa <= m1.pcr_kpa * 1.02]
+    if close:
+        notes.append(f"{len(close) + 1} modes lie within 2 % of mode 1 ({m1.pcr_kpa:.3f}-"
+                     f"{close[-1].pcr_kpa:.3f} kPa): the cells buckle almost together and the "
+                     "pattern is chosen by small differences (or after buckling)")
+    collective = next((m for m in modes if len(m.cells) >= COLLECTIVE * n_cells), None)
+    if collective is not None:
+        notes.append(f"first collective mode (>= {COLLECTIVE:.0%} of cells): {collective.pcr_kpa:.3f} "
+                     f"kPa, {collective.pattern}, n = {collective.n}")
+    by_n: dict[int, FEMode] = {}
+    for m in modes:
+        by_n.setdefault(m.n, m)
+    if len(by_n) > 1:
+        notes.append("lowest mode per lobe count: " + ", ".join(
+            f"n = {n}: {m.pcr_kpa:.3f} kPa ({m.pattern})" for n, m in sorted(by_n.items())))
+    return tuple(notes)

@@ -1,0 +1,111 @@
+"""Linear buckling: pre-buckling state under unit cavity pressure, then the lowest buckling
+pressures of the pencil ``(K0, -(KG - d2V))``.
+
+The generalized eigenproblem ``-A phi = mu K0 phi`` (``mu = 1/p``) is solved with ARPACK
+(``scipy.sparse.linalg.eigsh``, largest algebraic ``mu``) in K0's inner product; K0 is factorised
+once with NGSolve's sparse Cholesky and wrapped as a scipy LinearOperator (the probe measured it
+~500x faster than scipy's splu). Only the condensed K0 is used: KG and d2V act on the
+displacement, which is never condensed.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import ngsolve as ngs
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
+
+from sponge_fab.errors import StageError
+from sponge_fab.solve.shell import ShellSpace, load_stiffness, pressure_load, stiffness
+
+EIG_TOL = 1e-6  # ARPACK relative tolerance on mu = 1/p
+
+
+@dataclass
+class BucklingSolution:
+    """Buckling pressures (MPa, ascending), mode vectors (full-space GridFunction vectors),
+    the pre-buckling GridFunction and timings (s)."""
+
+    space: ShellSpace
+    pcr_mpa: np.ndarray
+    modes: list[np.ndarray]
+    prebuckling: ngs.GridFunction
+    ndof: int
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    def mode_gf(self, k: int) -> ngs.GridFunction:
+        """Mode ``k`` as a GridFunction of the compound space (component 0 is u)."""
+        gf = ngs.GridFunction(self.space.fes)
+        gf.vec.FV().NumPy()[:] = self.modes[k]
+        return gf
+
+
+def solve_buckling(
+    space: ShellSpace, n_modes: int = 8, sign: float = 1.0, follower: bool = True,
+    spring: tuple[str, float] | None = None, extra_fixed: list[int] | None = None,
+) -> BucklingSolution:
+    """Lowest ``n_modes`` buckling pressures (MPa) and modes of the shell under cavity pressure.
+
+    ``sign`` makes ``sign * normal`` the cavity's outward normal; ``extra_fixed`` lists dofs to
+    clamp in addition to the space's Dirichlet dofs (rigid-body supports of a periodic cell).
+    """
+    times: dict[str, float] = {}
+    t0 = time.perf_counter()
+    free = ngs.BitArray(space.free)
+    for dof in extra_fixed or []:
+        free[dof] = False
+    with ngs.TaskManager():
+        a = stiffness(space, spring)
+        times["assemble_K0"] = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        inv = a.mat.Inverse(free, inverse="sparsecholesky")
+        times["factorise"] = time.perf_counter() - t1
+        f = pressure_load(space, sign)
+        gf0 = ngs.GridFunction(space.fes)
+        gf0.vec.data = inv * f.vec
+        t2 = time.perf_counter()
+        b = load_stiffness(space, gf0.components[0], sign, follower)
+        times["assemble_KG"] = time.perf_counter() - t2
+    idx = np.flatnonzero(np.array([free[i] for i in range(len(free))], dtype=bool))
+    rows, cols, vals = b.mat.COO()
+    A = sp.csr_matrix(
+        (np.asarray(vals), (np.asarray(rows), np.asarray(cols))), shape=(space.fes.ndof,) * 2
+    )[idx][:, idx]
+    A = 0.5 * (A + A.T)
+    x_ng, y_ng = gf0.vec.CreateVector(), gf0.vec.CreateVector()
+
+    def apply(op, xv: np.ndarray) -> np.ndarray:
+        x_ng.FV().NumPy()[:] = 0.0
+        x_ng.FV().NumPy()[idx] = xv.ravel()
+        y_ng.data = op * x_ng
+        return y_ng.FV().NumPy()[idx].copy()
+
+    nf = len(idx)
+    K_op = sla.LinearOperator((nf, nf), matvec=lambda xv: apply(a.mat, xv), dtype=float)
+    Kinv_op = sla.LinearOperator((nf, nf), matvec=lambda xv: apply(inv, xv), dtype=float)
+    t3 = time.perf_counter()
+    try:
+        with ngs.TaskManager():
+            mu, vecs = sla.eigsh(
+                sla.aslinearoperator(-A), k=n_modes, M=K_op, Minv=Kinv_op, which="LA", tol=EIG_TOL,
+                ncv=min(max(3 * n_modes, 40), nf - 1),
+            )
+    except sla.ArpackNoConvergence as exc:
+        raise StageError(f"FE eigen-solver did not converge ({exc})") from None
+    times["eigen"] = time.perf_counter() - t3
+    order = np.argsort(-mu)
+    mu, vecs = mu[order], vecs[:, order]
+    if mu[0] <= 0:
+        raise StageError("FE: no positive buckling pressure found (the structure does not buckle "
+                         "under inflation in the computed modes)")
+    keep = mu > 0
+    modes = []
+    for k in np.flatnonzero(keep):
+        full = np.zeros(space.fes.ndof)
+        full[idx] = vecs[:, k]
+        modes.append(full)
+    times["total"] = time.perf_counter() - t0
+    return BucklingSolution(space, 1.0 / mu[keep], modes, gf0, nf, times)

@@ -1,0 +1,177 @@
+"""Linear Koiter shell in NGSolve: the Hellan-Herrmann-Johnson (HHJ) bending formulation with
+Regge-interpolated membrane strains, and the two load-dependent forms of linear buckling.
+
+Formulation (Neunteufel & Schoeberl, "The Hellan-Herrmann-Johnson and TDNNS methods for linear
+and nonlinear shells", Comput. Struct. 2024; NGSolve's linear hyperboloid shell example):
+
+* unknowns: displacement ``u`` (VectorH1, order k), bending moments ``m`` (HDivDivSurface,
+  order k-1, element-wise, eliminated by static condensation) and a hybrid rotation ``alpha``
+  on the edges (NormalFacetSurface, order k-1);
+* membrane: ``h C(I_Regge sym(P grad_S u)) : ...`` (the Regge interpolation avoids membrane
+  locking), plane-stress ``C`` of the design's E and nu (no volumetric locking: the thickness
+  strain is condensed out analytically, so nu -> 0.5 is harmless);
+* bending: ``-12/h^3 C^-1 m : dm + <m, H_nu(u)> - sum_T int_dT m_mumu (grad u_nu_mu - alpha_mu)``.
+  The normal-normal moment ``m_mumu`` and the edge rotation are shared across every edge, also
+  across the 90-degree kinks where cylinders meet plates and plates meet walls: the linearised
+  rotation about a kink edge is the same on both faces, so the kink angle is preserved and the
+  moment passes through it. No special treatment is needed for kinks in the linear theory, but
+  face normals must be oriented consistently (they are: all point out of the cavity).
+
+Buckling forms, per unit cavity pressure (MPa), built explicitly (no automatic Hessians: the probe
+found that linearising an energy with interpolated strains ignores the linearisation point):
+
+* geometric stiffness ``KG(u, v) = int N0 : (grad_S u)^T grad_S v`` with ``N0 = h C(eps(u0))``
+  the membrane force of the pre-buckling state ``u0``;
+* follower-pressure load stiffness ``-d2V(u, v)``, the second variation of the cavity volume
+  ``V``: ``d2V(u, v) = int v . [(div_S u) n - (grad_S u)^T n]`` (symmetrised), with ``n`` the
+  outward normal of the cavity. On a closed surface this is exactly the Hessian of ``p V``.
+
+The buckling pressure solves ``(K0 + p (KG - d2V)) phi = 0``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import ngsolve as ngs
+from ngsolve import BND, Cross, Grad, Id, InnerProduct, OuterProduct, Sym, Trace, specialcf
+
+from sponge_fab.mesh import ShellMesh
+
+
+@dataclass
+class ShellSpace:
+    """The compound space (u, m, alpha), its free coupling dofs and the material constants."""
+
+    shell: ShellMesh
+    fes: ngs.FESpace
+    free: ngs.BitArray
+    E: float
+    nu: float
+    h: ngs.CoefficientFunction
+
+
+def shell_space(
+    shell: ShellMesh, E: float, nu: float, clamped: str | None = None,
+    fix_xy_bbnd: str | None = None, periodic: bool = False,
+) -> ShellSpace:
+    """Build the HHJ space on ``shell``.
+
+    ``clamped``: regex of regions whose displacement and rotation are fixed (the side walls);
+    ``fix_xy_bbnd``: regex of edges with u_x = u_y = 0 (simply supported tube ends);
+    ``periodic``: identify the periodic edges of a supercell mesh.
+    """
+    mesh, k = shell.mesh, shell.order
+    opts_u: dict = {}
+    opts_h: dict = {}
+    if clamped:
+        opts_u["dirichlet"] = clamped
+        opts_h["dirichlet"] = clamped
+    if fix_xy_bbnd:
+        opts_u["dirichletx_bbnd"] = fix_xy_bbnd
+        opts_u["dirichlety_bbnd"] = fix_xy_bbnd
+    fes_u = ngs.VectorH1(mesh, order=k, **opts_u)
+    fes_h = ngs.NormalFacetSurface(mesh, order=k - 1, **opts_h)
+    if periodic:
+        fes_u, fes_h = ngs.Periodic(fes_u), ngs.Periodic(fes_h)
+    fes_m = ngs.HDivDivSurface(mesh, order=k - 1, discontinuous=True)
+    fes = fes_u * fes_m * fes_h
+    # keep every displacement dof in the condensed system: KG acts on them and must not be condensed
+    u_dofs = fes.Range(0) if k >= 3 else range(0)  # order 2 has no element-interior u dofs
+    for dof in range(u_dofs.start, u_dofs.stop):
+        if fes.CouplingType(dof) == ngs.COUPLING_TYPE.LOCAL_DOF:
+            fes.SetCouplingType(dof, ngs.COUPLING_TYPE.INTERFACE_DOF)
+    free = ngs.BitArray(fes.FreeDofs(True))
+    h = mesh.BoundaryCF(dict(shell.thickness_mm), default=0.0)
+    return ShellSpace(shell, fes, free, E, nu, h)
+
+
+def _frame(mesh):
+    nv = specialcf.normal(3)
+    tv = specialcf.tangential(3)
+    return nv, Cross(nv, tv), Id(3) - OuterProduct(nv, nv)
+
+
+def _stress(e, P, E: float, nu: float):
+    return E / (1 - nu**2) * ((1 - nu) * e + nu * Trace(e) * P)
+
+
+def _compliance(s, P, E: float, nu: float):
+    return (1 + nu) / E * (s - nu / (1 + nu) * Trace(s) * P)
+
+
+def stiffness(space: ShellSpace, spring: tuple[str, float] | None = None) -> ngs.BilinearForm:
+    """Assembled, statically condensed linear shell stiffness K0 (N/mm).
+
+    ``spring`` = (edge regex, stiffness per length in N/mm^2) adds a weak axial spring
+    ``k u_z v_z`` on those edges (removes the axial rigid motion of a free tube).
+    """
+    mesh, E, nu, h = space.shell.mesh, space.E, space.nu, space.h
+    k = space.shell.order
+    nv, cnv, P = _frame(mesh)
+    (u, m, al), (v, dm, dal) = space.fes.TnT()
+    m, al, dm, dal = m.Trace(), al.Trace(), dm.Trace(), dal.Trace()
+    regge = ngs.HCurlCurl(mesh, order=k - 1, discontinuous=True)
+    gu, gv = Grad(u).Trace(), Grad(v).Trace()
+    eu = ngs.Interpolate(Sym(P * gu), regge)
+    ev = ngs.Interpolate(Sym(P * gv), regge)
+    hu = (u.Operator("hesseboundary").trans * nv).Reshape((3, 3))
+    hv = (v.Operator("hesseboundary").trans * nv).Reshape((3, 3))
+    a = ngs.BilinearForm(space.fes, symmetric=True, condense=True)
+    a += (h * InnerProduct(_stress(eu, P, E, nu), ev)).Compile() * ngs.ds
+    a += (-12 / h**3 * InnerProduct(_compliance(m, P, E, nu), dm)).Compile() * ngs.ds
+    a += (InnerProduct(dm, hu) + InnerProduct(m, hv)).Compile() * ngs.ds
+    a += (
+        -m[cnv, cnv] * (gv[nv, cnv] - dal * cnv) - dm[cnv, cnv] * (gu[nv, cnv] - al * cnv)
+    ).Compile() * ngs.ds(element_boundary=True)
+    if spring is not None:
+        a += spring[1] * u[2] * v[2] * ngs.ds(definedon=mesh.BBoundaries(spring[0]))
+    a.Assemble()
+    return a
+
+
+def pressure_load(space: ShellSpace, sign: float = 1.0) -> ngs.LinearForm:
+    """Unit cavity pressure (1 MPa) on every face, along ``sign`` times the face normal."""
+    nv = specialcf.normal(3)
+    v = space.fes.TestFunction()[0]
+    f = ngs.LinearForm(space.fes)
+    f += sign * InnerProduct(nv, v) * ngs.ds
+    f.Assemble()
+    return f
+
+
+def membrane_force(space: ShellSpace, u0) -> ngs.CoefficientFunction:
+    """Membrane force tensor N0 = h C(eps(u0)) (N/mm per MPa of pressure) of the state ``u0``."""
+    k = space.shell.order
+    _, _, P = _frame(space.shell.mesh)
+    mesh = space.shell.mesh
+    # the Regge interpolant of the strain, computed once (dual Set = canonical interpolation);
+    # an Interpolate() node inside the KG integrand would redo it at every integration point
+    e0 = ngs.GridFunction(ngs.HCurlCurl(mesh, order=k - 1, discontinuous=True))
+    e0.Set(Sym(P * Grad(u0).Trace()), dual=True, definedon=mesh.Boundaries(".*"))
+    return space.h * _stress(e0, P, space.E, space.nu)
+
+
+def load_stiffness(space: ShellSpace, u0, sign: float = 1.0, follower: bool = True) -> ngs.BilinearForm:
+    """Assembled ``A = KG - d2V`` per unit pressure (full, non-symmetric storage, not condensed).
+
+    ``sign`` orients the face normal as the cavity's outward normal; ``follower=False`` drops the
+    load-stiffness term (pressure that keeps its direction) for comparison.
+    """
+    nv = specialcf.normal(3)
+    n = sign * nv
+    N0 = membrane_force(space, u0)
+    u, v = space.fes.TrialFunction()[0], space.fes.TestFunction()[0]
+    gu, gv = Grad(u).Trace(), Grad(v).Trace()
+    b = ngs.BilinearForm(space.fes, symmetric=False)
+    b += InnerProduct(N0, gu.trans * gv) * ngs.ds
+    if follower:
+        bu = Trace(gu) * n - gu.trans * n
+        bv = Trace(gv) * n - gv.trans * n
+        b += (-0.5 * (InnerProduct(v, bu) + InnerProduct(u, bv))).Compile() * ngs.ds
+    b.Assemble()
+    return b
+
+
+__all__ = ["BND", "ShellSpace", "load_stiffness", "membrane_force", "pressure_load", "shell_space",
+           "stiffness"]
