@@ -1,0 +1,190 @@
+"""FE validation: closed forms, convergence, post-processing, the CLI, and the published samples.
+
+Only ``test_validate_cli_end_to_end`` runs a real FE case in the default (CI) selection; the
+other FE runs are marked slow (``python3 -m pytest tests/test_fe.py -m slow``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+
+import meshio
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from sponge_fab.analytical.shell import mode_pressures, ring_limit
+from sponge_fab.cli import app
+from sponge_fab.design import design_from_dict, load_design
+from sponge_fab.mesh import mesh_surface, tube_surface
+from sponge_fab.solve import analyse
+from sponge_fab.solve.buckling import solve_buckling
+from sponge_fab.solve.modes import CellMode, classify, ring_fourier, vertex_displacement
+from sponge_fab.solve.shell import shell_space
+
+R, H, E, NU = 10.0, 1.5, 0.234, 0.49995  # the published cylinder and the material card's tangent
+
+SMALL = {"name": "small1x2", "material": "elite-double-8", "rows": 1, "cols": 2, "d": 30, "R": 10,
+         "L": 36, "t": 3, "a": 3, "h": 1.5}
+
+
+def tube_buckling(length: float, maxh: float, n_modes: int = 6, follower: bool = True):
+    """Simply supported tube (u_x = u_y = 0 at both ends, weak axial spring) under external
+    follower pressure; returns (pcr in MPa, lobe count of each mode at mid-height)."""
+    surface = replace(tube_surface(R, length), thickness_mm={"tube": H})
+    shell = mesh_surface(surface, {"tube": maxh}, 2)
+    space = shell_space(shell, E, NU, fix_xy_bbnd="end_bottom|end_top")
+    # the tube's face normals point outwards; the "cavity" is outside, so its normal is -n
+    sol = solve_buckling(space, n_modes, sign=-1.0, follower=follower,
+                         spring=("end_bottom", 1e-4 * E * H))
+    pts = np.array([p.p for p in shell.mesh.ngmesh.Points()])
+    nsc = space.fes.components[0].ndof // 3
+    lobes = []
+    for vec in sol.modes:
+        disp = vertex_displacement(vec, nsc, len(pts))
+        ns, a, b, _ = ring_fourier(pts, disp, (0.0, 0.0), length / 2, 0.1 * length)
+        lobes.append(int(ns[2:][np.argmax(np.hypot(a, b)[2:])]))
+    return sol.pcr_mpa, lobes, sol.ndof
+
+
+# ---------------------------------------------------------------- post-processing (fast, no FE)
+def _ring(n: int, phase_deg: float, centre=(0.0, 0.0), samples=200):
+    th = np.linspace(0, 2 * np.pi, samples, endpoint=False)
+    pts = np.stack([centre[0] + R * np.cos(th), centre[1] + R * np.sin(th), np.zeros_like(th)], 1)
+    w = np.cos(n * (th - math.radians(phase_deg)))
+    disp = np.stack([w * np.cos(th), w * np.sin(th), np.zeros_like(th)], 1)
+    return pts, disp
+
+
+@pytest.mark.parametrize("n, phase", [(2, 30.0), (3, 10.0), (4, 80.0)])
+def test_ring_fourier_recovers_lobes_and_orientation(n, phase):
+    pts, disp = _ring(n, phase)
+    ns, a, b, rms = ring_fourier(pts, disp, (0.0, 0.0), 0.0, 1.0)
+    amp = np.hypot(a, b)
+    assert int(ns[np.argmax(amp)]) == n
+    assert amp[n] == pytest.approx(1.0, abs=1e-9)
+    assert (math.degrees(math.atan2(b[n], a[n])) / n) % (360 / n) == pytest.approx(phase, abs=1e-6)
+    assert rms == pytest.approx(math.sqrt(0.5), rel=1e-9)
+
+
+def _cells(orient):
+    return [CellMode(i, j, n, 1.0, 0.25, o, (), (0.0, 0.0)) for (i, j), (n, o) in orient.items()]
+
+
+def test_classify_patterns():
+    checker = {(i, j): (2, 45.0 if (i + j) % 2 else 135.0) for i in range(2) for j in range(2)}
+    assert classify(_cells(checker)) == "diamond"
+    axial = {(i, j): (2, 0.0 if (i + j) % 2 else 90.0) for i in range(2) for j in range(2)}
+    assert classify(_cells(axial)) == "alternating-ellipses"
+    assert classify(_cells({(i, j): (3, 0.0) for i in range(2) for j in range(2)})) == "three-lobe"
+    assert classify(_cells({(i, j): (4, 0.0) for i in range(2) for j in range(2)})) == "n-lobe"
+    parallel = {(i, j): (2, 0.0) for i in range(2) for j in range(2)}
+    assert classify(_cells(parallel)) == "mixed"
+
+
+# ---------------------------------------------------------------- closed forms (slow)
+@pytest.mark.slow
+def test_long_tube_ring_buckling(report):
+    """A long tube under follower pressure tends to the ring limit (n^2 - 1) D / R^3, n = 2."""
+    pcr, lobes, ndof = tube_buckling(200.0, 3.0)
+    ring = ring_limit(R, H, E, NU, 2, "sanders")
+    report(f"long tube L/R = 20: FE {1e3 * pcr[0]:.4f} kPa vs ring 3D/R^3 {1e3 * ring:.4f} kPa "
+           f"({100 * (pcr[0] / ring - 1):+.2f} %), n = {lobes[0]}, {ndof} dofs")
+    assert lobes[0] == 2
+    assert pcr[0] == pytest.approx(ring, rel=0.03)
+
+
+@pytest.mark.slow
+def test_finite_tube_against_sanders_and_donnell(report):
+    """L = 40: n = 2 and n = 3 (m = 1) against the analytical Sanders (follower) value; the dead-load
+    run against Donnell's n^2-type closed form is looser (Donnell is shallow-shell)."""
+    pcr, lobes, _ = tube_buckling(40.0, 2.0)
+    s2, s3 = (float(mode_pressures(R, 40.0, H, 30.0, E, NU, n, 1, "sanders", axial=False)) for n in (2, 3))
+    d2 = float(mode_pressures(R, 40.0, H, 30.0, E, NU, 2, 1, "donnell", axial=False))
+    by_n = {}
+    for p, n in zip(pcr, lobes, strict=True):
+        by_n.setdefault(n, p)
+    report(f"tube L = 40: FE n=2 {1e3 * by_n[2]:.4f} vs Sanders {1e3 * s2:.4f} kPa "
+           f"({100 * (by_n[2] / s2 - 1):+.2f} %); n=3 {1e3 * by_n[3]:.4f} vs {1e3 * s3:.4f} kPa "
+           f"({100 * (by_n[3] / s3 - 1):+.2f} %); Donnell n=2 {1e3 * d2:.4f}")
+    assert lobes[0] == 2
+    assert by_n[2] == pytest.approx(s2, rel=0.03)
+    assert by_n[3] == pytest.approx(s3, rel=0.03)
+
+
+@pytest.mark.slow
+def test_tube_mesh_convergence(report):
+    """Refining the tube mesh moves pcr by less than 1 % and towards the closed form."""
+    s2 = float(mode_pressures(R, 40.0, H, 30.0, E, NU, 2, 1, "sanders", axial=False))
+    results = [(maxh, *tube_buckling(40.0, maxh, n_modes=2)) for maxh in (4.0, 2.0, 1.0)]
+    errs = [abs(p[0] / s2 - 1) for _, p, _, _ in results]
+    for (maxh, p, _, ndof), err in zip(results, errs, strict=True):
+        report(f"tube convergence maxh {maxh}: {1e3 * p[0]:.5f} kPa, {ndof} dofs, |FE/Sanders - 1| = "
+               f"{100 * err:.3f} %")
+    assert abs(results[2][1][0] / results[1][1][0] - 1) < 0.01
+    assert errs[2] <= errs[0]
+
+
+# ---------------------------------------------------------------- designs (slow)
+@pytest.mark.slow
+def test_gripper_thin_row_buckles_first(templates, report):
+    design = load_design(templates / "gripper4x2.yaml")
+    res, _ = analyse(design, fidelity="coarse", convergence=False)
+    thin = sum(c.share for c in res.cells if design.h[c.row][c.col] < 2.0)
+    thick = sum(c.share for c in res.cells if design.h[c.row][c.col] >= 2.0)
+    report(f"gripper mode 1: {res.pcr_kpa:.3f} kPa, thin-row share {thin:.3f}, thick-row share "
+           f"{thick:.4f}, cells taking part {[ (c.row, c.col) for c in res.cells if c.participates]}")
+    assert thin > 0.95 and thick < 0.05
+    assert all(design.h[c.row][c.col] < 2.0 for c in res.cells if c.participates)
+
+
+@pytest.mark.slow
+def test_uniform_design_buckles_over_the_array(report):
+    """Equal cells buckle at nearly one pressure: every cell takes part in a mode within 3 % of
+    mode 1 (the lowest modes form a near-degenerate cluster)."""
+    design = design_from_dict({**SMALL, "name": "uniform3x3", "rows": 3, "cols": 3})
+    res, _ = analyse(design, fidelity="coarse", convergence=False)
+    part1 = sum(c.participates for c in res.cells) / len(res.cells)
+    report(f"uniform 3x3: mode 1 {res.pcr_kpa:.3f} kPa, {part1:.0%} of cells take part in mode 1; "
+           f"per-cell first pcr {sorted(round(c.pcr_kpa, 3) for c in res.cells if c.pcr_kpa)}")
+    assert all(c.pcr_kpa is not None and c.pcr_kpa <= 1.03 * res.pcr_kpa for c in res.cells)
+
+
+# ---------------------------------------------------------------- the CLI (one real FE case in CI)
+def test_validate_cli_end_to_end(tmp_path, report):
+    """Real FE run at coarse fidelity on a 1 x 2 design: JSON on stdout, the files on disk."""
+    design_file = tmp_path / "small.yaml"
+    design_file.write_text(json.dumps(SMALL))
+    out = tmp_path / "fe"
+    res = CliRunner().invoke(app, ["validate", str(design_file), "-o", str(out), "--json",
+                                   "--fidelity", "coarse"])
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.output)
+    assert data["design"] == "small1x2" and data["model"] == "shell" and data["dofs"] > 1000
+    assert [(c["row"], c["col"]) for c in data["cells"]] == [(0, 0), (0, 1)]
+    assert all(c["n"] == 2 for c in data["cells"])
+    pcr = data["modes"][0]["pcr_kpa"]
+    assert data["modes"] == sorted(data["modes"], key=lambda m: m["pcr_kpa"])
+    # the two walled cells sit close to the analytical single-cell value (0.88 kPa)
+    ana = data["cells"][0]["analytical_kpa"]
+    assert 0.85 * ana < pcr < 1.15 * ana
+    assert abs(data["convergence"]["rel_diff"]) < 0.02
+    for name in ("fe_result.json", "fe_modes.vtu", "fe_mode1.png", "fe_convergence.png"):
+        assert (out / name).stat().st_size > 0
+    vtu = meshio.read(out / "fe_modes.vtu")
+    assert len(vtu.cells_dict["triangle"]) > 100 and any(k.startswith("mode_1") for k in vtu.point_data)
+    assert not list(out.glob(".*"))  # no temporary files left
+    report(f"CI FE case: pcr {pcr:.3f} kPa (analytical {ana:.3f}), {data['dofs']} dofs, "
+           f"{data['timings_s']['total']:.1f} s + refined {data['timings_s']['refined_total']:.1f} s")
+
+
+def test_validate_rejects_bad_fidelity(tmp_path):
+    design_file = tmp_path / "small.yaml"
+    design_file.write_text(json.dumps(SMALL))
+    res = CliRunner().invoke(app, ["validate", str(design_file), "-o", str(tmp_path / "x"),
+                                   "--fidelity", "ultra"])
+    assert res.exit_code == 2
+    assert "fidelity" in res.output and "coarse" in res.output and "Traceback" not in res.output
+    assert not (tmp_path / "x").exists()
