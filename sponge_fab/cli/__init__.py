@@ -1,9 +1,14 @@
-"""Command-line interface: thin wrappers over the library, one module per command."""
+"""Command-line interface: thin wrappers over the library, one module per command.
 
-import sponge_fab.cli.planning  # noqa: F401  (registers design, schedule)
-from sponge_fab.cli import analytical  # noqa: F401  (registers predict, map)
-from sponge_fab.cli import body as _body  # noqa: F401  (registers body)
-from sponge_fab.cli import molds as _molds  # noqa: F401  (registers molds)
+Each module registers its commands on the one typer app; heavy libraries (CAD kernel, NGSolve)
+are imported inside the commands so that ``--help`` and ``predict`` start fast.
+"""
+
+from sponge_fab.cli import analytical as _analytical  # noqa: F401  (predict, map)
+from sponge_fab.cli import body as _body  # noqa: F401  (body)
+from sponge_fab.cli import molds as _molds  # noqa: F401  (molds)
+from sponge_fab.cli import planning as _planning  # noqa: F401  (design, schedule)
+from sponge_fab.cli import validate as _validate  # noqa: F401  (validate)
 from sponge_fab.cli.app import app
 
 
