@@ -18,7 +18,7 @@ from typing import Any
 
 from sponge_fab.analytical import CellPrediction, predict
 from sponge_fab.design import Design, load_design
-from sponge_fab.errors import SpongeError, StageError
+from sponge_fab.errors import DesignError, SpongeError, StageError
 from sponge_fab.export.atomic import atomic_output_dir, check_output_dir
 from sponge_fab.export.body import body_part
 from sponge_fab.export.manifest import Manifest
@@ -243,29 +243,24 @@ def build(design_file: Path, out: Path, options: BuildOptions = BuildOptions(),
     stage raises :class:`StageError` naming the stage, and ``out`` is left as it was.
     """
     if options.fidelity not in FIDELITIES:
-        from sponge_fab.errors import DesignError
-
         raise DesignError(f"--fidelity = {options.fidelity!r}: must be one of {', '.join(FIDELITIES)}")
     design = load_design(design_file)
     check_output_dir(out)
     sha = design_sha256(design_file)
-    try:
-        with atomic_output_dir(out) as tmp:
-            ctx = BuildContext(design, sha, tmp, options, Manifest.for_design(design))
-            for name, stage in STAGES:
-                if on_stage:
-                    on_stage(name)
-                t0 = time.perf_counter()
-                try:
-                    stage(ctx)
-                except SpongeError as exc:
-                    raise type(exc)(f"stage '{name}' failed: {exc}") from None
-                except Exception as exc:  # noqa: BLE001 - any failure of a stage is reported as such
-                    raise StageError(f"stage '{name}' failed: {type(exc).__name__}: {exc}") from exc
-                ctx.timings[name] = time.perf_counter() - t0
-            result = _finish(ctx)
-    except PermissionError as exc:
-        raise StageError(f"-o {out}: cannot write the output folder ({exc.strerror})") from None
+    with atomic_output_dir(out) as tmp:
+        ctx = BuildContext(design, sha, tmp, options, Manifest.for_design(design))
+        for name, stage in STAGES:
+            if on_stage:
+                on_stage(name)
+            t0 = time.perf_counter()
+            try:
+                stage(ctx)
+            except SpongeError as exc:
+                raise type(exc)(f"stage '{name}' failed: {exc}") from None
+            except Exception as exc:  # noqa: BLE001 - any failure of a stage is reported as such
+                raise StageError(f"stage '{name}' failed: {type(exc).__name__}: {exc}") from exc
+            ctx.timings[name] = time.perf_counter() - t0
+        result = _finish(ctx)
     result["timings_s"] = ctx.timings
     result["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return result

@@ -270,7 +270,7 @@ def test_atomic_dir_refuses_a_foreign_folder_or_a_file(tmp_path):
 
 def test_atomic_dir_turns_os_errors_into_one_line_errors(tmp_path):
     (tmp_path / "f").write_text("x")
-    with pytest.raises(DesignError, match="cannot create"), atomic_output_dir(tmp_path / "f" / "o"):
+    with pytest.raises(StageError, match="cannot create"), atomic_output_dir(tmp_path / "f" / "o"):
         pytest.fail("must refuse before yielding")
     with pytest.raises(StageError, match="writing the output failed"), \
             atomic_output_dir(tmp_path / "o") as tmp:

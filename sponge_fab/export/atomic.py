@@ -39,8 +39,8 @@ def atomic_output_dir(out: str | Path) -> Iterator[Path]:
     """Yield a fresh temp folder beside ``out``; on success it replaces ``out`` in one rename.
 
     On any exception the temp folder is removed and ``out`` is untouched; an ``OSError`` (disk
-    full, permissions) becomes a :class:`StageError`, a folder that cannot be created a
-    :class:`DesignError`. ``out`` is checked with :func:`check_output_dir` first (before any work
+    full, permissions, a folder that cannot be created) becomes a :class:`StageError` (exit 1).
+    ``out`` is checked with :func:`check_output_dir` first (before any work
     is done).
     """
     out = check_output_dir(out)
@@ -49,7 +49,7 @@ def atomic_output_dir(out: str | Path) -> Iterator[Path]:
         parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=parent))
     except OSError as exc:
-        raise DesignError(f"-o {out}: cannot create the output folder ({exc.strerror})") from None
+        raise StageError(f"-o {out}: cannot create the output folder ({exc.strerror})") from None
     try:
         yield tmp
     except OSError as exc:

@@ -1,0 +1,212 @@
+"""``sponge-fab build`` end to end: files, manifest numbers, volumes, report, bad input, atomicity."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import trimesh
+import yaml
+
+import sponge_fab.build as build_mod
+from sponge_fab.analytical import predict
+from sponge_fab.build import BuildOptions, build
+from sponge_fab.design import load_design
+from sponge_fab.errors import StageError
+from sponge_fab.geometry import body_volume_mm3
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "sponge_fab", *map(str, args)],
+                          capture_output=True, text=True)
+
+
+def tree_digest(folder: Path) -> dict[str, str]:
+    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def fe_build(tmp_path_factory, templates):
+    """The one real FE build of the fast suite: the 2x1 fluidic switch at coarse fidelity."""
+    out = tmp_path_factory.mktemp("fe") / "fluidic"
+    res = run_cli("build", templates / "fluidic2x1.yaml", "-o", out, "--fidelity", "coarse")
+    assert res.returncode == 0, res.stderr
+    return out, res
+
+
+def test_build_writes_every_output(fe_build):
+    out, res = fe_build
+    for name in ("manifest.json", "report.html", "casting.md", "fluidic2x1_body.stl",
+                 "fluidic2x1_body.step", "fluidic2x1_body.3mf", "fe/fe_modes.vtu",
+                 "fe/fe_result.json", "fe/fe_mode1.png", "fe/fe_convergence.png"):
+        assert (out / name).is_file(), name
+    assert not list(out.parent.glob(".*partial"))  # no temporary folder left behind
+    assert "predictions per cell" in res.stdout and "FE mode 1" in res.stdout
+
+
+def test_manifest_numbers_match_the_library(fe_build, templates):
+    out, _ = fe_build
+    m = json.loads((out / "manifest.json").read_text())
+    design = load_design(templates / "fluidic2x1.yaml")
+    lib = {(c.row, c.col): c for c in predict(design)}
+    fe = json.loads((out / "fe" / "fe_result.json").read_text())
+    fe_cells = {(c["row"], c["col"]): c for c in fe["cells"]}
+    assert len(m["cells"]) == 2
+    for cell in m["cells"]:
+        key = (cell["row"], cell["col"])
+        assert cell["h_mm"] == lib[key].h_mm
+        assert cell["analytical"]["pcr_kpa"] == pytest.approx(lib[key].pcr_kpa, rel=1e-6)
+        assert cell["analytical"]["n"] == lib[key].buckling.n
+        assert cell["fe"]["n"] == fe_cells[key]["n"]
+        if fe_cells[key]["pcr_kpa"] is not None:
+            assert cell["fe"]["pcr_kpa"] == pytest.approx(fe_cells[key]["pcr_kpa"], rel=1e-6)
+    assert m["fe"]["pcr_kpa"] == pytest.approx(fe["pcr_kpa"])
+    assert m["fe"]["pattern"] == fe["pattern"] and len(m["fe"]["modes"]) >= 3
+    b = m["build"]
+    sha = hashlib.sha256((templates / "fluidic2x1.yaml").read_bytes()).hexdigest()
+    assert b["design_file_sha256"] == sha
+    assert {"sponge-fab", "ngsolve", "cadquery", "manifold3d"} <= set(b["versions"])
+    assert all(c["status"] in ("pass", "warn") for c in b["checks"]) and len(b["checks"]) >= 8
+    roles = {p["role"] for p in m["parts"]}
+    assert roles == {"body", "mold"}
+    for p in m["parts"]:
+        for fmt, rel in p["files"].items():
+            assert hashlib.sha256((out / rel).read_bytes()).hexdigest() == p["sha256"][fmt]
+        if p["role"] == "mold":
+            assert len(p["cast_transform"]) == 4 and p["pour"] in ("tray", "top-plate")
+
+
+def test_every_part_carries_the_predictions(fe_build):
+    out, _ = fe_build
+    m = json.loads((out / "manifest.json").read_text())
+    step = (out / "fluidic2x1_body.step").read_text(errors="replace")
+    from sponge_fab.export import read_3mf_metadata
+
+    for part in m["parts"]:
+        meta = read_3mf_metadata(out / part["files"]["3mf"])
+        cells = json.loads(meta["sf:cells"])
+        assert {c["row"] for c in cells} == {0}
+        assert all("analytical" in c and "fe" in c for c in cells), part["name"]
+    for c in m["cells"]:
+        assert f"cell({c['row']},{c['col']})" in step
+    assert "pcr_kpa" in step
+
+
+def test_meshes_are_volumes(fe_build, templates):
+    out, _ = fe_build
+    design = load_design(templates / "fluidic2x1.yaml")
+    body = trimesh.load(out / "fluidic2x1_body.stl")
+    assert body.is_volume and body.volume == pytest.approx(body_volume_mm3(design), rel=5e-3)
+    for stl in out.glob("*.stl"):
+        mesh = trimesh.load(stl)
+        assert mesh.is_volume and mesh.volume > 0, stl.name
+
+
+def test_report_holds_table_and_pictures(fe_build):
+    out, _ = fe_build
+    html = (out / "report.html").read_text()
+    pictures = re.findall(r"src='data:image/png;base64,([A-Za-z0-9+/=]+)'", html)
+    assert len(pictures) == 6 and all(len(p) > 2000 for p in pictures)
+    for alt in ("body cut-away", "cell map", "FE mode 1", "mesh convergence", "design-space map",
+                "mold parts, exploded"):
+        assert f"<img alt='{alt}' src='data:image/png;base64," in html, alt
+    assert "http://" not in html and "https://" not in html  # opens offline
+    for heading in ("Cells", "Actuation sequence", "Finite-element check", "Design space",
+                    "Casting plan", "Checks", "Warnings"):
+        assert f"<h2>{heading}</h2>" in html
+    m = json.loads((out / "manifest.json").read_text())
+    for c in m["cells"]:
+        assert f"<td>{c['analytical']['pcr_kpa']:.3f}</td>" in html
+    assert "mix (g)" in html and "Mesh convergence" in html
+
+
+def test_no_fe_build_is_deterministic(tmp_path, templates):
+    a, b = tmp_path / "a", tmp_path / "b"
+    for out in (a, b):
+        res = run_cli("build", templates / "gripper4x2.yaml", "-o", out, "--no-fe")
+        assert res.returncode == 0, res.stderr
+    for stl in a.glob("*.stl"):
+        assert stl.read_bytes() == (b / stl.name).read_bytes(), stl.name
+    ma = json.loads((a / "manifest.json").read_text())
+    mb = json.loads((b / "manifest.json").read_text())
+    assert ma["cells"] == mb["cells"] and ma["derived"] == mb["derived"]
+    assert all("fe" not in c for c in ma["cells"]) and "fe" not in ma
+    assert "skipped" in (a / "report.html").read_text()
+
+
+BAD_INPUTS = {
+    "malformed YAML": ("rows: [1, 2\n", "malformed YAML"),
+    "wrong type": (None, "rows"),
+    "missing key": (None, "missing required key 'L'"),
+    "overlapping pores": (None, "overlap"),
+    "inlet that does not fit": (None, "inlet.tube_od"),
+}
+
+
+def _bad_design(kind: str, templates: Path) -> str:
+    data = yaml.safe_load((templates / "gripper4x2.yaml").read_text())
+    if kind == "malformed YAML":
+        return BAD_INPUTS[kind][0]
+    if kind == "wrong type":
+        data["rows"] = "two"
+    elif kind == "missing key":
+        del data["L"]
+    elif kind == "overlapping pores":
+        data["d"] = 21
+    elif kind == "inlet that does not fit":
+        data["inlet"]["tube_od"] = 40
+    return yaml.safe_dump(data)
+
+
+@pytest.fixture(scope="module")
+def good_output(tmp_path_factory, templates):
+    out = tmp_path_factory.mktemp("good") / "out"
+    assert run_cli("build", templates / "gripper4x2.yaml", "-o", out, "--no-fe").returncode == 0
+    return out
+
+
+@pytest.mark.parametrize("kind", list(BAD_INPUTS))
+def test_bad_input_one_line_exit_2_output_untouched(kind, tmp_path, templates, good_output):
+    before = tree_digest(good_output)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(_bad_design(kind, templates))
+    res = run_cli("build", bad, "-o", good_output, "--no-fe")
+    assert res.returncode == 2, res.stderr
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
+    assert BAD_INPUTS[kind][1] in lines[0]
+    assert tree_digest(good_output) == before
+
+
+def test_unwritable_output_folder_exit_1(tmp_path, templates):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    res = run_cli("build", templates / "gripper4x2.yaml", "-o", blocker / "out", "--no-fe")
+    assert res.returncode == 1 and "cannot create the output folder" in res.stderr
+    assert "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) == 1
+
+
+def test_failed_stage_keeps_previous_output(monkeypatch, templates, good_output):
+    before = tree_digest(good_output)
+
+    def broken(ctx):
+        raise RuntimeError("solver diverged")
+
+    stages = tuple((name, broken if name == "report" else fn) for name, fn in build_mod.STAGES)
+    monkeypatch.setattr(build_mod, "STAGES", stages)
+    with pytest.raises(StageError, match="stage 'report' failed: RuntimeError: solver diverged"):
+        build(templates / "gripper4x2.yaml", good_output, BuildOptions(fe=False))
+    assert tree_digest(good_output) == before
+    assert not list(good_output.parent.glob(".*partial"))
+
+
+def test_bad_fidelity_refused(templates, tmp_path):
+    res = run_cli("build", templates / "gripper4x2.yaml", "-o", tmp_path / "o", "--fidelity", "ultra")
+    assert res.returncode == 2 and "--fidelity = 'ultra'" in res.stderr
+    assert not (tmp_path / "o").exists()
