@@ -190,14 +190,26 @@ def test_fe_corrected_target_out_of_reach_is_explained():
         fe_corrected(partial(inverse_h, design), targets, fe)
 
 
-def test_fe_stage_hook_fails_cleanly_without_solve():
-    try:
-        import sponge_fab.solve as solve  # noqa: F401
-    except ModuleNotFoundError:
-        with pytest.raises(StageError, match="not part of this build"):
-            solve_fe_pcr()
-    else:
-        assert callable(solve_fe_pcr())
+def test_fe_stage_hook_fails_cleanly_without_solve(monkeypatch):
+    import sponge_fab.planning.fe_check as fe_check
+
+    monkeypatch.setattr(fe_check, "FE_MODULE", "sponge_fab.no_such_stage")
+    with pytest.raises(StageError, match="not part of this build"):
+        solve_fe_pcr()
+
+
+@pytest.mark.slow
+def test_check_fe_with_the_real_fe_stage(templates, report):
+    """The fluidic switch: targets 3.17 / 0.63 kPa, corrected by the shell FE until within 5 %."""
+    design = load_design(templates / "fluidic2x1.yaml")
+    targets = parse_targets({"cols": [3.17, 0.63]}, design)
+    check = fe_corrected(partial(inverse_h, design), targets, solve_fe_pcr(), tol=0.05, max_steps=3)
+    last = check.steps[-1].fe_kpa
+    report(f"--check-fe fluidic2x1: {len(check.steps)} FE runs, FE pcr {last}, converged "
+           f"{check.converged}, h = {check.result.design.h}")
+    assert check.converged
+    h = check.result.design.h[0]
+    assert h[0] > h[1]  # the 3.17 kPa channel keeps the thicker wall
 
 
 # -- pressure windows ---------------------------------------------------------------------------------

@@ -20,7 +20,11 @@ FePcr = Callable[[Design], dict[tuple[int, int], float]]
 
 # The FE stage's entry point this planner calls: module and function name.
 FE_MODULE = "sponge_fab.solve"
-FE_FUNCTION = "cell_pcr_kpa"
+FE_FUNCTION = "analyse"
+# Mesh level of each FE check, and the numbers of modes tried in turn until every cell takes part
+# in at least one computed mode (a stiff group's first mode lies above many modes of a soft one).
+FE_FIDELITY = "coarse"
+FE_MODES = (12, 32, 64)
 
 
 @dataclass(frozen=True)
@@ -65,7 +69,13 @@ def fe_corrected(
     steps = []
     while True:
         fe = fe_pcr(result.design)
-        fe_g = {g.label: min(fe[rc] for rc in g.cells) for g in targets.groups}
+        fe_g = {}
+        for g in targets.groups:
+            known = [fe[rc] for rc in g.cells if fe.get(rc) is not None]
+            if not known:
+                raise StageError(f"--check-fe: none of the computed FE modes moves group {g.label}; "
+                                 "its FE pcr is above the modes computed")
+            fe_g[g.label] = min(known)
         steps.append(FeStep(fe_g, {g.label: g.pcr_kpa for g in current.groups}))
         done = all(abs(fe_g[g.label] / g.pcr_kpa - 1) <= tol for g in targets.groups)
         if done or len(steps) > max_steps:
@@ -83,7 +93,8 @@ def _fe_text(fe_g: dict[str, float]) -> str:
 
 
 def solve_fe_pcr() -> FePcr:
-    """The FE stage's ``cell_pcr_kpa(design) -> {(row, col): pcr_kpa}``.
+    """``fe_pcr(design) -> {(row, col): pcr_kpa}`` from the FE stage's ``analyse`` (each cell's
+    lowest buckling pressure among the computed modes that move it; absent when none does).
 
     Raises :class:`StageError` (exit 1) when the FE stage is not part of this build or lacks it.
     """
@@ -96,5 +107,14 @@ def solve_fe_pcr() -> FePcr:
         raise StageError(f"--check-fe: the FE stage could not be loaded: {exc}") from None
     fn = getattr(module, FE_FUNCTION, None)
     if not callable(fn):
-        raise StageError(f"--check-fe: {FE_MODULE} has no {FE_FUNCTION}(design) -> {{(row, col): pcr_kpa}}")
-    return fn
+        raise StageError(f"--check-fe: {FE_MODULE} has no {FE_FUNCTION}(design)")
+
+    def fe_pcr(design: Design) -> dict[tuple[int, int], float]:
+        for n_modes in FE_MODES:
+            result, _ = fn(design, fidelity=FE_FIDELITY, n_modes=n_modes, convergence=False)
+            pcr = {(c.row, c.col): c.pcr_kpa for c in result.cells if c.pcr_kpa is not None}
+            if len(pcr) == len(result.cells):
+                break
+        return pcr
+
+    return fe_pcr
