@@ -11,6 +11,8 @@ from dataclasses import replace
 import manifold3d as mf
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from sponge_fab.casting import build_molds, plan, run_all
@@ -222,7 +224,7 @@ def test_parts_lie_flat_on_the_bed_without_overhangs(molds, report):
         report(f"{part.name}: {100 * on_bed / footprint:.0f} % of its footprint on the bed, "
                f"{overhang:.1f} mm^2 overhanging > 45 deg")
         assert on_bed > 0.5 * footprint if part.name != "inlet_pin" else on_bed > 0.3 * footprint
-        assert overhang < 0.005 * footprint
+        assert overhang < 0.001 * footprint
 
 
 def test_cast_transform_is_the_inverse_rigid_print_pose(molds):
@@ -277,6 +279,35 @@ def test_every_inlet_side_and_fitting_molds_cleanly(inlet):
     pin = next(p for p in molds.parts if p.name == "inlet_pin")
     assert pin.pull == pytest.approx(
         {"-x": (-1, 0, 0), "+x": (1, 0, 0), "-y": (0, -1, 0), "+y": (0, 1, 0)}[inlet["side"]])
+
+
+@st.composite
+def _designs(draw):
+    rows, cols = draw(st.integers(1, 2)), draw(st.integers(1, 3))
+    R = draw(st.floats(4.0, 10.0))
+    h = [[draw(st.floats(0.8, 0.3 * R)) for _ in range(cols)] for _ in range(rows)]
+    d = 2 * R + max(map(max, h)) + draw(st.floats(1.5, 10.0))
+    L = draw(st.floats(12.0, 45.0))
+    tube = draw(st.sampled_from([3.0, 4.0]))
+    return {"name": "prop", "material": "elite-double-8", "rows": rows, "cols": cols, "d": d, "R": R,
+            "L": L, "t": draw(st.floats(1.5, 4.0)), "a": draw(st.floats(2.0, 5.0)), "h": h,
+            "process": draw(st.sampled_from(["fdm-0.4", "resin"])),
+            "inlet": {"side": draw(st.sampled_from(["-x", "+x", "-y", "+y"])), "tube_od": tube,
+                      "fitting": draw(st.sampled_from(["barb", "push-fit"])),
+                      "z": draw(st.floats(-0.15, 0.15)) * L}}
+
+
+@settings(max_examples=6, deadline=None, derandomize=True)
+@given(_designs())
+def test_any_moldable_design_passes_every_check(spec):
+    try:
+        design = design_from_dict(spec)
+        molds = build_molds(design)
+    except DesignError as exc:  # refused: one line naming the value and the rule
+        assert "\n" not in str(exc) and " mm" in str(exc)
+        return
+    found = run_all(design, molds)
+    assert [(c.name, c.subject, c.value) for c in found if c.status == "fail"] == []
 
 
 # -- the per-cell radii, measured on the written files ----------------------------------------------

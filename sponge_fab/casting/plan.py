@@ -83,7 +83,7 @@ def steps(design: Design, molds: MoldSet) -> list[str]:
         f"Mix {amounts['bond']['mix_g']:.1f} g for the bond coat; brush a thin even coat (about "
         f"{profile_value(prof, 'bond_layer_mm', 0.3):g} mm) on the plate's free face and on the tray's "
         "wall tops.",
-        "Lower the tray, open face down, over mold B's alignment pins (inlet on the side of the notch) "
+        "Lower the tray, open face down, over mold B's alignment pins (inlet on the side of the rib) "
         "until its walls rest on the plate; put a light flat weight on it.",
         "Let the bond cure fully, then pull the finished body off mold B.",
         "Check for leaks: close the inlet with the tube and press gently; the body should hold pressure.",

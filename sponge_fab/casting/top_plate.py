@@ -5,7 +5,7 @@ One printed part (``top_plate``, leaves along +z): the pocket (the plate's top f
 one pin per pore, drafted by ``draft_deg`` with the nominal radius ``R - h_ij/2`` at the plate's
 mid-thickness. Below the plate each pin goes on as an alignment pin, ``clearance_mm`` thinner than
 the tray's pore, so the cured tray slides over the pins onto the plate with every pore in line.
-A notch in the ring marks the side where the tray's inlet goes.
+A rib on the ring marks the side where the tray's inlet goes.
 """
 
 from __future__ import annotations
@@ -60,22 +60,22 @@ def plate_part(design: Design, profile: dict[str, Any], lay: PlateLayout) -> Mol
     wall = profile_value(profile, "min_wall_mm")
     body = ft.box((x0, y0, lay.z_rim), (x1, y1, lay.z_top))
     body = body - ft.box((-a, -a, lay.z_rim - 1.0), (wx + a, wy + a, lay.z_floor))
-    body = body + plate_pins(design, profile, lay) - _inlet_mark(design, lay, wall)
+    body = body + plate_pins(design, profile, lay) + _inlet_mark(design, lay, wall)
     rot = np.diag([1.0, -1.0, -1.0, 1.0])
     return MoldPart("top_plate", "top-plate", body, (0.0, 0.0, 1.0), 0, _to_origin(body, rot),
                     "mold B: pocket and pore pins of the top plate, alignment pins for the tray")
 
 
 def _inlet_mark(design: Design, lay: PlateLayout, wall: float) -> mf.Manifold:
-    """A notch, half a wall deep, in the middle of the floor's edge on the inlet side (below the
-    pocket, so the pocket's wall keeps its full thickness)."""
+    """A rib on the middle of the ring's outer face on the inlet side, the mold's full height:
+    it shows which way the tray goes on, thins no wall, and prints without support."""
     x0, y0, x1, y1 = lay.outline
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    depth, w = wall / 2, 2 * wall
-    z0, z1 = lay.z_floor + 0.5 * (lay.z_top - lay.z_floor), lay.z_top + 1.0
+    out, w = wall, 2 * wall
+    z0, z1 = lay.z_rim, lay.z_top
     return {
-        "-x": ft.box((x0 - 1, cy - w / 2, z0), (x0 + depth, cy + w / 2, z1)),
-        "+x": ft.box((x1 - depth, cy - w / 2, z0), (x1 + 1, cy + w / 2, z1)),
-        "-y": ft.box((cx - w / 2, y0 - 1, z0), (cx + w / 2, y0 + depth, z1)),
-        "+y": ft.box((cx - w / 2, y1 - depth, z0), (cx + w / 2, y1 + 1, z1)),
+        "-x": ft.box((x0 - out, cy - w / 2, z0), (x0 + 0.5, cy + w / 2, z1)),
+        "+x": ft.box((x1 - 0.5, cy - w / 2, z0), (x1 + out, cy + w / 2, z1)),
+        "-y": ft.box((cx - w / 2, y0 - out, z0), (cx + w / 2, y0 + 0.5, z1)),
+        "+y": ft.box((cx - w / 2, y1 - 0.5, z0), (cx + w / 2, y1 + out, z1)),
     }[design.inlet.side]
