@@ -259,6 +259,15 @@ def test_inlet_boss_above_the_tray_face_is_refused():
         build_molds(design_from_dict(high))
 
 
+def test_a_wall_thinner_than_the_process_casts_is_a_warning(checker):
+    thin = design_from_dict({**CHECKER, "h": 0.8})
+    (warn,) = ck.cast_wall(thin, build_molds(thin))
+    assert warn.status == "warn" and warn.value == pytest.approx(0.8) and warn.limit == 1.0
+    (ok,) = ck.cast_wall(checker, build_molds(checker))
+    side_top = 3 - 10 * math.tan(math.radians(1.5))  # a less the core's draft at the top
+    assert ok.status == "pass" and ok.value == pytest.approx(min(1.2, side_top, 2.5))
+
+
 def test_a_core_too_thin_to_print_is_refused():
     dense = {**CHECKER, "d": 18, "R": 8, "h": 1.5}  # valid body, 0.5 mm of core between holes
     with pytest.raises(DesignError, match=r"h\[0\]\[0\] = 1.5 mm: the cavity core .* 0.50 mm, thinner than "

@@ -15,6 +15,7 @@ The bed-size rule is not a check but a refusal (:func:`place_on_bed` raises Desi
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, replace
 
 import manifold3d as mf
@@ -254,12 +255,15 @@ def _fmt_dir(d: np.ndarray) -> str:
 
 
 def cast_wall(design: Design, molds: MoldSet) -> list[Check]:
-    """The thinnest cylinder and side wall against the process's ``min_cast_wall_mm``."""
+    """The thinnest cylinder wall, side wall (at its top, where the core's draft thins it) and
+    plate against the process's ``min_cast_wall_mm``."""
     limit = profile_value(molds.profile, "min_cast_wall_mm")
-    thinnest = min(min(min(row) for row in design.h), design.a, design.t)
+    side_top = design.a - design.L / 2 * math.tan(math.radians(profile_value(molds.profile, "draft_deg")))
+    thinnest = min(min(min(row) for row in design.h), side_top, design.t)
     status = "pass" if thinnest >= limit else "warn"
     return [Check("min_cast_wall", design.name, status, thinnest, limit,
-                  "thinnest elastomer wall (h, a, t) against what the process casts reliably")]
+                  "thinnest elastomer wall (h; a less the core's draft; t) against what the process "
+                  "casts reliably")]
 
 
 def place_on_bed(part: MoldPart, profile: dict) -> MoldPart:
