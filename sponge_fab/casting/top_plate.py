@@ -19,7 +19,7 @@ import numpy as np
 from sponge_fab.casting import features as ft
 from sponge_fab.casting.layout import PlateLayout, profile_value
 from sponge_fab.casting.model import MoldPart
-from sponge_fab.casting.tray import _to_origin, pin_radii
+from sponge_fab.casting.tray import at_origin, pin_radii
 from sponge_fab.design import Design
 from sponge_fab.geometry.layout import array_size, pores, segments
 
@@ -62,7 +62,7 @@ def plate_part(design: Design, profile: dict[str, Any], lay: PlateLayout) -> Mol
     body = body - ft.box((-a, -a, lay.z_rim - 1.0), (wx + a, wy + a, lay.z_floor))
     body = body + plate_pins(design, profile, lay) + _inlet_mark(design, lay, wall)
     rot = np.diag([1.0, -1.0, -1.0, 1.0])
-    return MoldPart("top_plate", "top-plate", body, (0.0, 0.0, 1.0), 0, _to_origin(body, rot),
+    return MoldPart("top_plate", "top-plate", body, (0.0, 0.0, 1.0), 0, at_origin(body, rot),
                     "mold B: pocket and pore pins of the top plate, alignment pins for the tray")
 
 

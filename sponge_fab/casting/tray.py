@@ -193,10 +193,11 @@ def _flat(solid: mf.Manifold, flip: bool) -> np.ndarray:
     """Print pose: as cast (lid) or turned over about x (core, its base then lies on the bed),
     moved so its minimum corner is at the origin."""
     rot = np.diag([1.0, -1.0, -1.0, 1.0]) if flip else np.eye(4)
-    return _to_origin(solid, rot)
+    return at_origin(solid, rot)
 
 
-def _to_origin(solid: mf.Manifold, rot: np.ndarray) -> np.ndarray:
+def at_origin(solid: mf.Manifold, rot: np.ndarray) -> np.ndarray:
+    """The 4x4 pose ``rot`` followed by the move that puts the solid's minimum corner at 0."""
     lo = np.array(solid.transform(rot[:3, :]).bounding_box()[:3])
     move = np.eye(4)
     move[:3, 3] = -lo
@@ -209,4 +210,4 @@ def _pin_pose(design: Design, pin: mf.Manifold) -> np.ndarray:
     m = np.eye(4)
     m[:3, :] = ft.axis_matrix(frame.origin, frame.axis)  # local -> body
     flip = np.diag([1.0, -1.0, -1.0, 1.0])  # local s -> -z: the head (largest s) at the bottom
-    return _to_origin(pin, flip @ np.linalg.inv(m))
+    return at_origin(pin, flip @ np.linalg.inv(m))
