@@ -33,14 +33,6 @@ def pin(x: float, y: float, z0: float, z1: float, r0: float, r1: float | None = 
     return mf.Manifold.cylinder(z1 - z0, r0, r1, n).translate((x, y, z0))
 
 
-def drafted_pin(x: float, y: float, z0: float, z1: float, r_mid: float, draft_deg: float,
-                narrow_at_top: bool) -> mf.Manifold:
-    """A pin of radius ``r_mid`` at mid-height, tapered by ``draft_deg`` towards one end."""
-    delta = 0.5 * (z1 - z0) * math.tan(math.radians(draft_deg))
-    lo, hi = (r_mid + delta, r_mid - delta) if narrow_at_top else (r_mid - delta, r_mid + delta)
-    return pin(x, y, z0, z1, lo, hi, segments(r_mid))
-
-
 def drafted_block(x0: float, y0: float, x1: float, y1: float, z0: float, z1: float,
                   draft_deg: float, narrow_at_bottom: bool) -> mf.Manifold:
     """A box whose four side faces lean by ``draft_deg``, nominal size at mid-height, narrower at

@@ -109,9 +109,16 @@ def plate_layout(design: Design, profile: dict[str, Any]) -> PlateLayout:
 
 def _check_core_webs(design: Design, profile: dict[str, Any]) -> None:
     """The cavity core must stay printable: between two neighbouring holes, and between an outer
-    hole and the core's drafted side face at its narrow tip, at least ``min_feature_mm`` of core.
-    Raises :class:`DesignError` naming the cell and the rule."""
+    hole and the core's drafted side face at its narrow tip, at least ``min_feature_mm`` of core;
+    and every wall must be thicker than the clearance. Raises :class:`DesignError` naming the cell
+    and the rule."""
     least = profile_value(profile, "min_feature_mm")
+    clearance = profile_value(profile, "clearance_mm")
+    for i, row in enumerate(design.h):
+        for j, h in enumerate(row):
+            if h <= clearance:  # the pin's socket, one clearance wider than the pin, would cut the core
+                raise DesignError(f"h[{i}][{j}] = {h:g} mm: not thicker than the clearance_mm = "
+                                  f"{clearance:g} mm of process {profile.get('name')!r}; it cannot be molded")
     half_l = design.L / 2
     grow = half_l * math.tan(math.radians(profile_value(profile, "pin_draft_deg", 0.0)))  # hole at the tip
     side = half_l * math.tan(math.radians(profile_value(profile, "draft_deg")))  # face moves in

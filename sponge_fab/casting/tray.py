@@ -149,7 +149,7 @@ def tray_parts(design: Design, profile: dict[str, Any], lay: TrayLayout) -> list
 
     core = ft.box((x0, y0, lay.z_part), (x1, y1, lay.z_top)) - env
     core = core + cavity_core(design, profile)
-    core = core - pore_pins(design, profile, lay.z_part - 1.0, lay.z_open + lay.socket_depth + c, grow=c)
+    core = core - pore_pins(design, profile, lay.z_open - 0.5, lay.z_open + lay.socket_depth + c, grow=c)
     core = core - key_sockets - channel - bolts
 
     pin = inlet_pin(design, lay)
