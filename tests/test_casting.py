@@ -273,6 +273,8 @@ def test_a_core_too_thin_to_print_is_refused():
     with pytest.raises(DesignError, match=r"h\[0\]\[0\] = 1.5 mm: the cavity core .* 0.50 mm, thinner than "
                                           r"the 0.8 mm process 'fdm-0.4' can print"):
         build_molds(design_from_dict(dense))
+    with pytest.raises(DesignError, match=r"h\[0\]\[0\] = 0.2 mm: not thicker than the clearance_mm"):
+        build_molds(design_from_dict({**CHECKER, "h": 0.2}))
 
 
 @pytest.mark.parametrize("inlet", [
