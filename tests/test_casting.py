@@ -11,6 +11,8 @@ from dataclasses import replace
 import manifold3d as mf
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from sponge_fab.casting import build_molds, plan, run_all
@@ -222,7 +224,7 @@ def test_parts_lie_flat_on_the_bed_without_overhangs(molds, report):
         report(f"{part.name}: {100 * on_bed / footprint:.0f} % of its footprint on the bed, "
                f"{overhang:.1f} mm^2 overhanging > 45 deg")
         assert on_bed > 0.5 * footprint if part.name != "inlet_pin" else on_bed > 0.3 * footprint
-        assert overhang < 0.005 * footprint
+        assert overhang < 0.001 * footprint
 
 
 def test_cast_transform_is_the_inverse_rigid_print_pose(molds):
@@ -257,11 +259,22 @@ def test_inlet_boss_above_the_tray_face_is_refused():
         build_molds(design_from_dict(high))
 
 
+def test_a_wall_thinner_than_the_process_casts_is_a_warning(checker):
+    thin = design_from_dict({**CHECKER, "h": 0.8})
+    (warn,) = ck.cast_wall(thin, build_molds(thin))
+    assert warn.status == "warn" and warn.value == pytest.approx(0.8) and warn.limit == 1.0
+    (ok,) = ck.cast_wall(checker, build_molds(checker))
+    side_top = 3 - 10 * math.tan(math.radians(1.5))  # a less the core's draft at the top
+    assert ok.status == "pass" and ok.value == pytest.approx(min(1.2, side_top, 2.5))
+
+
 def test_a_core_too_thin_to_print_is_refused():
     dense = {**CHECKER, "d": 18, "R": 8, "h": 1.5}  # valid body, 0.5 mm of core between holes
     with pytest.raises(DesignError, match=r"h\[0\]\[0\] = 1.5 mm: the cavity core .* 0.50 mm, thinner than "
                                           r"the 0.8 mm process 'fdm-0.4' can print"):
         build_molds(design_from_dict(dense))
+    with pytest.raises(DesignError, match=r"h\[0\]\[0\] = 0.2 mm: not thicker than the clearance_mm"):
+        build_molds(design_from_dict({**CHECKER, "h": 0.2}))
 
 
 @pytest.mark.parametrize("inlet", [
@@ -277,6 +290,35 @@ def test_every_inlet_side_and_fitting_molds_cleanly(inlet):
     pin = next(p for p in molds.parts if p.name == "inlet_pin")
     assert pin.pull == pytest.approx(
         {"-x": (-1, 0, 0), "+x": (1, 0, 0), "-y": (0, -1, 0), "+y": (0, 1, 0)}[inlet["side"]])
+
+
+@st.composite
+def _designs(draw):
+    rows, cols = draw(st.integers(1, 2)), draw(st.integers(1, 3))
+    R = draw(st.floats(4.0, 10.0))
+    h = [[draw(st.floats(0.8, 0.3 * R)) for _ in range(cols)] for _ in range(rows)]
+    d = 2 * R + max(map(max, h)) + draw(st.floats(1.5, 10.0))
+    L = draw(st.floats(12.0, 45.0))
+    tube = draw(st.sampled_from([3.0, 4.0]))
+    return {"name": "prop", "material": "elite-double-8", "rows": rows, "cols": cols, "d": d, "R": R,
+            "L": L, "t": draw(st.floats(1.5, 4.0)), "a": draw(st.floats(2.0, 5.0)), "h": h,
+            "process": draw(st.sampled_from(["fdm-0.4", "resin"])),
+            "inlet": {"side": draw(st.sampled_from(["-x", "+x", "-y", "+y"])), "tube_od": tube,
+                      "fitting": draw(st.sampled_from(["barb", "push-fit"])),
+                      "z": draw(st.floats(-0.15, 0.15)) * L}}
+
+
+@settings(max_examples=6, deadline=None, derandomize=True)
+@given(_designs())
+def test_any_moldable_design_passes_every_check(spec):
+    try:
+        design = design_from_dict(spec)
+        molds = build_molds(design)
+    except DesignError as exc:  # refused: one line naming the value and the rule
+        assert "\n" not in str(exc) and " mm" in str(exc)
+        return
+    found = run_all(design, molds)
+    assert [(c.name, c.subject, c.value) for c in found if c.status == "fail"] == []
 
 
 # -- the per-cell radii, measured on the written files ----------------------------------------------
