@@ -134,9 +134,10 @@ def _analytical(ctx: BuildContext) -> None:
 def _fe(ctx: BuildContext) -> None:
     if not ctx.options.fe:
         return
-    from sponge_fab.solve import RATIO_FLAG, analyse, write_outputs
+    from sponge_fab.solve import RATIO_FLAG, write_outputs
+    from sponge_fab.solve.coverage import analyse_every_cell
 
-    result, run = analyse(ctx.design, fidelity=ctx.options.fidelity)
+    result, run = analyse_every_cell(ctx.design, fidelity=ctx.options.fidelity)
     fe_dir = ctx.out / "fe"
     paths = write_outputs(result, run, fe_dir)
     ctx.fe = result
@@ -300,6 +301,8 @@ def report_data(ctx: BuildContext) -> ReportData:
         if f is not None and f.pcr_kpa is not None:
             entry["fe"] = {"pcr_kpa": f.pcr_kpa, "n": f.n, "share": f.share}
             entry["agree"] = not f.flag
+        elif f is not None:
+            entry["fe_reached"] = False
         cells.append(entry)
     windows = []
     for w in ctx.windows.windows:

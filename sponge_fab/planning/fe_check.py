@@ -18,13 +18,10 @@ from sponge_fab.planning.inverse import Inverse, Targets
 
 FePcr = Callable[[Design], dict[tuple[int, int], float]]
 
-# The FE stage's entry point this planner calls: module and function name.
-FE_MODULE = "sponge_fab.solve"
-FE_FUNCTION = "analyse"
-# Mesh level of each FE check, and the numbers of modes tried in turn until every cell takes part
-# in at least one computed mode (a stiff group's first mode lies above many modes of a soft one).
-FE_FIDELITY = "coarse"
-FE_MODES = (12, 32, 64)
+# The FE stage's entry point this planner calls: module and function name (coarse mesh, as many
+# modes as it takes to reach every cell).
+FE_MODULE = "sponge_fab.solve.coverage"
+FE_FUNCTION = "cell_pcr_kpa"
 
 
 @dataclass(frozen=True)
@@ -93,8 +90,8 @@ def _fe_text(fe_g: dict[str, float]) -> str:
 
 
 def solve_fe_pcr() -> FePcr:
-    """``fe_pcr(design) -> {(row, col): pcr_kpa}`` from the FE stage's ``analyse`` (each cell's
-    lowest buckling pressure among the computed modes that move it; absent when none does).
+    """The FE stage's ``cell_pcr_kpa(design) -> {(row, col): pcr_kpa}`` (each cell's lowest
+    buckling pressure among the computed modes that move it; absent when none does).
 
     Raises :class:`StageError` (exit 1) when the FE stage is not part of this build or lacks it.
     """
@@ -108,13 +105,4 @@ def solve_fe_pcr() -> FePcr:
     fn = getattr(module, FE_FUNCTION, None)
     if not callable(fn):
         raise StageError(f"--check-fe: {FE_MODULE} has no {FE_FUNCTION}(design)")
-
-    def fe_pcr(design: Design) -> dict[tuple[int, int], float]:
-        for n_modes in FE_MODES:
-            result, _ = fn(design, fidelity=FE_FIDELITY, n_modes=n_modes, convergence=False)
-            pcr = {(c.row, c.col): c.pcr_kpa for c in result.cells if c.pcr_kpa is not None}
-            if len(pcr) == len(result.cells):
-                break
-        return pcr
-
-    return fe_pcr
+    return fn

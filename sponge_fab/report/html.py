@@ -66,6 +66,8 @@ def _cell_table(cells: list[dict]) -> str:
             fe_cols = (f"<td>{fe['pcr_kpa']:.3f}</td><td>{fe['n']}</td>"
                        f"<td>{fe.get('share', float('nan')):.2f}</td>"
                        f"<td class='{agree}'>{ratio:.2f}</td>")
+        elif c.get("fe_reached") is False:
+            fe_cols = "<td colspan='4' class='muted'>above every computed FE mode</td>"
         else:
             fe_cols = "<td colspan='4' class='muted'>FE not run</td>"
         rows.append(f"<tr><td>{c['row']}</td><td>{c['col']}</td><td>{c['h_mm']:g}</td>"
