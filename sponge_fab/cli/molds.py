@@ -8,8 +8,6 @@ from typing import Annotated
 
 import typer
 
-from sponge_fab.casting import DEFAULT_STRATEGY
-from sponge_fab.casting.export import CASTING_TEXT, export_molds, plan
 from sponge_fab.cli.app import app, console, user_errors
 from sponge_fab.design import load_design
 
@@ -22,9 +20,14 @@ def molds_cmd(
                                          "must be new, empty, or an earlier sponge-fab output).")],
     process: Annotated[str | None, typer.Option("--process", help="Process profile (default: the "
                                                 "design's `process`).")] = None,
-    strategy: Annotated[str, typer.Option("--strategy", help="Casting strategy.")] = DEFAULT_STRATEGY,
+    strategy: Annotated[str | None, typer.Option("--strategy", help="Casting strategy (default "
+                                                 "two-pour).")] = None,
 ) -> None:
     """Write the body and its two-part casting molds (STL, 3MF, print-oriented), checked."""
+    from sponge_fab.casting import DEFAULT_STRATEGY  # mesh kernel: imported only when needed
+    from sponge_fab.casting.export import CASTING_TEXT, export_molds, plan
+
+    strategy = strategy or DEFAULT_STRATEGY
     design = load_design(design_file)
     manifest, molds, checks = export_molds(design, output, process, strategy)
     for part in manifest.parts:
