@@ -47,7 +47,7 @@ def lattice_map(design: Design, values_kpa: dict[tuple[int, int], float],
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="p_cr (kPa)",
                  shrink=0.8)
     fig.tight_layout()
-    fig.savefig(path)
+    fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
     return path
 
@@ -65,14 +65,15 @@ def _draw_mesh(ax, mesh, color, alpha=1.0) -> None:
     ax.add_collection3d(coll)
 
 
-def _frame(ax, meshes) -> None:
+def _frame(ax, meshes, zoom: float = 0.95) -> None:
+    """Equal scale on all axes, the meshes' bounding box filling the view."""
     lo = np.min([m.bounds[0] for m in meshes], axis=0)
     hi = np.max([m.bounds[1] for m in meshes], axis=0)
-    c, r = (lo + hi) / 2, (hi - lo).max() / 2
-    ax.set_xlim(c[0] - r, c[0] + r)
-    ax.set_ylim(c[1] - r, c[1] + r)
-    ax.set_zlim(c[2] - r, c[2] + r)
-    ax.set_box_aspect((1, 1, 1))
+    c, half = (lo + hi) / 2, (hi - lo) / 2
+    ax.set_xlim(c[0] - half[0], c[0] + half[0])
+    ax.set_ylim(c[1] - half[1], c[1] + half[1])
+    ax.set_zlim(c[2] - half[2], c[2] + half[2])
+    ax.set_box_aspect(tuple(np.maximum(hi - lo, 1e-6)), zoom=zoom)
     ax.set_axis_off()
 
 
@@ -95,7 +96,7 @@ def body_cutaway(body, path: Path, title: str) -> Path:
     ax.view_init(elev=22, azim=-60)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path)
+    fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
     return path
 
@@ -118,6 +119,6 @@ def exploded(parts: Sequence[tuple[str, object]], path: Path, title: str, gap: f
     ax.view_init(elev=18, azim=-55)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path)
+    fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
     return path
