@@ -36,8 +36,6 @@ def analyse(
     timings = {f"{k}": v for k, v in run.seconds.items()}
     if convergence:
         finer = fidelity_table()[fidelity]["refine"]
-        if finer == fidelity:
-            finer = FIDELITIES[min(FIDELITIES.index(fidelity) + 1, len(FIDELITIES) - 1)]
         ref = run_model(design, finer, periodic, n_modes=min(n_modes, 4))
         conv = Convergence(fidelity, pcr_kpa[0], run.solution.ndof, finer,
                            float(ref.solution.pcr_mpa[0]) * 1000.0, ref.solution.ndof)

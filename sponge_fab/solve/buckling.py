@@ -46,11 +46,16 @@ class BucklingSolution:
 def solve_buckling(
     space: ShellSpace, n_modes: int = 8, sign: float = 1.0, follower: bool = True,
     spring: tuple[str, float] | None = None, extra_fixed: list[int] | None = None,
+    shift_mpa: float = 0.0,
 ) -> BucklingSolution:
     """Lowest ``n_modes`` buckling pressures (MPa) and modes of the shell under cavity pressure.
 
     ``sign`` makes ``sign * normal`` the cavity's outward normal; ``extra_fixed`` lists dofs to
     clamp in addition to the space's Dirichlet dofs (rigid-body supports of a periodic cell).
+    ``shift_mpa`` (a pressure safely below the first buckling pressure, e.g. half the analytical
+    estimate) makes Lanczos work with ``K_s = K0 + s A``: ``-A phi = nu K_s phi``,
+    ``p = s + 1/nu``, which separates the clustered lowest modes far better. ``K_s`` is positive
+    definite only if no buckling pressure lies below ``s``: choose it well below the expected pcr.
     """
     times: dict[str, float] = {}
     t0 = time.perf_counter()
@@ -68,6 +73,9 @@ def solve_buckling(
         gf0.vec.data = inv * f.vec
         t2 = time.perf_counter()
         b = load_stiffness(space, gf0.components[0], sign, follower)
+        if shift_mpa > 0:
+            a = stiffness(space, spring, (shift_mpa, gf0.components[0], sign, follower))
+            inv = a.mat.Inverse(free, inverse="sparsecholesky")
         times["assemble_KG"] = time.perf_counter() - t2
     idx = np.flatnonzero(np.array([free[i] for i in range(len(free))], dtype=bool))
     rows, cols, vals = b.mat.COO()
@@ -98,6 +106,8 @@ def solve_buckling(
     times["eigen"] = time.perf_counter() - t3
     order = np.argsort(-mu)
     mu, vecs = mu[order], vecs[:, order]
+    if shift_mpa > 0:
+        mu = np.where(mu > 0, 1.0 / (shift_mpa + 1.0 / np.where(mu > 0, mu, 1.0)), -1.0)
     if mu[0] <= 0:
         raise StageError("FE: no positive buckling pressure found (the structure does not buckle "
                          "under inflation in the computed modes)")

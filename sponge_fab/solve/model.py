@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import ngsolve as ngs
 import numpy as np
 
+from sponge_fab.analytical import predict
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
 from sponge_fab.mesh import ShellMesh, cavity_surface, fidelity_table, maxh_for, mesh_surface
@@ -22,6 +23,9 @@ from sponge_fab.solve.modes import CellMode, cell_modes, vertex_displacement
 from sponge_fab.solve.shell import shell_space
 
 N_MODES = 12
+# Lanczos shift, as a fraction of the lowest analytical pcr: the analytical model has stayed within
+# 25 % of FE and measurements on every published sample, so half of it is safely below mode 1.
+SHIFT_FRACTION = 0.5
 
 
 @dataclass
@@ -54,7 +58,9 @@ def run_model(design: Design, fidelity: str = "default", periodic: bool = False,
                         periodic=periodic)
     fixed = _pin_one_vertex(space) if periodic else None
     try:
-        sol = solve_buckling(space, n_modes, sign=1.0, follower=follower, extra_fixed=fixed)
+        shift = SHIFT_FRACTION * min(c.buckling.pcr_mpa for c in predict(design))
+        sol = solve_buckling(space, n_modes, sign=1.0, follower=follower, extra_fixed=fixed,
+                             shift_mpa=shift)
     except StageError:
         raise
     except Exception as exc:  # NGSolve raises plain exceptions (e.g. a singular factorisation)

@@ -18,6 +18,7 @@ N_MAX = 8
 BAND = 0.2  # half-width of the mid-height band, as a fraction of the cylinder length
 PARTICIPATION = 0.25  # a cell takes part in a mode if its amplitude is >= this x the largest
 PATTERN_MAJORITY = 0.75  # fraction of participating cells that must agree on a pattern
+LOCALIZED = 0.25  # a mode moving fewer than this fraction of the cells (of >= 4) is "localized"
 
 
 @dataclass(frozen=True)
@@ -94,9 +95,12 @@ def classify(cells: list[CellMode]) -> str:
     ``three-lobe`` / ``n-lobe``: a PATTERN_MAJORITY of them buckle with the same n = 3 / n >= 4;
     for n = 2, ``diamond`` if the ellipses lie along the lattice diagonals (orientation within
     22.5 degrees of 45 or 135) and ``alternating-ellipses`` if along x and y, each with
-    neighbouring cells mutually orthogonal; anything else is ``mixed``.
+    neighbouring cells mutually orthogonal; ``localized`` if fewer than LOCALIZED of the cells
+    (arrays of 4 or more) take part; anything else is ``mixed``.
     """
     part = participating(cells)
+    if len(cells) >= 4 and len(part) < LOCALIZED * len(cells):
+        return "localized"
     counts: dict[int, int] = {}
     for c in part:
         counts[c.n] = counts.get(c.n, 0) + 1

@@ -100,8 +100,14 @@ def _compliance(s, P, E: float, nu: float):
     return (1 + nu) / E * (s - nu / (1 + nu) * Trace(s) * P)
 
 
-def stiffness(space: ShellSpace, spring: tuple[str, float] | None = None) -> ngs.BilinearForm:
+def stiffness(
+    space: ShellSpace, spring: tuple[str, float] | None = None,
+    shifted: tuple[float, ngs.CoefficientFunction, float, bool] | None = None,
+) -> ngs.BilinearForm:
     """Assembled, statically condensed linear shell stiffness K0 (N/mm).
+
+    ``shifted`` = (sigma, u0, sign, follower) assembles ``K0 + sigma (KG - d2V)`` instead: the
+    tangent stiffness at pressure sigma, positive definite below the first buckling pressure.
 
     ``spring`` = (edge regex, stiffness per length in N/mm^2) adds a weak axial spring
     ``k u_z v_z`` on those edges (removes the axial rigid motion of a free tube).
@@ -126,6 +132,9 @@ def stiffness(space: ShellSpace, spring: tuple[str, float] | None = None) -> ngs
     ).Compile() * ngs.ds(element_boundary=True)
     if spring is not None:
         a += spring[1] * u[2] * v[2] * ngs.ds(definedon=mesh.BBoundaries(spring[0]))
+    if shifted is not None:
+        sigma, u0, sign, follower = shifted
+        a += (sigma * _load_integrand(space, u0, sign, follower, u, v)) * ngs.ds
     a.Assemble()
     return a
 
@@ -158,19 +167,24 @@ def load_stiffness(space: ShellSpace, u0, sign: float = 1.0, follower: bool = Tr
     ``sign`` orients the face normal as the cavity's outward normal; ``follower=False`` drops the
     load-stiffness term (pressure that keeps its direction) for comparison.
     """
-    nv = specialcf.normal(3)
-    n = sign * nv
-    N0 = membrane_force(space, u0)
     u, v = space.fes.TrialFunction()[0], space.fes.TestFunction()[0]
-    gu, gv = Grad(u).Trace(), Grad(v).Trace()
     b = ngs.BilinearForm(space.fes, symmetric=False)
-    b += InnerProduct(N0, gu.trans * gv) * ngs.ds
+    b += _load_integrand(space, u0, sign, follower, u, v) * ngs.ds
+    b.Assemble()
+    return b
+
+
+def _load_integrand(space: ShellSpace, u0, sign: float, follower: bool, u, v):
+    """Integrand of KG - d2V per unit pressure (see the module docstring)."""
+    n = sign * specialcf.normal(3)
+    N0 = membrane_force(space, u0)
+    gu, gv = Grad(u).Trace(), Grad(v).Trace()
+    form = InnerProduct(N0, gu.trans * gv)
     if follower:
         bu = Trace(gu) * n - gu.trans * n
         bv = Trace(gv) * n - gv.trans * n
-        b += (-0.5 * (InnerProduct(v, bu) + InnerProduct(u, bv))).Compile() * ngs.ds
-    b.Assemble()
-    return b
+        form = form - 0.5 * (InnerProduct(v, bu) + InnerProduct(u, bv))
+    return form
 
 
 __all__ = ["BND", "ShellSpace", "load_stiffness", "membrane_force", "pressure_load", "shell_space",
