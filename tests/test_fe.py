@@ -188,3 +188,29 @@ def test_validate_rejects_bad_fidelity(tmp_path):
     assert res.exit_code == 2
     assert "fidelity" in res.output and "coarse" in res.output and "Traceback" not in res.output
     assert not (tmp_path / "x").exists()
+
+
+# ---------------------------------------------------------------- the published samples (slow)
+@pytest.mark.slow
+@pytest.mark.parametrize("sample_id", ["L46", "L36", "L25"])
+def test_published_sample(sample_id, published, templates, report):
+    """Full 4 x 4, side walls fixed: pcr within 15 % of the published FE and measured values and
+    the published lobe count; the pattern of the first buckling group is reported beside the
+    published label together with the competing modes (the labels form after buckling)."""
+    s = next(x for x in published["samples"] if x["id"] == sample_id)
+    res, _ = analyse(load_design(templates / s["template"]), fidelity="default", convergence=False)
+    m1 = res.modes[0]
+    by_n = {}
+    for m in res.modes:
+        by_n.setdefault(m.n, m)
+    report(f"{sample_id}: FE {m1.pcr_kpa:.3f} kPa (published FE {s['pcr_fe']}, measured "
+           f"{s['pcr_experiment']}; {100 * (m1.pcr_kpa / s['pcr_fe'] - 1):+.1f} % / "
+           f"{100 * (m1.pcr_kpa / s['pcr_experiment'] - 1):+.1f} %), n = {m1.n} (published {s['n']}), "
+           f"mode-1 pattern {m1.pattern}, group of {res.group_modes} modes: {res.array_pattern} "
+           f"(published {s['pattern']}); lowest per n: "
+           + ", ".join(f"n={n} {m.pcr_kpa:.3f} {m.pattern}" for n, m in sorted(by_n.items()))
+           + f"; {res.dofs} dofs, {res.timings_s['total']:.0f} s")
+    assert m1.pcr_kpa == pytest.approx(s["pcr_fe"], rel=0.15)
+    assert m1.pcr_kpa == pytest.approx(s["pcr_experiment"], rel=0.15)
+    assert m1.n == s["n"]
+    assert res.array_pattern == s["pattern"]

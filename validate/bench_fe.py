@@ -38,7 +38,9 @@ def main() -> None:
         m1 = res.modes[0]
         print(f"{s['id']}: pcr FE {m1.pcr_kpa:.3f} kPa (published FE {s['pcr_fe']}, measured "
               f"{s['pcr_experiment']}), n = {m1.n} (published {s['n']}), pattern {m1.pattern} "
-              f"(published {s['pattern']}), dofs {res.dofs}, wall {wall:.1f} s", flush=True)
+              f"(published {s['pattern']}), array pattern {res.array_pattern} ({res.group_modes} modes "
+              f"within 2 %), dofs {res.dofs}, wall {wall:.1f} s, timings "
+              f"{ {k: round(v, 1) for k, v in res.timings_s.items()} }", flush=True)
         for k, m in enumerate(res.modes):
             print(f"    mode {k + 1}: {m.pcr_kpa:.4f} kPa n = {m.n} {m.pattern} cells {len(m.cells)}")
         for note in res.notes:
@@ -55,13 +57,13 @@ def main() -> None:
               f"{res.pattern}, dofs {res.dofs}, wall {time.perf_counter() - t0:.1f} s")
         for k, m in enumerate(res.modes):
             print(f"    mode {k + 1}: {m.pcr_kpa:.4f} kPa n = {m.n} {m.pattern} cells {len(m.cells)}")
-    print("\n| sample | pcr FE (kPa) | published FE | measured | n (pub.) | pattern (pub.) "
-          "| dofs | wall (s) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("\n| sample | pcr FE (kPa) | published FE | measured | n (pub.) | mode-1 pattern "
+          "| group pattern (pub.) | dofs | wall (s) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for s, res, wall in rows:
         m1 = res.modes[0]
         print(f"| {s['id']} | {m1.pcr_kpa:.3f} | {s['pcr_fe']} | {s['pcr_experiment']} | {m1.n} ({s['n']}) "
-              f"| {m1.pattern} ({s['pattern']}) | {res.dofs} | {wall:.0f} |")
+              f"| {m1.pattern} | {res.array_pattern} ({s['pattern']}) | {res.dofs} | {wall:.0f} |")
 
 
 if __name__ == "__main__":

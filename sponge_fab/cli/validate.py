@@ -34,6 +34,8 @@ def validate_cmd(
         return
     console.print(f"{design.name}: FE {result.model} model, {result.supports}, {result.dofs} dofs, "
                   f"{result.timings_s['total']:.1f} s", highlight=False)
+    console.print(f"array: pcr {result.pcr_kpa:.3f} kPa; first buckling group: {result.group_modes} modes "
+                  f"within 2 %, pattern {result.array_pattern}", highlight=False)
     for k, m in enumerate(result.modes[:6]):
         console.print(f"  mode {k + 1}: {m.pcr_kpa:.3f} kPa, {m.pattern}, n = {m.n}, "
                       f"{len(m.cells)} cells", highlight=False)

@@ -7,15 +7,20 @@ reads mode 1 cell by cell, and compares each cell with the analytical model.
 from __future__ import annotations
 
 from sponge_fab.analytical import predict
+from sponge_fab.analytical.predict import GROUP_REL_TOL
 from sponge_fab.design import Design
 from sponge_fab.errors import DesignError
 from sponge_fab.mesh import FIDELITIES, fidelity_table
 from sponge_fab.solve.model import N_MODES, ModelRun, run_model
-from sponge_fab.solve.modes import CellMode, classify, participating
+from sponge_fab.solve.modes import PATTERN_MAJORITY, CellMode, classify, participating
 from sponge_fab.solve.result import RATIO_FLAG, Convergence, FECell, FEMode, FEResult
 
 # A mode is "collective" when at least this fraction of the cells take part in it.
 COLLECTIVE = 0.75
+# Modes within this fraction of mode 1 form the first buckling group (the analytical model's
+# actuation-group tolerance): near-degenerate modes combine freely, so the group, not one vector
+# of it, is what the array does at pcr.
+GROUP_TOL = GROUP_REL_TOL
 
 
 def analyse(
@@ -41,11 +46,12 @@ def analyse(
                            float(ref.solution.pcr_mpa[0]) * 1000.0, ref.solution.ndof)
         timings["refined_total"] = ref.seconds["total"]
     notes = _notes(modes, len(cells))
+    group, array_pattern = first_group(modes, run.readings, len(cells))
     result = FEResult(
         design=design.name, model="shell",
         supports="periodic 2x2" if periodic else "side walls fixed",
         fidelity=fidelity, dofs=run.solution.ndof, modes=modes, cells=cells, timings_s=timings,
-        convergence=conv, notes=notes,
+        convergence=conv, notes=notes, group_modes=group, array_pattern=array_pattern,
     )
     return result, run
 
@@ -96,3 +102,26 @@ def _notes(modes: tuple[FEMode, ...], n_cells: int) -> tuple[str, ...]:
         notes.append("lowest mode per lobe count: " + ", ".join(
             f"n = {n}: {m.pcr_kpa:.3f} kPa ({m.pattern})" for n, m in sorted(by_n.items())))
     return tuple(notes)
+
+
+def first_group(modes: tuple[FEMode, ...], readings, n_cells: int) -> tuple[int, str]:
+    """Number of modes in the first buckling group (within GROUP_TOL of mode 1) and its pattern:
+    the pattern of the first collective mode of the group if there is one; otherwise, if
+    PATTERN_MAJORITY of the cells moved by the group share one n, ``three-lobe`` / ``n-lobe``
+    (n = 2 without a collective mode leaves the alignment undefined: ``mixed``), or ``localized``
+    if the group moves fewer than COLLECTIVE of the cells; else ``mixed``."""
+    group = [k for k, m in enumerate(modes) if m.pcr_kpa <= modes[0].pcr_kpa * (1 + GROUP_TOL)]
+    for k in group:
+        if len(modes[k].cells) >= COLLECTIVE * n_cells:
+            return len(group), modes[k].pattern
+    lobes: dict[tuple[int, int], int] = {}
+    for k in group:
+        for c in participating(readings[k]):
+            lobes.setdefault((c.row, c.col), c.n)
+    if len(lobes) < COLLECTIVE * n_cells:
+        return len(group), "localized"
+    values = list(lobes.values())
+    n = max(set(values), key=values.count)
+    if values.count(n) >= PATTERN_MAJORITY * len(values):
+        return len(group), "three-lobe" if n == 3 else ("n-lobe" if n >= 4 else "mixed")
+    return len(group), "mixed"

@@ -69,6 +69,8 @@ class FEResult:
     timings_s: dict[str, float]
     convergence: Convergence | None = None
     notes: tuple[str, ...] = field(default_factory=tuple)
+    group_modes: int = 1  # modes in the first buckling group (within 2 % of mode 1)
+    array_pattern: str = ""  # pattern of that group (see analyse.first_group)
 
     @property
     def pcr_kpa(self) -> float:
@@ -90,6 +92,7 @@ class FEResult:
             "design": self.design, "model": self.model, "supports": self.supports,
             "fidelity": self.fidelity, "dofs": self.dofs,
             "pcr_kpa": round(self.pcr_kpa, 6), "pattern": self.pattern,
+            "array_pattern": self.array_pattern, "group_modes": self.group_modes,
             "modes": [
                 {"pcr_kpa": round(m.pcr_kpa, 6), "pattern": m.pattern, "n": m.n,
                  "cells": [list(rc) for rc in m.cells]}
