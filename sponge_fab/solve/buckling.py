@@ -10,6 +10,8 @@ displacement, which is never condensed.
 
 from __future__ import annotations
 
+import contextlib
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -22,6 +24,9 @@ from sponge_fab.errors import StageError
 from sponge_fab.solve.shell import ShellSpace, load_stiffness, pressure_load, stiffness
 
 EIG_TOL = 1e-6  # ARPACK relative tolerance on mu = 1/p
+# The eigen-solver's operator calls are many small solves: threads only add overhead on a shared
+# 2-core machine (measured 33 ms vs 97 ms per K_s solve at 16k dofs under load).
+EIG_THREADS = os.environ.get("SPONGE_EIG_THREADS", "0") == "1"
 
 
 @dataclass
@@ -96,7 +101,7 @@ def solve_buckling(
     Kinv_op = sla.LinearOperator((nf, nf), matvec=lambda xv: apply(inv, xv), dtype=float)
     t3 = time.perf_counter()
     try:
-        with ngs.TaskManager():
+        with ngs.TaskManager() if EIG_THREADS else contextlib.nullcontext():
             mu, vecs = sla.eigsh(
                 sla.aslinearoperator(-A), k=n_modes, M=K_op, Minv=Kinv_op, which="LA", tol=EIG_TOL,
                 ncv=min(max(3 * n_modes, 40), nf - 1),
