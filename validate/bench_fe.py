@@ -14,6 +14,7 @@ import yaml
 
 from sponge_fab.design import load_design
 from sponge_fab.solve import analyse
+from sponge_fab.solve.model import run_model
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -24,6 +25,7 @@ def main() -> None:
     ap.add_argument("--only", default=None)
     ap.add_argument("--no-periodic", action="store_true")
     ap.add_argument("--no-convergence", action="store_true")
+    ap.add_argument("--dead-load", action="store_true", help="also compare with a dead pressure")
     args = ap.parse_args()
     pub = yaml.safe_load((ROOT / "validate" / "published.yaml").read_text())
     rows = []
@@ -49,6 +51,15 @@ def main() -> None:
             c = res.convergence
             print(f"    convergence: {c.pcr_kpa:.4f} ({c.dofs}) -> {c.refined_pcr_kpa:.4f} "
                   f"({c.refined_dofs}) {100 * c.rel_diff:+.2f} %")
+    if args.dead_load:
+        for s in pub["samples"]:
+            if args.only and s["id"] != args.only:
+                continue
+            design = load_design(ROOT / "templates" / s["template"])
+            fol, dead = (run_model(design, args.fidelity, n_modes=2, follower=f) for f in (True, False))
+            p_f, p_d = fol.solution.pcr_mpa[0] * 1e3, dead.solution.pcr_mpa[0] * 1e3
+            print(f"{s['id']}: follower {p_f:.4f} kPa, dead load {p_d:.4f} kPa: load-stiffness term "
+                  f"changes pcr by {100 * (p_d / p_f - 1):+.1f} %", flush=True)
     if not args.no_periodic:
         design = load_design(ROOT / "templates" / "paper_L36.yaml")
         t0 = time.perf_counter()
