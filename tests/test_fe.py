@@ -21,7 +21,7 @@ from sponge_fab.design import design_from_dict, load_design
 from sponge_fab.mesh import mesh_surface, tube_surface
 from sponge_fab.solve import analyse
 from sponge_fab.solve.buckling import solve_buckling
-from sponge_fab.solve.modes import CellMode, classify, ring_fourier, vertex_displacement
+from sponge_fab.solve.modes import CellMode, classify, participating, ring_fourier, vertex_displacement
 from sponge_fab.solve.shell import shell_space
 
 R, H, E, NU = 10.0, 1.5, 0.234, 0.49995  # the published cylinder and the material card's tangent
@@ -188,3 +188,38 @@ def test_validate_rejects_bad_fidelity(tmp_path):
     assert res.exit_code == 2
     assert "fidelity" in res.output and "coarse" in res.output and "Traceback" not in res.output
     assert not (tmp_path / "x").exists()
+
+
+# ---------------------------------------------------------------- the published samples (slow)
+@pytest.mark.slow
+@pytest.mark.parametrize("sample_id", ["L46", "L36", "L25"])
+def test_published_sample(sample_id, published, templates, report):
+    """Full 4 x 4, side walls fixed: pcr within 15 % of the published FE and measured values and
+    the published lobe count; the pattern of the first buckling group is reported beside the
+    published label together with the competing modes (the labels form after buckling)."""
+    s = next(x for x in published["samples"] if x["id"] == sample_id)
+    res, run = analyse(load_design(templates / s["template"]), fidelity="default", convergence=False)
+    m1 = res.modes[0]
+    by_n = {}
+    for m in res.modes:
+        by_n.setdefault(m.n, m)
+    report(f"{sample_id}: FE {m1.pcr_kpa:.3f} kPa (published FE {s['pcr_fe']}, measured "
+           f"{s['pcr_experiment']}; {100 * (m1.pcr_kpa / s['pcr_fe'] - 1):+.1f} % / "
+           f"{100 * (m1.pcr_kpa / s['pcr_experiment'] - 1):+.1f} %), n = {m1.n} (published {s['n']}), "
+           f"mode-1 pattern {m1.pattern}, group of {res.group_modes} modes: {res.array_pattern} "
+           f"(published {s['pattern']}); lowest per n: "
+           + ", ".join(f"n={n} {m.pcr_kpa:.3f} {m.pattern}" for n, m in sorted(by_n.items()))
+           + f"; {res.dofs} dofs, {res.timings_s['total']:.0f} s")
+    assert m1.pcr_kpa == pytest.approx(s["pcr_fe"], rel=0.15)
+    assert m1.pcr_kpa == pytest.approx(s["pcr_experiment"], rel=0.15)
+    assert m1.n == s["n"]
+    if sample_id == "L25":
+        # Measured mismatch, kept as evidence: the lowest group (8 modes within 0.2 %) moves only
+        # the four corner cells (next to two clamped walls), the edge cells follow at +4 %; every
+        # cell that moves in the computed modes has three lobes, as the published label says.
+        assert res.array_pattern == "localized"
+        assert all(c.n == 3 for reading in run.readings for c in participating(reading))
+        group = {(c.row, c.col) for r in run.readings[: res.group_modes] for c in participating(r)}
+        assert group == {(0, 0), (0, 3), (3, 0), (3, 3)}
+    else:
+        assert res.array_pattern == s["pattern"]
