@@ -176,6 +176,7 @@ def test_validate_cli_end_to_end(tmp_path, report):
     vtu = meshio.read(out / "fe_modes.vtu")
     assert len(vtu.cells_dict["triangle"]) > 100 and any(k.startswith("mode_1") for k in vtu.point_data)
     assert not list(out.glob(".*"))  # no temporary files left
+    assert (out / "fe_result.json").stat().st_mode & 0o044  # readable by others, as usual files
     report(f"CI FE case: pcr {pcr:.3f} kPa (analytical {ana:.3f}), {data['dofs']} dofs, "
            f"{data['timings_s']['total']:.1f} s + refined {data['timings_s']['refined_total']:.1f} s")
 
