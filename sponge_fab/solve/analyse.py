@@ -46,6 +46,9 @@ def analyse(
                            float(ref.solution.pcr_mpa[0]) * 1000.0, ref.solution.ndof)
         timings["refined_total"] = ref.seconds["total"]
     notes = _notes(modes, len(cells))
+    if periodic and len({h for row in design.h for h in row}) > 1:
+        notes = (f"periodic supercell: all four cells use h = {design.h[0][0]:g} mm of cell (0, 0); "
+                 "the design's other wall thicknesses are not in this model",) + notes
     group, array_pattern = first_group(modes, run.readings, len(cells))
     result = FEResult(
         design=design.name, model="shell",

@@ -20,6 +20,7 @@ import ngsolve as ngs  # noqa: E402
 import numpy as np  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
+from sponge_fab.errors import StageError  # noqa: E402
 from sponge_fab.solve.model import ModelRun  # noqa: E402
 from sponge_fab.solve.result import FEResult  # noqa: E402
 
@@ -140,6 +141,13 @@ def write_outputs(result: FEResult, run: ModelRun, out_dir: Path) -> list[Path]:
     """Write ``fe_result.json``, ``fe_modes.vtu``, ``fe_mode1.png`` and (if computed)
     ``fe_convergence.png`` into ``out_dir``; returns the paths written."""
     out_dir = Path(out_dir)
+    try:
+        return _write_all(result, run, out_dir)
+    except OSError as exc:
+        raise StageError(f"FE outputs: cannot write into {out_dir}: {exc.strerror or exc}") from None
+
+
+def _write_all(result: FEResult, run: ModelRun, out_dir: Path) -> list[Path]:
     paths = [out_dir / "fe_result.json", out_dir / "fe_modes.vtu", out_dir / "fe_mode1.png"]
     _atomic(paths[0], lambda p: p.write_text(json.dumps(result.as_dict(), indent=2)))
     _atomic(paths[1], lambda p: meshio.write(p, to_meshio(run), file_format="vtu"))
