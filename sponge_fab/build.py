@@ -23,11 +23,11 @@ from sponge_fab.export.atomic import atomic_output_dir, check_output_dir
 from sponge_fab.export.body import body_part
 from sponge_fab.export.manifest import Manifest
 from sponge_fab.export.writers import write_part
+from sponge_fab.mesh import FIDELITIES
 from sponge_fab.planning import pressure_windows
 from sponge_fab.profiles import load_profile
 from sponge_fab.report import Check, ReportData, render_report
 
-FIDELITIES = ("coarse", "default", "fine")
 REPORT_NAME = "report.html"
 CHECK_LABELS = {
     "is_volume": "every part is a closed volume",
