@@ -82,6 +82,23 @@ def test_manifest_numbers_match_the_library(fe_build, templates):
             assert len(p["cast_transform"]) == 4 and p["pour"] in ("tray", "top-plate")
 
 
+def test_fe_numbers_are_the_library_s_and_reproducible(fe_build, templates):
+    """The manifest's FE numbers equal a fresh in-process run of the library (same design,
+    same numbers: meshing and the eigen-solver's start vector are deterministic)."""
+    from sponge_fab.solve.coverage import analyse_every_cell
+
+    out, _ = fe_build
+    m = json.loads((out / "manifest.json").read_text())
+    result, _ = analyse_every_cell(load_design(templates / "fluidic2x1.yaml"), fidelity="coarse",
+                                   convergence=False)
+    assert m["fe"]["dofs"] == result.dofs
+    assert [md["pcr_kpa"] for md in m["fe"]["modes"]] == pytest.approx(
+        [md.pcr_kpa for md in result.modes], rel=1e-6)
+    for cell, lib in zip(m["cells"], result.cells, strict=True):
+        assert cell["fe"]["n"] == lib.n
+        assert cell["fe"]["share"] == pytest.approx(lib.share, abs=1e-3)
+
+
 def test_every_part_carries_the_predictions(fe_build):
     out, _ = fe_build
     m = json.loads((out / "manifest.json").read_text())

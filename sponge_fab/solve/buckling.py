@@ -105,6 +105,7 @@ def solve_buckling(
             mu, vecs = sla.eigsh(
                 sla.aslinearoperator(-A), k=n_modes, M=K_op, Minv=Kinv_op, which="LA", tol=EIG_TOL,
                 ncv=min(max(3 * n_modes, 40), nf - 1),
+                v0=np.random.default_rng(0).standard_normal(nf),  # same design, same modes
             )
     except sla.ArpackNoConvergence as exc:
         raise StageError(f"FE eigen-solver did not converge ({exc})") from None
