@@ -148,7 +148,8 @@ def _fe(ctx: BuildContext) -> None:
             ctx.images.setdefault("fe_mode", p)
     ctx.manifest.add_cell_data({
         (c.row, c.col): {"fe": {"pcr_kpa": None if c.pcr_kpa is None else round(c.pcr_kpa, 6),
-                                "n": c.n, "share": round(c.share, 4),
+                                "n": c.n_at_pcr if c.n_at_pcr is not None else c.n,
+                                "n_mode1": c.n, "share_mode1": round(c.share, 4),
                                 "orientation_deg": round(c.orientation_deg, 1),
                                 "participates": c.participates}}
         for c in result.cells
@@ -299,7 +300,8 @@ def report_data(ctx: BuildContext) -> ReportData:
                  "analytical": {"pcr_kpa": c.pcr_kpa, "n": c.buckling.n}, "fe": None}
         f = fe_cells.get((c.row, c.col))
         if f is not None and f.pcr_kpa is not None:
-            entry["fe"] = {"pcr_kpa": f.pcr_kpa, "n": f.n, "share": f.share}
+            entry["fe"] = {"pcr_kpa": f.pcr_kpa, "n": f.n_at_pcr if f.n_at_pcr is not None else f.n,
+                           "share": f.share}
             entry["agree"] = not f.flag
         elif f is not None:
             entry["fe_reached"] = False

@@ -63,7 +63,8 @@ def test_manifest_numbers_match_the_library(fe_build, templates):
         assert cell["h_mm"] == lib[key].h_mm
         assert cell["analytical"]["pcr_kpa"] == pytest.approx(lib[key].pcr_kpa, rel=1e-6)
         assert cell["analytical"]["n"] == lib[key].buckling.n
-        assert cell["fe"]["n"] == fe_cells[key]["n"]
+        assert cell["fe"]["n"] == fe_cells[key]["n_at_pcr"]
+        assert cell["fe"]["n_mode1"] == fe_cells[key]["n"]
         if fe_cells[key]["pcr_kpa"] is not None:
             assert cell["fe"]["pcr_kpa"] == pytest.approx(fe_cells[key]["pcr_kpa"], rel=1e-6)
     assert m["fe"]["pcr_kpa"] == pytest.approx(fe["pcr_kpa"])
@@ -95,8 +96,8 @@ def test_fe_numbers_are_the_library_s_and_reproducible(fe_build, templates):
     assert [md["pcr_kpa"] for md in m["fe"]["modes"]] == pytest.approx(
         [md.pcr_kpa for md in result.modes], rel=1e-6)
     for cell, lib in zip(m["cells"], result.cells, strict=True):
-        assert cell["fe"]["n"] == lib.n
-        assert cell["fe"]["share"] == pytest.approx(lib.share, abs=1e-3)
+        assert cell["fe"]["n"] == lib.n_at_pcr and cell["fe"]["n_mode1"] == lib.n
+        assert cell["fe"]["share_mode1"] == pytest.approx(lib.share, abs=1e-3)
 
 
 def test_every_part_carries_the_predictions(fe_build):

@@ -71,9 +71,11 @@ def _mode(pcr_kpa: float, reading: list[CellMode]) -> FEMode:
 def _cells(design: Design, readings, pcr_kpa, periodic: bool) -> tuple[FECell, ...]:
     analytical = {(c.row, c.col): c.pcr_kpa for c in predict(design)}
     first: dict[tuple[int, int], float] = {}
+    first_n: dict[tuple[int, int], int] = {}
     for p, reading in zip(pcr_kpa, readings, strict=True):
         for c in participating(reading):
             first.setdefault((c.row, c.col), p)
+            first_n.setdefault((c.row, c.col), c.n)
     out = []
     mode1 = {(c.row, c.col) for c in participating(readings[0])}
     for c in readings[0]:
@@ -82,7 +84,7 @@ def _cells(design: Design, readings, pcr_kpa, periodic: bool) -> tuple[FECell, .
         pcr = first.get(key)
         ratio = pcr / ana if pcr is not None else None
         out.append(FECell(c.row, c.col, c.n, c.share, c.orientation_deg, key in mode1, pcr, ana, ratio,
-                          ratio is not None and abs(ratio - 1.0) > RATIO_FLAG))
+                          ratio is not None and abs(ratio - 1.0) > RATIO_FLAG, first_n.get(key)))
     return tuple(out)
 
 

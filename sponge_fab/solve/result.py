@@ -14,7 +14,8 @@ class FECell:
     """One cell in mode 1: lobes ``n``, ``share`` of the mode's squared radial amplitude,
     lobe ``orientation_deg``; ``pcr_kpa`` is the lowest computed buckling pressure of a mode the
     cell takes part in (None if none of the computed modes moves it), ``analytical_kpa`` the
-    analytical prediction and ``ratio`` = FE / analytical, ``flag`` when it leaves 1 +- RATIO_FLAG.
+    analytical prediction and ``ratio`` = FE / analytical, ``flag`` when it leaves 1 +- RATIO_FLAG;
+    ``n_at_pcr`` the cell's lobes in the mode that gives ``pcr_kpa`` (= ``n`` when it is mode 1).
     """
 
     row: int
@@ -27,6 +28,7 @@ class FECell:
     analytical_kpa: float
     ratio: float | None
     flag: bool
+    n_at_pcr: int | None = None  # lobes of the cell in the mode that gives its pcr_kpa
 
 
 @dataclass(frozen=True)
