@@ -416,15 +416,12 @@ def test_design_cli_bad_input_exit_2_keeps_earlier_output(tmp_path, templates):
     assert "nearest reachable 5.597 kPa" in line
 
 
-def test_design_cli_check_fe_without_fe_stage(tmp_path, templates):
-    try:
-        import sponge_fab.solve  # noqa: F401
-    except ModuleNotFoundError:
-        pass
-    else:
-        pytest.skip("the FE stage is present: the real --check-fe is tested with it")
+@pytest.mark.slow
+def test_design_cli_check_fe_with_the_fe_stage(tmp_path, templates):
     out = tmp_path / "fe.yaml"
-    res = run("design", templates / "gripper4x2.yaml", "--target", "{rows: [0.94, 3.71]}", "-o", out,
-              "--check-fe")
-    assert "sponge_fab.solve" in assert_one_line_error(res, 1)
-    assert not out.exists()
+    res = run("design", templates / "fluidic2x1.yaml", "--target", "{cols: [3.17, 0.63]}", "-o", out,
+              "--check-fe", "--fe-tol", "0.05")
+    assert res.returncode == 0, res.stderr
+    h = load_design(out).h[0]
+    # the shell FE asks for a thicker f1 wall than the analytical model's 2.5 mm (2.89 mm measured)
+    assert h[0] > 2.6 and abs(h[1] - 1.5) < 0.1
