@@ -11,12 +11,11 @@ from rich.table import Table
 
 from sponge_fab.analytical import MODELS, predict
 from sponge_fab.analytical.designspace import DEFAULT_H_OVER_R, design_space, plot_map, write_csv
-from sponge_fab.cli.app import app, console, user_errors
+from sponge_fab.cli.app import DesignFile, app, console, user_errors
 from sponge_fab.design import Design, load_design
 from sponge_fab.errors import DesignError
 from sponge_fab.planning import WindowPlan, pressure_windows
 
-DesignArg = Annotated[Path, typer.Argument(help="Design file (YAML).")]
 ModelOpt = Annotated[
     str | None,
     typer.Option("--model", help=f"Shell theory: {' | '.join(MODELS)} (default: the design's)."),
@@ -31,7 +30,7 @@ def _check_model(model: str | None) -> None:
 @app.command("predict")
 @user_errors
 def predict_cmd(
-    design_file: DesignArg,
+    design_file: DesignFile,
     model: ModelOpt = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON for scripts.")] = False,
 ) -> None:

@@ -5,7 +5,8 @@ from __future__ import annotations
 import functools
 import sys
 from collections.abc import Callable
-from typing import Any
+from pathlib import Path
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
@@ -20,6 +21,11 @@ app = typer.Typer(
     add_completion=False,
 )
 console = Console()
+
+DesignFile = Annotated[Path, typer.Argument(help="Design file (YAML).")]
+OutputDir = Annotated[Path, typer.Option(
+    "-o", "--output", help="Output folder (replaced whole; must be new, empty, or an earlier "
+    "sponge-fab output).")]
 err_console = Console(stderr=True)
 
 

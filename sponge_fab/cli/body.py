@@ -2,22 +2,16 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Annotated
-
-import typer
-
 from sponge_fab.analytical import predict
-from sponge_fab.cli.app import app, console, user_errors
+from sponge_fab.cli.app import DesignFile, OutputDir, app, console, user_errors
 from sponge_fab.design import load_design
 
 
 @app.command("body")
 @user_errors
 def body_cmd(
-    design_file: Annotated[Path, typer.Argument(help="Design file (YAML).")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="Output folder (replaced whole; "
-                                         "must be new, empty, or an earlier sponge-fab output).")],
+    design_file: DesignFile,
+    output: OutputDir,
 ) -> None:
     """Write the body (STEP, binary STL, 3MF) and manifest.json, all checked as volumes.
 

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from sponge_fab.cli.app import app, console, user_errors
+from sponge_fab.cli.app import DesignFile, app, console, user_errors
 
 FIDELITY_HELP = "FE mesh: coarse | default | fine."
 
@@ -16,7 +16,7 @@ FIDELITY_HELP = "FE mesh: coarse | default | fine."
 @app.command("build")
 @user_errors
 def build_cmd(
-    design_file: Annotated[Path, typer.Argument(help="Design file (YAML).")],
+    design_file: DesignFile,
     output: Annotated[Path | None, typer.Option(
         "-o", "--output", help="Output folder (default build/<design name>); replaced only when "
         "the whole build succeeded.")] = None,

@@ -3,21 +3,19 @@ the amounts of elastomer and the casting steps (``OUT/manifest.json``, ``OUT/cas
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from sponge_fab.cli.app import app, console, user_errors
+from sponge_fab.cli.app import DesignFile, OutputDir, app, console, user_errors
 from sponge_fab.design import load_design
 
 
 @app.command("molds")
 @user_errors
 def molds_cmd(
-    design_file: Annotated[Path, typer.Argument(help="Design file (YAML).")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="Output folder (replaced whole; "
-                                         "must be new, empty, or an earlier sponge-fab output).")],
+    design_file: DesignFile,
+    output: OutputDir,
     process: Annotated[str | None, typer.Option("--process", help="Process profile (default: the "
                                                 "design's `process`).")] = None,
     strategy: Annotated[str | None, typer.Option("--strategy", help="Casting strategy (default "

@@ -14,8 +14,8 @@ from typing import Annotated
 import typer
 import yaml
 
-from sponge_fab.cli.analytical import DesignArg, ModelOpt, _check_model
-from sponge_fab.cli.app import app, console, user_errors
+from sponge_fab.cli.analytical import ModelOpt, _check_model
+from sponge_fab.cli.app import DesignFile, app, console, user_errors
 from sponge_fab.design import load_design
 from sponge_fab.errors import DesignError, StageError
 from sponge_fab.planning.fe_check import fe_corrected, solve_fe_pcr
@@ -46,7 +46,7 @@ def _atomic(*outputs: tuple[Path, Callable[[Path], None]]) -> None:
 @app.command("design")
 @user_errors
 def design_cmd(
-    base_file: DesignArg,
+    base_file: DesignFile,
     target: Annotated[str, typer.Option(
         "--target", help="Target pcr in kPa, in the forms of h: 1.2 | '{rows: [0.94, 3.71]}' | "
         "'{cols: [...]}' | '[[...], [...]]' (a unit such as '0.9 kPa' is allowed).")],
@@ -110,7 +110,7 @@ def design_cmd(
 @app.command("schedule")
 @user_errors
 def schedule_cmd(
-    design_file: DesignArg,
+    design_file: DesignFile,
     ratio: Annotated[str, typer.Option("--ratio", help="Concentration of fluid 2: 0.2 or 20%.")],
     volume: Annotated[float | None, typer.Option("--volume", help="Total volume to dispense (mL).")] = None,
     total_time: Annotated[float | None, typer.Option("--time", help="Total flow time (s).")] = None,

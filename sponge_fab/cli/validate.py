@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from sponge_fab.cli.app import app, console, user_errors
+from sponge_fab.cli.app import DesignFile, app, console, user_errors
 from sponge_fab.design import load_design
 from sponge_fab.mesh import FIDELITIES
 from sponge_fab.solve import RATIO_FLAG, analyse, write_outputs
@@ -18,7 +18,7 @@ from sponge_fab.solve import RATIO_FLAG, analyse, write_outputs
 @app.command("validate")
 @user_errors
 def validate_cmd(
-    design_file: Annotated[Path, typer.Argument(help="Design file (YAML).")],
+    design_file: DesignFile,
     output: Annotated[Path, typer.Option("-o", "--output", help="Directory for the FE files.")] = Path(
         "fe_out"),
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
