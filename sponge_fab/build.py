@@ -38,8 +38,6 @@ CHECK_LABELS = {
     "registration": "registration keys locate the halves",
     "min_cast_wall": "cast walls not below the process's minimum (mm)",
 }
-# FE and analytical pcr of a cell that differ by more than this are flagged (FE is the reference).
-FE_AGREEMENT_REL = 0.20
 LIBRARIES = ("sponge-fab", "numpy", "scipy", "cadquery", "manifold3d", "trimesh", "gmsh", "ngsolve",
              "pydantic", "matplotlib")
 
@@ -63,9 +61,9 @@ class BuildContext:
     manifest: Manifest
     analytical: list[CellPrediction] = field(default_factory=list)
     windows: Any = None
-    body: Any = None  # trimesh of the body
-    molds: Any = None
-    fe: Any = None
+    body: Any = None  # the body Part (mesh + solid), checked, not yet written
+    molds: Any = None  # (MoldSet, mold checks)
+    fe: Any = None  # FEResult
     checks: list[Check] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     images: dict[str, Path] = field(default_factory=dict)
