@@ -189,7 +189,9 @@ def _report(ctx: BuildContext) -> None:
     pics = ctx.out / "report_files"
     pics.mkdir()
     d = ctx.design
-    ctx.images["body"] = figures.body_cutaway(ctx.body.mesh, pics / "body.png",
+    from sponge_fab.geometry import body_manifold
+
+    ctx.images["body"] = figures.body_cutaway(body_manifold(d), pics / "body.png",
                                               f"{d.name}: body, cut at mid-depth")
     key = {(c.row, c.col): c for c in ctx.analytical}
     ctx.images["lattice"] = figures.lattice_map(

@@ -77,28 +77,26 @@ def _frame(ax, meshes, zoom: float = 0.95) -> None:
     ax.set_axis_off()
 
 
-def body_cutaway(body, path: Path, title: str) -> Path:
-    """The body cut by a vertical plane through the first row of pores, showing the cavity."""
-    import manifold3d
-    import trimesh
-
-    y_cut = float(body.bounds[0][1] + (body.bounds[1][1] - body.bounds[0][1]) * 0.5)
-    solid = manifold3d.Manifold(manifold3d.Mesh(
-        vert_properties=np.asarray(body.vertices, dtype=np.float32),
-        tri_verts=np.asarray(body.faces, dtype=np.uint32)))
-    kept = solid.trim_by_plane((0.0, 1.0, 0.0), y_cut).to_mesh()
-    cut = trimesh.Trimesh(np.asarray(kept.vert_properties)[:, :3], np.asarray(kept.tri_verts),
-                          process=False)
-    fig = plt.figure(figsize=(6.5, 4.5), dpi=110)
-    ax = fig.add_subplot(projection="3d")
-    _draw_mesh(ax, cut, "#e08a3c")
-    _frame(ax, [body])
-    ax.view_init(elev=22, azim=-60)
+def _save_3d(ax, fig, meshes, path: Path, title: str, elev: float, azim: float) -> Path:
+    _frame(ax, meshes)
+    ax.view_init(elev=elev, azim=azim)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
     return path
+
+
+def body_cutaway(body, path: Path, title: str) -> Path:
+    """``body`` (a manifold3d solid) cut by the vertical plane y = mid-depth, showing the cavity."""
+    from sponge_fab.geometry.mesh import to_trimesh
+
+    lo_y, hi_y = body.bounding_box()[1], body.bounding_box()[4]
+    cut = to_trimesh(body.trim_by_plane((0.0, 1.0, 0.0), 0.5 * (lo_y + hi_y)))
+    fig = plt.figure(figsize=(6.5, 4.5), dpi=110)
+    ax = fig.add_subplot(projection="3d")
+    _draw_mesh(ax, cut, "#e08a3c")
+    return _save_3d(ax, fig, [to_trimesh(body)], path, title, elev=22, azim=-60)
 
 
 def exploded(parts: Sequence[tuple[str, object]], path: Path, title: str, gap: float = 15.0) -> Path:
@@ -115,10 +113,4 @@ def exploded(parts: Sequence[tuple[str, object]], path: Path, title: str, gap: f
         _draw_mesh(ax, moved, palette[k % len(palette)], alpha=0.95)
         ax.text(*(moved.bounds[1] + [2, 0, 0]), name, fontsize=7)
         shown.append(moved)
-    _frame(ax, shown)
-    ax.view_init(elev=18, azim=-55)
-    ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return _save_3d(ax, fig, shown, path, title, elev=18, azim=-55)
