@@ -224,3 +224,25 @@ def test_published_sample(sample_id, published, templates, report):
         assert group == {(0, 0), (0, 3), (3, 0), (3, 3)}
     else:
         assert res.array_pattern == s["pattern"]
+
+
+def test_lanczos_shift_above_a_buckling_pressure_is_caught(monkeypatch, report):
+    """The shifted eigen-solve only sees pressures above the shift. A shift put above mode 1 on
+    purpose must be detected (the unshifted check finds the lower mode), and run_model must then
+    fall back to the unshifted solve and return the same mode 1 as the normal shifted run."""
+    import sponge_fab.solve.model as model
+    from sponge_fab.solve.buckling import ShiftTooHigh
+
+    design = design_from_dict(SMALL)
+    good = model.run_model(design, "coarse", n_modes=4).solution.pcr_mpa[0]
+    monkeypatch.setattr(model, "SHIFT_FRACTION", 1.5)  # 1.5 x analytical: above the FE mode 1
+    surface = model.cavity_surface(design, False)
+    shell = model.mesh_surface(surface, model.maxh_for(surface, design.R, "coarse"), 2)
+    space = model.shell_space(shell, design.material.E_mpa, design.material.nu, clamped="wall_.*",
+                              periodic=False)
+    with pytest.raises(ShiftTooHigh, match="lies below the Lanczos shift"):
+        model.solve_buckling(space, 4, shift_mpa=1.5 * good)
+    fallback = model.run_model(design, "coarse", n_modes=4).solution.pcr_mpa[0]
+    report(f"shift check: mode 1 {1000 * good:.4f} kPa (shifted) vs {1000 * fallback:.4f} kPa "
+           "(shift too high, caught, unshifted fallback)")
+    assert fallback == pytest.approx(good, rel=1e-3)

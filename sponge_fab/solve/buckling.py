@@ -78,6 +78,7 @@ def solve_buckling(
         gf0.vec.data = inv * f.vec
         t2 = time.perf_counter()
         b = load_stiffness(space, gf0.components[0], sign, follower)
+        a0, inv0 = a, inv  # the unshifted K0, kept for the check of the shift
         if shift_mpa > 0:
             a = stiffness(space, spring, (shift_mpa, gf0.components[0], sign, follower))
             inv = a.mat.Inverse(free, inverse="sparsecholesky")
@@ -109,7 +110,13 @@ def solve_buckling(
             )
     except sla.ArpackNoConvergence as exc:
         raise StageError(f"FE eigen-solver did not converge ({exc})") from None
-    times["eigen"] = time.perf_counter() - t3
+    t4 = time.perf_counter()
+    if shift_mpa > 0:
+        K0_op = sla.LinearOperator((nf, nf), matvec=lambda xv: apply(a0.mat, xv), dtype=float)
+        K0inv_op = sla.LinearOperator((nf, nf), matvec=lambda xv: apply(inv0, xv), dtype=float)
+        _check_shift(A, K0_op, K0inv_op, shift_mpa, float(np.max(mu)), nf)
+    times["shift_check"] = time.perf_counter() - t4
+    times["eigen"] = t4 - t3
     order = np.argsort(-mu)
     mu, vecs = mu[order], vecs[:, order]
     if shift_mpa > 0:
@@ -125,3 +132,23 @@ def solve_buckling(
         modes.append(full)
     times["total"] = time.perf_counter() - t0
     return BucklingSolution(space, 1.0 / mu[keep], modes, gf0, nf, times)
+
+
+# The unshifted check may converge to the lowest mode only approximately (from above).
+SHIFT_CHECK_TOL = 0.98
+
+
+class ShiftTooHigh(StageError):
+    """A buckling pressure lies below the Lanczos shift: the shifted solve would have missed it."""
+
+
+def _check_shift(A, K0_op, K0inv_op, shift_mpa: float, nu_max: float, nf: int) -> None:
+    """The shifted solve is only right if no buckling pressure lies below the shift (K_s is then
+    positive definite). Check it on the unshifted pencil: its largest ``mu = 1/p`` is the lowest
+    positive buckling pressure, which must not lie below the shifted solve's lowest one."""
+    p_shifted = shift_mpa + 1.0 / nu_max if nu_max > 0 else np.inf
+    mu0 = sla.eigsh(sla.aslinearoperator(-A), k=1, M=K0_op, Minv=K0inv_op, which="LA", tol=1e-2,
+                    ncv=min(20, nf - 1), v0=np.random.default_rng(1).standard_normal(nf))[0][0]
+    if mu0 > 0 and 1.0 / mu0 < SHIFT_CHECK_TOL * min(p_shifted, shift_mpa * 1e6):
+        raise ShiftTooHigh(f"FE: a buckling pressure ({1000 / mu0:.4g} kPa) lies below the "
+                           f"Lanczos shift's lowest result ({1000 * p_shifted:.4g} kPa)")

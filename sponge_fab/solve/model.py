@@ -18,7 +18,7 @@ from sponge_fab.analytical import predict
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
 from sponge_fab.mesh import ShellMesh, cavity_surface, fidelity_table, maxh_for, mesh_surface
-from sponge_fab.solve.buckling import BucklingSolution, solve_buckling
+from sponge_fab.solve.buckling import BucklingSolution, ShiftTooHigh, solve_buckling
 from sponge_fab.solve.modes import CellMode, cell_modes, vertex_displacement
 from sponge_fab.solve.shell import shell_space
 
@@ -59,8 +59,11 @@ def run_model(design: Design, fidelity: str = "default", periodic: bool = False,
     fixed = _pin_one_vertex(space) if periodic else None
     try:
         shift = SHIFT_FRACTION * min(c.buckling.pcr_mpa for c in predict(design))
-        sol = solve_buckling(space, n_modes, sign=1.0, follower=follower, extra_fixed=fixed,
-                             shift_mpa=shift)
+        try:
+            sol = solve_buckling(space, n_modes, sign=1.0, follower=follower, extra_fixed=fixed,
+                                 shift_mpa=shift)
+        except ShiftTooHigh:  # FE far below the analytical estimate: solve unshifted (slower)
+            sol = solve_buckling(space, n_modes, sign=1.0, follower=follower, extra_fixed=fixed)
     except StageError:
         raise
     except Exception as exc:  # NGSolve raises plain exceptions (e.g. a singular factorisation)
