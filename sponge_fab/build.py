@@ -8,7 +8,6 @@ adds its own results. None reaches back.
 from __future__ import annotations
 
 import hashlib
-import resource
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -79,14 +78,11 @@ def _body(ctx: BuildContext) -> None:
 
 def _molds(ctx: BuildContext) -> None:
     from sponge_fab.casting import build_molds, run_all
+    from sponge_fab.casting.checks import require_passed
 
     molds = build_molds(ctx.design)
     checks = run_all(ctx.design, molds)
-    failed = [c for c in checks if c.status == "fail"]
-    if failed:
-        c = failed[0]
-        raise StageError(f"mold check {c.name} failed for {c.subject}: {c.value:.4g} "
-                         f"(limit {c.limit:g}) {c.detail}".strip())
+    require_passed(ctx.design, checks)
     ctx.molds = (molds, checks)
     names = dict.fromkeys(c.name for c in checks)  # first-seen order
     for name in names:
@@ -110,13 +106,6 @@ def _analytical(ctx: BuildContext) -> None:
     ctx.windows = pressure_windows(ctx.design, cells=ctx.analytical)
     ctx.warnings.extend(ctx.design.warnings())
     ctx.warnings.extend(ctx.windows.warnings)
-    for w in ctx.windows.windows:
-        if not w.buckling.selective:
-            ctx.warnings.append(
-                f"groups {w.lower + 1} and {w.lower + 2}: their pressure windows overlap once the "
-                f"model's ±{100 * ctx.windows.margin.rel:.0f} % error is allowed for "
-                f"({w.buckling.lo_kpa:.2f}–{w.buckling.hi_kpa:.2f} kPa): selective actuation may fail"
-            )
     min_wall = load_profile(ctx.design.process).get("min_cast_wall_mm", 0.0)
     thin = [(c.row, c.col) for c in ctx.design.cells if c.h < min_wall]
     if thin:
@@ -263,8 +252,6 @@ def build(design_file: Path, out: Path, options: BuildOptions = BuildOptions(),
                 raise StageError(f"stage '{name}' failed: {type(exc).__name__}: {exc}") from exc
             ctx.timings[name] = time.perf_counter() - t0
         result = _finish(ctx)
-    result["timings_s"] = ctx.timings
-    result["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return result
 
 

@@ -7,13 +7,10 @@ per stage and peak memory (each build in a fresh subprocess, so ru_maxrss is tha
 from __future__ import annotations
 
 import argparse
-import json
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from _bench import ROOT, run_child
 
 _CHILD = r"""
 import json, resource, sys, time
@@ -21,7 +18,7 @@ from pathlib import Path
 from sponge_fab.build import BuildOptions, build
 t0 = time.perf_counter()
 res = build(Path(sys.argv[1]), Path(sys.argv[2]), BuildOptions(fe=True, fidelity=sys.argv[3]))
-print(json.dumps({"timings": res["timings_s"], "total": time.perf_counter() - t0,
+print(json.dumps({"timings": res["build"]["timings_s"], "total": time.perf_counter() - t0,
                   "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                   "dofs": res.get("fe", {}).get("dofs"), "pcr": res.get("fe", {}).get("pcr_kpa")}))
 """
@@ -37,12 +34,8 @@ def main() -> None:
     print("|---|" + "---:|" * (len(stages) + 4))
     for name in args.templates:
         with tempfile.TemporaryDirectory() as tmp:
-            out = subprocess.run(
-                [sys.executable, "-c", _CHILD, str(ROOT / "templates" / f"{name}.yaml"),
-                 str(Path(tmp) / "out"), args.fidelity],
-                capture_output=True, text=True, check=True, cwd=ROOT,
-            )
-        r = json.loads(out.stdout.strip().splitlines()[-1])
+            r = run_child(_CHILD, ROOT / "templates" / f"{name}.yaml", Path(tmp) / "out",
+                          args.fidelity)
         cols = " | ".join(f"{r['timings'].get(s, 0.0):.1f}" for s in stages)
         print(f"| {name} ({args.fidelity}) | {cols} | {r['total']:.1f} | {r['rss_mb']:.0f} | "
               f"{r['dofs']} | {r['pcr']:.3f} |", flush=True)

@@ -11,13 +11,9 @@ is the slope of log(time) against log(cells) between the smallest and largest si
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import subprocess
-import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from _bench import run_child
 
 _CHILD = r"""
 import json, resource, sys, tempfile, time
@@ -51,9 +47,7 @@ print(json.dumps({"n": n, "cells": n * n, "mesh_s": t1 - t0, "solid_s": t2 - t1,
 
 
 def run(n: int) -> dict:
-    res = subprocess.run([sys.executable, "-c", _CHILD, str(n)], cwd=ROOT, capture_output=True,
-                         text=True, check=True)
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    return run_child(_CHILD, n)
 
 
 def main() -> None:

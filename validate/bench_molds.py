@@ -13,12 +13,8 @@ the FDM profile's 220 x 220 mm bed.
 from __future__ import annotations
 
 import argparse
-import json
-import subprocess
-import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from _bench import run_child
 
 _CHILD = r"""
 import json, resource, sys, tempfile, time
@@ -56,9 +52,7 @@ print(json.dumps({"n": n, "cells": n * n, "build_s": t1 - t0, "checks_s": t2 - t
 
 
 def run(n: int) -> dict:
-    res = subprocess.run([sys.executable, "-c", _CHILD, str(n)], cwd=ROOT, capture_output=True,
-                         text=True, check=True)
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    return run_child(_CHILD, n)
 
 
 def main() -> None:

@@ -288,6 +288,15 @@ def run_all(design: Design, molds: MoldSet) -> list[Check]:
             *withdrawal(molds), *cast_wall(design, molds)]
 
 
+def require_passed(design: Design, checks: list[Check]) -> None:
+    """Raise :class:`StageError` naming the first failed check (nothing may be written then)."""
+    failed = [c for c in checks if c.status == "fail"]
+    if failed:
+        c = failed[0]
+        raise StageError(f"{design.name}: mold check {c.name} failed for {c.subject}: "
+                         f"{c.value:.4g} (limit {c.limit:g}) {c.detail}".strip())
+
+
 def summary(checks: list[Check]) -> str:
     """``'41 pass, 0 warn, 0 fail'``."""
     counts = {s: sum(c.status == s for c in checks) for s in ("pass", "warn", "fail")}

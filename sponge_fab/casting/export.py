@@ -13,12 +13,11 @@ from typing import Any
 
 from sponge_fab.casting import plan
 from sponge_fab.casting.build import build_molds
-from sponge_fab.casting.checks import Check, run_all, summary
+from sponge_fab.casting.checks import Check, require_passed, run_all, summary
 from sponge_fab.casting.model import MOLD_ROLE, MoldPart, MoldSet
 from sponge_fab.casting.strategy import DEFAULT_STRATEGY
 from sponge_fab.casting.text import casting_text
 from sponge_fab.design import Design
-from sponge_fab.errors import StageError
 from sponge_fab.export import DEFAULT_FORMATS, Manifest, Part, atomic_output_dir, write_body, write_part
 from sponge_fab.geometry.mesh import to_trimesh
 
@@ -105,11 +104,7 @@ def export_molds(design: Design, out: Path, process: str | None = None,
     for the bed). Returns the manifest, the mold set and the check results."""
     molds = build_molds(design, process, strategy)
     checks = run_all(design, molds) if run_checks else []
-    failed = [c for c in checks if c.status == "fail"]
-    if failed:
-        first = failed[0]
-        raise StageError(f"{design.name}: mold check {first.name} failed for {first.subject}: "
-                         f"{first.value:.4g} (limit {first.limit:g}) {first.detail}".strip())
+    require_passed(design, checks)
     manifest = Manifest.for_design(design)
     with atomic_output_dir(out) as tmp:
         write_body(design, tmp, manifest, body_formats)
