@@ -236,9 +236,9 @@ def build(design_file: Path, out: Path, options: BuildOptions = BuildOptions(),
     if options.fidelity not in FIDELITIES:
         raise DesignError(f"--fidelity = {options.fidelity!r}: must be one of {', '.join(FIDELITIES)}")
     design = load_design(design_file)
-    check_output_dir(out)
+    check_output_dir(out, protect=(design_file,))
     sha = design_sha256(design_file)
-    with atomic_output_dir(out) as tmp:
+    with atomic_output_dir(out, protect=(design_file,)) as tmp:
         ctx = BuildContext(design, sha, tmp, options, Manifest.for_design(design))
         for name, stage in STAGES:
             if on_stage:

@@ -246,14 +246,19 @@ def test_failure_leaves_an_earlier_output_untouched(out, gripper, tmp_path, monk
     assert [p.name for p in tmp_path.iterdir()] == ["out"]  # no temp folder left behind
 
 
+def _write_manifest(folder: Path) -> None:
+    files = [{"path": p.name, "sha256": sha256_file(p)} for p in sorted(folder.iterdir())]
+    (folder / MANIFEST_NAME).write_text(json.dumps({"schema": "sponge-fab/manifest/1", "files": files}))
+
+
 def test_atomic_dir_replaces_on_success(tmp_path):
     target = tmp_path / "o"
     with atomic_output_dir(target) as tmp:
-        (tmp / MANIFEST_NAME).write_text("{}")
         (tmp / "a.txt").write_text("first")
+        _write_manifest(tmp)
         assert not target.exists()
     with atomic_output_dir(target) as tmp:
-        (tmp / MANIFEST_NAME).write_text("{}")
+        _write_manifest(tmp)
     assert sorted(p.name for p in target.iterdir()) == [MANIFEST_NAME]
     assert [p.name for p in tmp_path.iterdir()] == ["o"]
 
@@ -270,7 +275,7 @@ def test_atomic_dir_refuses_a_foreign_folder_or_a_file(tmp_path):
 
 def test_atomic_dir_turns_os_errors_into_one_line_errors(tmp_path):
     (tmp_path / "f").write_text("x")
-    with pytest.raises(StageError, match="cannot create"), atomic_output_dir(tmp_path / "f" / "o"):
+    with pytest.raises(DesignError, match="is not a folder"), atomic_output_dir(tmp_path / "f" / "o"):
         pytest.fail("must refuse before yielding")
     with pytest.raises(StageError, match="writing the output failed"), \
             atomic_output_dir(tmp_path / "o") as tmp:

@@ -18,7 +18,15 @@ from sponge_fab.casting.model import MOLD_ROLE, MoldPart, MoldSet
 from sponge_fab.casting.strategy import DEFAULT_STRATEGY
 from sponge_fab.casting.text import casting_text
 from sponge_fab.design import Design
-from sponge_fab.export import DEFAULT_FORMATS, Manifest, Part, atomic_output_dir, write_body, write_part
+from sponge_fab.export import (
+    DEFAULT_FORMATS,
+    Manifest,
+    Part,
+    atomic_output_dir,
+    check_output_dir,
+    write_body,
+    write_part,
+)
 from sponge_fab.geometry.mesh import to_trimesh
 
 MOLD_FORMATS: tuple[str, ...] = ("stl", "3mf")
@@ -102,6 +110,7 @@ def export_molds(design: Design, out: Path, process: str | None = None,
     manifest.json into ``out`` atomically. Raises :class:`StageError` (nothing written) if any
     check fails, :class:`DesignError` if the design cannot be molded (e.g. a part is too large
     for the bed). Returns the manifest, the mold set and the check results."""
+    check_output_dir(out)  # refuse a folder we may not replace before the work
     molds = build_molds(design, process, strategy)
     checks = run_all(design, molds) if run_checks else []
     require_passed(design, checks)

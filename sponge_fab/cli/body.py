@@ -16,9 +16,10 @@ def body_cmd(
     """Write the body (STEP, binary STL, 3MF) and manifest.json, all checked as volumes.
 
     Each cell's analytical pcr and lobe count go into the files' metadata and the manifest."""
-    from sponge_fab.export import export_body, predictions_cell_data  # CAD kernel: only when needed
+    from sponge_fab.export import check_output_dir, export_body, predictions_cell_data  # CAD kernel
 
     design = load_design(design_file)
+    check_output_dir(output, protect=(design_file,))  # before any work
     manifest = export_body(design, output, predictions_cell_data(predict(design), "analytical"))
     d = manifest.derived
     for part in manifest.parts:

@@ -26,7 +26,10 @@ def molds_cmd(
     from sponge_fab.casting.export import CASTING_TEXT, export_molds, plan
 
     strategy = strategy or DEFAULT_STRATEGY
+    from sponge_fab.export import check_output_dir
+
     design = load_design(design_file)
+    check_output_dir(output, protect=(design_file,))  # before any work
     manifest, molds, checks = export_molds(design, output, process, strategy)
     for part in manifest.parts:
         for name in part.files.values():

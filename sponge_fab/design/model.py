@@ -12,6 +12,7 @@ Conventions (see ``docs/conventions.md``):
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -31,6 +32,9 @@ Side = Literal["-x", "+x", "-y", "+y"]
 THIN_SHELL_MAX_H_OVER_R = 0.3
 # Smallest ligament (mm) of elastomer left between the bore and a plate.
 INLET_MARGIN_MM = 0.5
+# The design name is the stem of every file written and of the default output folder.
+NAME_MAX_CHARS = 100
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*")
 
 
 def _length(value: Any) -> float:
@@ -96,7 +100,7 @@ class Inlet(_Frozen):
 class Design(_Frozen):
     """A validated SPoNGe design. Lengths in mm, moduli in MPa; ``h`` is a rows x cols matrix."""
 
-    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
+    name: str
     material: Material
     rows: int = Field(ge=1, le=64)
     cols: int = Field(ge=1, le=64)
@@ -113,6 +117,11 @@ class Design(_Frozen):
     actuation: Actuation | None = None
 
     # -- parsing ---------------------------------------------------------------------------
+    @field_validator("name", mode="before")
+    @classmethod
+    def _name(cls, v: Any) -> str:
+        return check_name(v)
+
     @field_validator("d", "R", "L", "t", "a", mode="before")
     @classmethod
     def _lengths(cls, v: Any) -> float:
@@ -249,6 +258,23 @@ class Cell:
     x: float
     y: float
     h: float
+
+
+def check_name(value: Any) -> str:
+    """``value`` if it is a safe file-name stem (the default output folder and every file name
+    derive from it): 1 to :data:`NAME_MAX_CHARS` letters, digits, ``_ . -``, starting with a letter,
+    digit or ``_`` (so never ``.``, ``..``, a hidden or option-like name, a path or a control
+    character). Raises ``ValueError`` naming the rule."""
+    if not isinstance(value, str):
+        raise ValueError("must be a text (a file-name stem)")
+    if len(value) > NAME_MAX_CHARS:
+        raise ValueError(f"is {len(value)} characters long; at most {NAME_MAX_CHARS} (it names files)")
+    if not NAME_PATTERN.fullmatch(value):
+        raise ValueError(
+            "must be a file-name stem: letters, digits, '_', '.', '-', starting with a letter, digit "
+            "or '_' (no path separators, no leading dot, no spaces or control characters)"
+        )
+    return value
 
 
 def _positive_int(value: Any) -> bool:

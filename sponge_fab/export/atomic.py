@@ -1,49 +1,200 @@
 """Write a whole output folder or nothing: build in a temp folder beside OUT, swap it in at the end.
 
 A failure (any exception) removes the temp folder and leaves an earlier OUT exactly as it was.
+OUT is replaced only when it is new, empty, or an earlier sponge-fab output recognised by its
+content: a sponge-fab ``manifest.json`` whose ``files`` list names every file in the folder, each
+unchanged since it was written (see :func:`check_output_dir`).
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
+import re
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
-from pathlib import Path
+from pathlib import Path, PurePosixPath
+from typing import Any
 
 from sponge_fab.errors import DesignError, StageError
 
 MANIFEST_NAME = "manifest.json"
+MANIFEST_SCHEMA_PREFIX = "sponge-fab/manifest/"
+MAX_MANIFEST_BYTES = 64 << 20  # far above any real manifest; a bigger one is not ours
+_SHA256 = re.compile(r"^[0-9a-f]{64}$")
 
 
-def check_output_dir(out: str | Path) -> Path:
-    """Refuse an OUT that we must not replace: a file, or a non-empty folder that is not a
-    sponge-fab output (no ``manifest.json``). Returns OUT as a :class:`Path`.
+def sha256_file(path: Path) -> str:
+    """SHA-256 (hex) of a file's bytes, read in chunks."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
 
-    Raises :class:`DesignError` (exit 2) naming the folder and the rule.
+
+def list_files(folder: Path) -> list[dict[str, Any]]:
+    """Every regular file under ``folder`` except ``manifest.json`` itself, sorted by path: the
+    ``files`` list of a manifest (``path`` relative, ``/``-separated; ``sha256``; ``bytes``)."""
+    folder = Path(folder)
+    out = []
+    for rel, kind in _entries(folder):
+        if kind != "file":
+            raise StageError(f"{folder / rel}: the output holds a {kind}; only regular files are written")
+        if rel != MANIFEST_NAME:
+            path = folder / rel
+            out.append({"path": rel, "sha256": sha256_file(path), "bytes": path.stat().st_size})
+    return sorted(out, key=lambda e: e["path"])
+
+
+def _entries(folder: Path) -> Iterator[tuple[str, str]]:
+    """``(relative path, kind)`` of everything under ``folder``, lazily; kind is ``file``,
+    ``empty folder``, ``symbolic link`` or ``special file``. Symbolic links are not followed."""
+    stack = [Path(folder)]
+    while stack:
+        here = stack.pop()
+        with os.scandir(here) as it:
+            children = sorted(it, key=lambda e: e.name)
+        if not children and here != Path(folder):
+            yield here.relative_to(folder).as_posix(), "empty folder"
+        for e in children:
+            rel = Path(e.path).relative_to(folder).as_posix()
+            if e.is_symlink():
+                yield rel, "symbolic link"
+            elif e.is_dir(follow_symlinks=False):
+                stack.append(Path(e.path))
+            elif e.is_file(follow_symlinks=False):
+                yield rel, "file"
+            else:
+                yield rel, "special file"
+
+
+def _refuse(out: Path, why: str) -> DesignError:
+    return DesignError(f"-o {out}: {why}; choose a new or empty folder (nothing was touched)")
+
+
+def _listed_files(out: Path) -> dict[str, str]:
+    """The ``files`` list of ``out/manifest.json`` as ``{path: sha256}``; raises DesignError if the
+    file is not a sponge-fab manifest with a complete file list."""
+    path = out / MANIFEST_NAME
+    not_ours = f"its {MANIFEST_NAME} is not a sponge-fab manifest"
+    if path.is_symlink() or not path.is_file():
+        raise _refuse(
+            out,
+            f"folder is not empty and holds no {MANIFEST_NAME}, so it is not an earlier sponge-fab output",
+        )
+    if path.stat().st_size > MAX_MANIFEST_BYTES:
+        raise _refuse(out, f"{not_ours} (larger than {MAX_MANIFEST_BYTES >> 20} MB)")
+    try:
+        data = json.loads(path.read_bytes())
+    except (ValueError, RecursionError, OSError):  # JSON and decode errors are ValueErrors
+        raise _refuse(out, f"{not_ours} (not readable JSON)") from None
+    schema = data.get("schema") if isinstance(data, dict) else None
+    if not isinstance(schema, str) or not schema.startswith(MANIFEST_SCHEMA_PREFIX):
+        raise _refuse(out, f"{not_ours} (no schema {MANIFEST_SCHEMA_PREFIX}...)")
+    files = data.get("files")
+    if not isinstance(files, list):
+        raise _refuse(
+            out,
+            f"its {MANIFEST_NAME} has no file list (an older sponge-fab output?), so "
+            "what the folder holds cannot be told apart from your own files",
+        )
+    listed = {}
+    for e in files:
+        rel = e.get("path") if isinstance(e, dict) else None
+        digest = e.get("sha256") if isinstance(e, dict) else None
+        if (
+            not isinstance(rel, str)
+            or not isinstance(digest, str)
+            or not _SHA256.match(digest)
+            or not _is_plain_relative(rel)
+        ):
+            raise _refuse(out, f"{not_ours} (a malformed entry in 'files')")
+        listed[rel] = digest
+    return listed
+
+
+def _is_plain_relative(rel: str) -> bool:
+    p = PurePosixPath(rel)
+    return (
+        bool(rel)
+        and not p.is_absolute()
+        and p.as_posix() == rel
+        and ".." not in p.parts
+        and "." not in p.parts
+        and "\\" not in rel
+    )
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    try:
+        path.resolve().relative_to(folder.resolve())
+    except (ValueError, OSError):
+        return False
+    return True
+
+
+def check_output_dir(out: str | Path, protect: Iterable[str | Path] = ()) -> Path:
+    """Refuse an OUT that must not be replaced. Returns OUT as a :class:`Path`.
+
+    OUT may be new, an empty folder, or an earlier sponge-fab output: a folder whose
+    ``manifest.json`` is a sponge-fab manifest listing every file the folder holds (each still
+    with the SHA-256 it was written with). Anything else is refused: a file, a symbolic link, a
+    folder holding ``protect`` (the design file), or a folder holding any file, link or empty
+    folder the manifest does not list, or a listed file that was changed since. Nothing is
+    touched. Raises :class:`DesignError` (exit 2) naming the folder and the rule.
     """
     out = Path(out)
+    if out.is_symlink():
+        raise _refuse(out, f"is a symbolic link (to {os.readlink(out)}); give the real folder")
     if out.exists() and not out.is_dir():
-        raise DesignError(f"-o {out}: exists and is not a folder; choose a folder to write into")
-    if out.is_dir() and any(out.iterdir()) and not (out / MANIFEST_NAME).is_file():
-        raise DesignError(
-            f"-o {out}: folder is not empty and holds no {MANIFEST_NAME}, so it is not an earlier "
-            "sponge-fab output; choose an empty or new folder"
-        )
+        raise _refuse(out, "exists and is not a folder")
+    for p in protect:
+        if _inside(Path(p), out):
+            raise _refuse(out, f"holds the design file {p}, which replacing the folder would delete")
+    if not out.is_dir():
+        for parent in out.absolute().parents:
+            if parent.exists() or parent.is_symlink():
+                if not parent.is_dir():
+                    raise _refuse(out, f"{parent} is not a folder")
+                break
+        return out
+    try:
+        if not any(out.iterdir()):
+            return out
+        listed = _listed_files(out)
+        for rel, kind in _entries(out):
+            if rel == MANIFEST_NAME and kind == "file":
+                continue
+            if kind != "file" or rel not in listed:
+                raise _refuse(
+                    out,
+                    f"holds {rel!r} ({kind}), which its {MANIFEST_NAME} does not list, "
+                    "so replacing the folder would delete it",
+                )
+            if sha256_file(out / rel) != listed[rel]:
+                raise _refuse(
+                    out,
+                    f"{rel!r} was changed since sponge-fab wrote it, so replacing the "
+                    "folder would lose the change",
+                )
+    except OSError as exc:
+        raise _refuse(out, f"cannot be read ({exc.strerror or exc})") from None
     return out
 
 
 @contextmanager
-def atomic_output_dir(out: str | Path) -> Iterator[Path]:
+def atomic_output_dir(out: str | Path, protect: Iterable[str | Path] = ()) -> Iterator[Path]:
     """Yield a fresh temp folder beside ``out``; on success it replaces ``out`` in one rename.
 
     On any exception the temp folder is removed and ``out`` is untouched; an ``OSError`` (disk
     full, permissions, a folder that cannot be created) becomes a :class:`StageError` (exit 1).
-    ``out`` is checked with :func:`check_output_dir` first (before any work
-    is done).
+    ``out`` is checked with :func:`check_output_dir` first (before any work is done).
     """
-    out = check_output_dir(out)
+    out = check_output_dir(out, protect)
     parent = out.absolute().parent
     try:
         parent.mkdir(parents=True, exist_ok=True)

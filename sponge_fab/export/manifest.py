@@ -11,7 +11,8 @@ from typing import Any
 
 from sponge_fab import __version__
 from sponge_fab.design import Design
-from sponge_fab.export.atomic import MANIFEST_NAME
+from sponge_fab.errors import StageError
+from sponge_fab.export.atomic import MANIFEST_NAME, list_files
 from sponge_fab.export.part import CellData, Metadata
 from sponge_fab.export.writers import PartRecord
 from sponge_fab.geometry.volumes import derived
@@ -56,7 +57,15 @@ class Manifest:
 
     def add_section(self, name: str, data: Any) -> None:
         """Add a top-level section written by a later stage (e.g. ``casting``); names are unique."""
-        if name in self.sections or name in ("schema", "sponge_fab", "design", "parts", "derived", "cells"):
+        if name in self.sections or name in (
+            "schema",
+            "sponge_fab",
+            "design",
+            "parts",
+            "derived",
+            "cells",
+            "files",
+        ):
             raise ValueError(f"manifest section {name!r} already exists")
         self.sections[name] = data
 
@@ -73,9 +82,16 @@ class Manifest:
         }
 
     def write(self, out_dir: Path) -> Path:
-        """Write ``out_dir/manifest.json`` (sorted keys, indented) and return its path."""
+        """Write ``out_dir/manifest.json`` (sorted keys, indented) and return its path. Write it
+        last: its ``files`` list names every other file in ``out_dir`` with its SHA-256, which is
+        how a later run recognises the folder as an earlier output it may replace."""
         path = Path(out_dir) / MANIFEST_NAME
-        path.write_text(json.dumps(self.as_dict(), indent=2, sort_keys=True) + "\n")
+        data = {**self.as_dict(), "files": list_files(out_dir)}
+        try:
+            text = json.dumps(data, indent=2, sort_keys=True, allow_nan=False)
+        except ValueError as exc:  # NaN or infinity: not JSON, and never a figure to hand on
+            raise StageError(f"{MANIFEST_NAME}: {exc}") from None
+        path.write_text(text + "\n")
         return path
 
 

@@ -8,13 +8,13 @@ with the closed-form volume. A failed check raises :class:`StageError`; the call
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from sponge_fab.errors import StageError
+from sponge_fab.export.atomic import sha256_file
 from sponge_fab.export.checks import check_mesh, check_solid
 from sponge_fab.export.mesh_formats import read_mesh, write_3mf, write_stl
 from sponge_fab.export.part import Metadata, Part
@@ -85,15 +85,6 @@ class PartRecord:
             "volume_mm3": dict(self.volume_mm3),
             "bbox_mm": [list(self.bbox_mm[0]), list(self.bbox_mm[1])],
         }
-
-
-def sha256_file(path: Path) -> str:
-    """Hex sha256 of a file's bytes."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def write_part(

@@ -1,0 +1,235 @@
+"""The output-folder rule: OUT is replaced only when it is new, empty, or an earlier sponge-fab
+output recognised by its content; anything else is refused with one line and left byte-identical."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sponge_fab.design import design_from_dict, load_design
+from sponge_fab.errors import DesignError
+from sponge_fab.export import MANIFEST_NAME, check_output_dir, export_body, read_manifest
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE = {
+    "material": "elite-double-8",
+    "rows": 1,
+    "cols": 1,
+    "d": 30,
+    "R": 10,
+    "L": 36,
+    "t": 3,
+    "a": 3,
+    "h": 1.5,
+}
+
+
+def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    env_path = str(ROOT)
+    return subprocess.run(
+        [sys.executable, "-m", "sponge_fab", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env={"PYTHONPATH": env_path, "PATH": "/usr/bin:/bin"},
+    )
+
+
+def tree(folder: Path) -> dict[str, str]:
+    """Every entry under ``folder``: file -> sha256, folder -> 'dir', link -> its target."""
+    out = {}
+    for p in sorted(folder.rglob("*")):
+        rel = str(p.relative_to(folder))
+        if p.is_symlink():
+            out[rel] = "-> " + str(p.readlink())
+        elif p.is_dir():
+            out[rel] = "dir"
+        else:
+            out[rel] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return out
+
+
+def assert_refused_one_line(res: subprocess.CompletedProcess, *words: str) -> None:
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, res.stderr
+    assert "Traceback" not in res.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+
+
+@pytest.fixture(scope="module")
+def earlier(tmp_path_factory, templates) -> Path:
+    """A real earlier output (body as STL only: quick)."""
+    out = tmp_path_factory.mktemp("earlier") / "fluidic"
+    export_body(load_design(templates / "fluidic2x1.yaml"), out, formats=("stl",))
+    return out
+
+
+def _copy(earlier: Path, tmp_path: Path) -> Path:
+    dst = tmp_path / "out"
+    shutil.copytree(earlier, dst)
+    return dst
+
+
+# -- the three data-loss cases of issue 16 ------------------------------------------------------
+
+
+def test_a_foreign_folder_with_a_file_named_manifest_json_is_refused(tmp_path, templates):
+    web = tmp_path / "webapp"
+    (web / "src").mkdir(parents=True)
+    (web / "index.html").write_text("<html>my app</html>")
+    (web / "src" / "app.js").write_text("console.log(1)")
+    (web / MANIFEST_NAME).write_text(json.dumps({"name": "webapp", "icons": []}))
+    before = tree(web)
+    res = run_cli("build", templates / "gripper4x2.yaml", "-o", web, "--no-fe")
+    assert_refused_one_line(res, str(web), "not a sponge-fab manifest")
+    assert tree(web) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["webapp"]  # no temporary beside it
+
+
+def test_an_output_folder_holding_the_design_file_is_refused(tmp_path, templates):
+    w11 = tmp_path / "w11"
+    w11.mkdir()
+    shutil.copy(templates / "gripper4x2.yaml", w11 / "my_design.yaml")
+    (w11 / "notes.txt").write_text("my notes")
+    before = tree(w11)
+    res = run_cli("build", w11 / "my_design.yaml", "-o", w11, "--no-fe")
+    assert_refused_one_line(res, "holds the design file")
+    assert tree(w11) == before
+    for cmd in ("body", "molds"):
+        assert_refused_one_line(run_cli(cmd, w11 / "my_design.yaml", "-o", w11), "holds the design file")
+        assert tree(w11) == before
+
+
+def test_the_design_file_inside_an_earlier_output_is_refused(earlier, tmp_path, templates):
+    out = _copy(earlier, tmp_path)
+    shutil.copy(templates / "fluidic2x1.yaml", out / "fluidic2x1.yaml")
+    before = tree(out)
+    with pytest.raises(DesignError, match="holds the design file"):
+        check_output_dir(out, protect=[out / "fluidic2x1.yaml"])
+    assert_refused_one_line(run_cli("body", out / "fluidic2x1.yaml", "-o", out), "holds the design file")
+    assert tree(out) == before
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        ".",
+        "..",
+        ".hidden",
+        "a/b",
+        "../up",
+        "-rf",
+        "tab\there",
+        "esc\x1b",
+        "x" * 101,
+        "x" * 245,
+        "",
+        "a b",
+        "nul\x00",
+    ],
+)
+def test_unsafe_names_are_refused_at_validation(name, templates, tmp_path):
+    with pytest.raises(DesignError, match="^design: name"):
+        design_from_dict({**BASE, "name": name})
+
+
+def test_a_dotted_name_runs_no_work_and_writes_nothing(tmp_path, templates):
+    text = (templates / "gripper4x2.yaml").read_text().replace("name: gripper4x2", "name: '..'")
+    design = tmp_path / "d.yaml"
+    design.write_text(text)
+    res = run_cli("build", design, "--no-fe", cwd=tmp_path)
+    assert_refused_one_line(res, "name")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.yaml"]
+
+
+def test_names_up_to_100_characters_are_fine():
+    data = {**BASE, "name": "a" * 100}
+    assert design_from_dict(data).name == "a" * 100
+    assert design_from_dict({**data, "name": "_v1.2-final"}).name == "_v1.2-final"
+
+
+# -- recognising an earlier output by its content ----------------------------------------------
+
+
+def test_the_manifest_lists_every_file_it_sits_beside(earlier):
+    man = read_manifest(earlier)
+    listed = {e["path"] for e in man["files"]}
+    on_disk = {str(p.relative_to(earlier)) for p in earlier.rglob("*") if p.is_file()}
+    assert listed == on_disk - {MANIFEST_NAME}
+    for e in man["files"]:
+        assert hashlib.sha256((earlier / e["path"]).read_bytes()).hexdigest() == e["sha256"]
+        assert (earlier / e["path"]).stat().st_size == e["bytes"]
+
+
+def test_an_earlier_output_is_replaced(earlier, tmp_path, templates):
+    out = _copy(earlier, tmp_path)
+    (out / "fluidic2x1_body.stl").unlink()  # a listed file that is gone is no reason to refuse
+    check_output_dir(out)
+    export_body(load_design(templates / "fluidic2x1.yaml"), out, formats=("stl",))
+    assert tree(out) == tree(earlier)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+@pytest.mark.parametrize(
+    "damage",
+    [
+        "extra_file",
+        "extra_folder",
+        "empty_folder",
+        "symlink",
+        "changed_file",
+        "no_files_list",
+        "foreign_schema",
+        "bad_json",
+        "path_escape",
+        "manifest_is_folder",
+    ],
+)
+def test_an_earlier_output_with_anything_unlisted_is_refused(damage, earlier, tmp_path):
+    out = _copy(earlier, tmp_path)
+    man = json.loads((out / MANIFEST_NAME).read_text())
+    if damage == "extra_file":
+        (out / "notes.txt").write_text("mine")
+    elif damage == "extra_folder":
+        (out / "photos").mkdir()
+        (out / "photos" / "cast1.jpg").write_bytes(b"\xff\xd8")
+    elif damage == "empty_folder":
+        (out / "keep").mkdir()
+    elif damage == "symlink":
+        (out / "link").symlink_to(tmp_path)
+    elif damage == "changed_file":
+        with open(out / "fluidic2x1_body.stl", "ab") as f:
+            f.write(b"edited")
+    elif damage == "no_files_list":
+        del man["files"]
+    elif damage == "foreign_schema":
+        man["schema"] = "someone-else/1"
+    elif damage == "bad_json":
+        (out / MANIFEST_NAME).write_bytes(b"\xff\xfe{")
+    elif damage == "path_escape":
+        man["files"].append({"path": "../out/x", "sha256": "0" * 64})
+    elif damage == "manifest_is_folder":
+        (out / MANIFEST_NAME).unlink()
+        (out / MANIFEST_NAME).mkdir()
+    if damage in ("no_files_list", "foreign_schema", "path_escape"):
+        (out / MANIFEST_NAME).write_text(json.dumps(man))
+    before = tree(out)
+    with pytest.raises(DesignError, match=r"^-o .*nothing was touched\)$"):
+        check_output_dir(out)
+    assert tree(out) == before
+
+
+def test_a_file_or_a_path_under_a_file_is_refused(tmp_path):
+    (tmp_path / "f").write_text("x")
+    for target in (tmp_path / "f", tmp_path / "f" / "sub"):
+        with pytest.raises(DesignError):
+            check_output_dir(target)
+    assert (tmp_path / "f").read_text() == "x"
