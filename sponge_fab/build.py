@@ -15,6 +15,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from sponge_fab import progress
 from sponge_fab.analytical import CellPrediction, predict
 from sponge_fab.design import Design, load_design
 from sponge_fab.errors import DesignError, SpongeError, StageError
@@ -37,6 +38,9 @@ CHECK_LABELS = {
     "registration": "registration keys locate the halves",
     "min_cast_wall": "cast walls not below the process's minimum (mm)",
 }
+STAGE_LABELS = {"body": "body geometry", "molds": "casting molds and their checks",
+                "analytical": "analytical model", "fe": "meshing and FE buckling analysis",
+                "export": "writing STEP / STL / 3MF", "report": "report"}
 LIBRARIES = ("sponge-fab", "numpy", "scipy", "cadquery", "manifold3d", "trimesh", "gmsh", "ngsolve",
              "pydantic", "matplotlib")
 
@@ -121,10 +125,10 @@ def _analytical(ctx: BuildContext) -> None:
 def _fe(ctx: BuildContext) -> None:
     if not ctx.options.fe:
         return
-    from sponge_fab.solve import RATIO_FLAG, write_outputs
-    from sponge_fab.solve.coverage import analyse_every_cell
+    from sponge_fab.solve import analyse, write_outputs
+    from sponge_fab.solve.advice import fe_warnings
 
-    result, run = analyse_every_cell(ctx.design, fidelity=ctx.options.fidelity)
+    result, run = analyse(ctx.design, fidelity=ctx.options.fidelity)
     fe_dir = ctx.out / "fe"
     paths = write_outputs(result, run, fe_dir)
     ctx.fe = result
@@ -133,26 +137,34 @@ def _fe(ctx: BuildContext) -> None:
             ctx.images["fe_convergence"] = p
         elif p.name.endswith(".png"):
             ctx.images.setdefault("fe_mode", p)
-    ctx.manifest.add_cell_data({
-        (c.row, c.col): {"fe": {"pcr_kpa": None if c.pcr_kpa is None else round(c.pcr_kpa, 6),
-                                "n": c.n_at_pcr if c.n_at_pcr is not None else c.n,
-                                "n_mode1": c.n, "share_mode1": round(c.share, 4),
-                                "orientation_deg": round(c.orientation_deg, 1),
-                                "participates": c.participates}}
-        for c in result.cells
-    })
-    for c in result.flagged:
-        ctx.warnings.append(
-            f"cell ({c.row},{c.col}): FE and analytical pcr differ by more than "
-            f"{100 * RATIO_FLAG:.0f} % (FE {c.pcr_kpa:.3f} kPa vs {c.analytical_kpa:.3f} kPa); "
-            "believe the FE value")
+    ctx.manifest.add_cell_data({(c.row, c.col): {"fe": fe_cell_record(c)} for c in result.cells})
+    ctx.warnings.extend(fe_warnings(result))
     ctx.warnings.extend(result.notes)
+    missing = result.unreached
+    ctx.checks.append(Check(
+        "FE: every cell has a buckling pressure (pcr and n from the same mode)",
+        "fail" if missing else "pass",
+        f"{len(result.cells) - len(missing)} of {len(result.cells)} cells reached in "
+        f"{len(result.windows)} spectral window(s)"
+        + "".join(f"; ({c.row},{c.col}): {c.unreached}" for c in missing[:3])))
     ctx.checks.append(Check(
         "FE mesh convergence", "pass" if result.convergence is None
         or abs(result.convergence.rel_diff) < 0.05 else "warn",
         "not run" if result.convergence is None else
         f"{result.convergence.pcr_kpa:.4f} vs {result.convergence.refined_pcr_kpa:.4f} kPa "
         f"({100 * result.convergence.rel_diff:+.2f} %)"))
+
+
+def fe_cell_record(c) -> dict:
+    """A cell's FE record for the manifest and the parts' metadata: pcr, n, share and orientation
+    of ONE mode (the lowest that moves the cell); mode-1 readings under their own keys."""
+    def r(v, nd=6):
+        return None if v is None else round(v, nd)
+
+    return {"mode": c.mode, "pcr_kpa": r(c.pcr_kpa), "n": c.n, "share": r(c.share, 4),
+            "orientation_deg": r(c.orientation_deg, 1), "n_mode1": c.n_mode1,
+            "share_mode1": round(c.share_mode1, 4), "participates_mode1": c.participates_mode1,
+            **({"unreached": c.unreached} if c.unreached else {})}
 
 
 def _export(ctx: BuildContext) -> None:
@@ -231,7 +243,9 @@ def build(design_file: Path, out: Path, options: BuildOptions = BuildOptions(),
     """Run the pipeline for ``design_file`` into ``out`` and return the manifest as data.
 
     Bad input raises :class:`~sponge_fab.errors.DesignError` before anything is written; a failing
-    stage raises :class:`StageError` naming the stage, and ``out`` is left as it was.
+    stage raises :class:`StageError` naming the stage, and ``out`` is left as it was. Each stage
+    (and the FE stage's sub-steps) is a :func:`sponge_fab.progress.step`, shown when the caller
+    opened :func:`sponge_fab.progress.reporting`; ``on_stage`` is called with each stage's name.
     """
     if options.fidelity not in FIDELITIES:
         raise DesignError(f"--fidelity = {options.fidelity!r}: must be one of {', '.join(FIDELITIES)}")
@@ -244,8 +258,11 @@ def build(design_file: Path, out: Path, options: BuildOptions = BuildOptions(),
             if on_stage:
                 on_stage(name)
             t0 = time.perf_counter()
+            label = ("FE stage skipped (--no-fe)" if name == "fe" and not options.fe
+                     else STAGE_LABELS.get(name, name))
             try:
-                stage(ctx)
+                with progress.step(label):
+                    stage(ctx)
             except SpongeError as exc:
                 raise type(exc)(f"stage '{name}' failed: {exc}") from None
             except Exception as exc:  # noqa: BLE001 - any failure of a stage is reported as such
@@ -270,9 +287,10 @@ def _finish(ctx: BuildContext) -> dict:
     m.add_section("actuation", ctx.windows.as_dict())
     if ctx.fe is not None:
         fe = ctx.fe.as_dict()
-        m.add_section("fe", {k: fe[k] for k in ("model", "supports", "fidelity", "dofs", "pcr_kpa",
-                                                 "pattern", "modes", "convergence", "notes",
-                                                 "flagged_cells", "ratio_flag_threshold")
+        m.add_section("fe", {k: fe[k] for k in ("model", "supports", "load", "fidelity", "dofs",
+                                                 "pcr_kpa", "pattern", "modes", "windows",
+                                                 "convergence", "notes", "flagged_cells",
+                                                 "unreached_cells", "ratio_flag_threshold")
                              if k in fe})
     m.write(ctx.out)
     return m.as_dict()
@@ -287,11 +305,11 @@ def report_data(ctx: BuildContext) -> ReportData:
                  "analytical": {"pcr_kpa": c.pcr_kpa, "n": c.buckling.n}, "fe": None}
         f = fe_cells.get((c.row, c.col))
         if f is not None and f.pcr_kpa is not None:
-            entry["fe"] = {"pcr_kpa": f.pcr_kpa, "n": f.n_at_pcr if f.n_at_pcr is not None else f.n,
-                           "share": f.share}
-            entry["agree"] = not f.flag
+            entry["fe"] = {"mode": f.mode, "pcr_kpa": f.pcr_kpa, "n": f.n, "share": f.share}
+            entry["agree"] = not f.flag and f.n == c.buckling.n
         elif f is not None:
             entry["fe_reached"] = False
+            entry["fe_reason"] = f.unreached
         cells.append(entry)
     windows = []
     for w in ctx.windows.windows:

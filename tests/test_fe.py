@@ -20,7 +20,7 @@ from sponge_fab.cli import app
 from sponge_fab.design import design_from_dict, load_design
 from sponge_fab.mesh import mesh_surface, tube_surface
 from sponge_fab.solve import analyse
-from sponge_fab.solve.buckling import solve_buckling
+from sponge_fab.solve.buckling import assemble_forms, checked_shift, window
 from sponge_fab.solve.modes import CellMode, classify, participating, ring_fourier, vertex_displacement
 from sponge_fab.solve.shell import shell_space
 
@@ -37,16 +37,18 @@ def tube_buckling(length: float, maxh: float, n_modes: int = 6, follower: bool =
     shell = mesh_surface(surface, {"tube": maxh}, 2)
     space = shell_space(shell, E, NU, fix_xy_bbnd="end_bottom|end_top")
     # the tube's face normals point outwards; the "cavity" is outside, so its normal is -n
-    sol = solve_buckling(space, n_modes, sign=-1.0, follower=follower,
-                         spring=("end_bottom", 1e-4 * E * H))
+    forms = assemble_forms(space, sign=-1.0, follower=follower, spring=("end_bottom", 1e-4 * E * H))
+    # start the checked shift at half the long-tube ring limit (it moves down if needed)
+    shift = checked_shift(forms, 0.5 * ring_limit(R, H, E, NU, 2, "sanders"))
+    pcr, vecs = window(forms, shift, n_modes)
     pts = np.array([p.p for p in shell.mesh.ngmesh.Points()])
     nsc = space.fes.components[0].ndof // 3
     lobes = []
-    for vec in sol.modes:
-        disp = vertex_displacement(vec, nsc, len(pts))
+    for vec in vecs.T:
+        disp = vertex_displacement(forms.full(vec), nsc, len(pts))
         ns, a, b, _ = ring_fourier(pts, disp, (0.0, 0.0), length / 2, 0.1 * length)
         lobes.append(int(ns[2:][np.argmax(np.hypot(a, b)[2:])]))
-    return sol.pcr_mpa, lobes, sol.ndof
+    return pcr, lobes, forms.ndof
 
 
 # ---------------------------------------------------------------- post-processing (fast, no FE)
@@ -132,12 +134,12 @@ def test_tube_mesh_convergence(report):
 def test_gripper_thin_row_buckles_first(templates, report):
     design = load_design(templates / "gripper4x2.yaml")
     res, _ = analyse(design, fidelity="coarse", convergence=False)
-    thin = sum(c.share for c in res.cells if design.h[c.row][c.col] < 2.0)
-    thick = sum(c.share for c in res.cells if design.h[c.row][c.col] >= 2.0)
+    thin = sum(c.share_mode1 for c in res.cells if design.h[c.row][c.col] < 2.0)
+    thick = sum(c.share_mode1 for c in res.cells if design.h[c.row][c.col] >= 2.0)
     report(f"gripper mode 1: {res.pcr_kpa:.3f} kPa, thin-row share {thin:.3f}, thick-row share "
-           f"{thick:.4f}, cells taking part {[ (c.row, c.col) for c in res.cells if c.participates]}")
+           f"{thick:.4f}, cells taking part {[(c.row, c.col) for c in res.cells if c.participates_mode1]}")
     assert thin > 0.95 and thick < 0.05
-    assert all(design.h[c.row][c.col] < 2.0 for c in res.cells if c.participates)
+    assert all(design.h[c.row][c.col] < 2.0 for c in res.cells if c.participates_mode1)
 
 
 @pytest.mark.slow
@@ -161,8 +163,17 @@ def test_validate_cli_end_to_end(tmp_path, report):
     res = CliRunner().invoke(app, ["validate", str(design_file), "-o", str(out), "--json",
                                    "--fidelity", "coarse"])
     assert res.exit_code == 0, res.output
-    data = json.loads(res.output)
+    data = json.loads(res.stdout)
     assert data["design"] == "small1x2" and data["model"] == "shell" and data["dofs"] > 1000
+    assert data["load"] == "follower" and data["unreached_cells"] == []
+    # one mode per row: each cell's pcr and n are those of the mode it names, and that mode moves it
+    for c in data["cells"]:
+        m = data["modes"][c["mode"] - 1]
+        assert c["pcr_kpa"] == m["pcr_kpa"] and [c["row"], c["col"]] in m["cells"]
+        assert all(data["modes"][k]["pcr_kpa"] >= c["pcr_kpa"] or [c["row"], c["col"]] not in
+                   data["modes"][k]["cells"] for k in range(len(data["modes"])))
+    # progress was reported as it happened, as plain timestamped lines (not a terminal)
+    assert "assemble stiffness K0" in res.stderr and "spectral window 1" in res.stderr
     assert [(c["row"], c["col"]) for c in data["cells"]] == [(0, 0), (0, 1)]
     assert all(c["n"] == 2 for c in data["cells"])
     pcr = data["modes"][0]["pcr_kpa"]
@@ -226,23 +237,22 @@ def test_published_sample(sample_id, published, templates, report):
         assert res.array_pattern == s["pattern"]
 
 
-def test_lanczos_shift_above_a_buckling_pressure_is_caught(monkeypatch, report):
-    """The shifted eigen-solve only sees pressures above the shift. A shift put above mode 1 on
-    purpose must be detected (the unshifted check finds the lower mode), and run_model must then
-    fall back to the unshifted solve and return the same mode 1 as the normal shifted run."""
-    import sponge_fab.solve.model as model
-    from sponge_fab.solve.buckling import ShiftTooHigh
+def test_lanczos_shift_above_a_buckling_pressure_is_caught(report):
+    """The shift-invert window only sees pressures near its shift. A shift put above mode 1 on
+    purpose must be detected (a negative Ritz value of (K0 + s A)^-1 K0), moved below the pressure
+    found, and the window there must return the same mode 1 as a shift well below it."""
+    from sponge_fab.solve.buckling import modes_below
+    from sponge_fab.solve.model import build_model
 
     design = design_from_dict(SMALL)
-    good = model.run_model(design, "coarse", n_modes=4).solution.pcr_mpa[0]
-    monkeypatch.setattr(model, "SHIFT_FRACTION", 1.5)  # 1.5 x analytical: above the FE mode 1
-    surface = model.cavity_surface(design, False)
-    shell = model.mesh_surface(surface, model.maxh_for(surface, design.R, "coarse"), 2)
-    space = model.shell_space(shell, design.material.E_mpa, design.material.nu, clamped="wall_.*",
-                              periodic=False)
-    with pytest.raises(ShiftTooHigh, match="lies below the Lanczos shift"):
-        model.solve_buckling(space, 4, shift_mpa=1.5 * good)
-    fallback = model.run_model(design, "coarse", n_modes=4).solution.pcr_mpa[0]
-    report(f"shift check: mode 1 {1000 * good:.4f} kPa (shifted) vs {1000 * fallback:.4f} kPa "
-           "(shift too high, caught, unshifted fallback)")
-    assert fallback == pytest.approx(good, rel=1e-3)
+    run = build_model(design, "coarse")
+    low = checked_shift(run.forms, 0.4e-3)
+    good = window(run.forms, low, 2)[0][0]
+    above = modes_below(run.forms, 1.5 * good)
+    assert above is not None and above < 1.5 * good
+    moved = checked_shift(run.forms, 1.5 * good)
+    again = window(run.forms, moved, 2)[0][0]
+    report(f"shift check: mode 1 {1000 * good:.4f} kPa; a shift at {1500 * good:.4f} kPa found a "
+           f"pressure below it ({1000 * above:.4f} kPa), moved to {1000 * moved:.4f} kPa, mode 1 there "
+           f"{1000 * again:.4f} kPa")
+    assert moved < good and again == pytest.approx(good, rel=1e-6)

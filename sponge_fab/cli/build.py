@@ -24,44 +24,34 @@ def build_cmd(
     fidelity: Annotated[str, typer.Option("--fidelity", "--mesh", help=FIDELITY_HELP)] = "default",
 ) -> None:
     """Body (STEP/STL/3MF), casting molds, analytical and FE predictions, report.html."""
-    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
-
+    from sponge_fab import progress
     from sponge_fab.build import BuildOptions, build
     from sponge_fab.design import load_design
 
     design = load_design(design_file)  # bad input fails here, before any work
     out = output or Path("build") / design.name
-    labels = {"body": "body geometry", "molds": "casting molds and their checks",
-              "analytical": "analytical model", "fe": "meshing and FE buckling analysis",
-              "export": "writing STEP / STL / 3MF", "report": "report"}
-    with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
-                  console=console, transient=False) as progress:
-        current: list[int] = []
-
-        def on_stage(name: str) -> None:
-            if current:
-                progress.update(current[-1], completed=1, total=1)
-            if name == "fe" and no_fe:
-                label = "FE stage skipped (--no-fe)"
-            else:
-                label = labels.get(name, name)
-            current.append(progress.add_task(label, total=None))
-
-        result = build(design_file, out, BuildOptions(fe=not no_fe, fidelity=fidelity), on_stage)
-        if current:
-            progress.update(current[-1], completed=1, total=1)
-    _summary(result, out)
+    with progress.reporting():
+        result = build(design_file, out, BuildOptions(fe=not no_fe, fidelity=fidelity))
+    if _summary(result, out):
+        raise typer.Exit(1)
 
 
-def _summary(result: dict, out: Path) -> None:
-    table = Table(title=f"{result['design']['name']}: predictions per cell")
-    for col in ("row", "col", "h (mm)", "analytical pcr (kPa)", "n", "FE pcr (kPa)", "FE n"):
+def _val(record: dict, key: str, fmt: str) -> str:
+    return "-" if record.get(key) is None else fmt.format(record[key])
+
+
+def _summary(result: dict, out: Path) -> bool:
+    """Print the cell table, checks and warnings; True if a check failed."""
+    table = Table(title=f"{result['design']['name']}: predictions per cell (FE columns: the lowest "
+                        "FE mode that moves the cell)")
+    for col in ("row", "col", "h (mm)", "analytical pcr (kPa)", "analytical n", "FE mode", "FE pcr (kPa)",
+                "FE n", "FE share", "FE mode 1: n"):
         table.add_column(col, justify="right")
     for c in result["cells"]:
-        a, fe = c["analytical"], c.get("fe")
-        fe_p = "-" if not fe or fe.get("pcr_kpa") is None else f"{fe['pcr_kpa']:.3f}"
-        table.add_row(str(c["row"]), str(c["col"]), f"{c['h_mm']:g}", f"{a['pcr_kpa']:.3f}",
-                      str(a["n"]), fe_p, "-" if not fe else str(fe["n"]))
+        a, fe = c["analytical"], c.get("fe") or {}
+        table.add_row(str(c["row"]), str(c["col"]), f"{c['h_mm']:g}", f"{a['pcr_kpa']:.3f}", str(a["n"]),
+                      *(_val(fe, k, f) for k, f in (("mode", "{}"), ("pcr_kpa", "{:.3f}"), ("n", "{}"),
+                                                    ("share", "{:.2f}"), ("n_mode1", "{}"))))
     console.print(table)
     b = result["build"]
     if "fe" in result:
@@ -69,7 +59,10 @@ def _summary(result: dict, out: Path) -> None:
                       f"{result['fe']['pattern']}", highlight=False)
     fails = [c for c in b["checks"] if c["status"] == "fail"]
     console.print(f"checks: {len(b['checks']) - len(fails)} of {len(b['checks'])} pass", highlight=False)
+    for c in fails:
+        console.print(f"[bold red]FAILED:[/] {c['name']}: {c['detail']}", highlight=False)
     for w in b["warnings"]:
         console.print(f"[yellow]warning:[/] {w}", highlight=False)
     console.print(f"wrote {len(result['parts'])} parts, {out / 'manifest.json'} and "
                   f"{out / b['report']}", highlight=False)
+    return bool(fails)

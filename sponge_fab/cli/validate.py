@@ -9,10 +9,13 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from sponge_fab.cli.app import DesignFile, app, console, user_errors
+from sponge_fab import progress
+from sponge_fab.cli.app import DesignFile, app, console, err_console, user_errors
 from sponge_fab.design import load_design
 from sponge_fab.mesh import FIDELITIES
 from sponge_fab.solve import RATIO_FLAG, analyse, write_outputs
+from sponge_fab.solve.advice import fe_warnings
+from sponge_fab.solve.analyse import LOADS
 
 
 @app.command("validate")
@@ -24,34 +27,68 @@ def validate_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
     fidelity: Annotated[str, typer.Option(help=f"Mesh level: {' | '.join(FIDELITIES)}.")] = "default",
     periodic: Annotated[bool, typer.Option("--periodic", help="2x2 periodic supercell, no walls.")] = False,
+    load: Annotated[str, typer.Option(
+        "--load", help=f"Cavity pressure: {' | '.join(LOADS)} (follower: the pressure follows the "
+        "wall; dead: it keeps its direction, as CalculiX *BUCKLE).")] = "follower",
+    max_pcr_kpa: Annotated[float | None, typer.Option(
+        "--max-pcr-kpa", help="Search limit: groups of cells whose analytical pcr lies above it get "
+        "no spectral window (their cells fail the coverage check).")] = None,
 ) -> None:
-    """Mesh the design, run a shell buckling analysis under cavity pressure, report per cell."""
+    """Mesh the design, run a shell buckling analysis under cavity pressure, report per cell.
+
+    Exits 1 when a cell gets no FE buckling pressure (the coverage check failed)."""
     design = load_design(design_file)
-    result, run = analyse(design, fidelity=fidelity, periodic=periodic)
-    paths = write_outputs(result, run, output)
+    with progress.reporting():
+        result, run = analyse(design, fidelity=fidelity, periodic=periodic, load=load,
+                              max_pcr_kpa=max_pcr_kpa)
+        with progress.step("writing the FE files"):
+            paths = write_outputs(result, run, output)
     if as_json:
         print(json.dumps(result.as_dict(), indent=2))
-        return
-    console.print(f"{design.name}: FE {result.model} model, {result.supports}, {result.dofs} dofs, "
-                  f"{result.timings_s['total']:.1f} s", highlight=False)
+    else:
+        _print(design.name, result, paths)
+    if result.unreached:
+        for c in result.unreached:
+            err_console.print(f"[bold red]FAILED:[/] cell ({c.row},{c.col}) has no FE buckling pressure: "
+                              f"{c.unreached}", highlight=False, soft_wrap=True)
+        raise typer.Exit(1)
+
+
+def _print(name: str, result, paths) -> None:
+    console.print(f"{name}: FE {result.model} model, {result.supports}, {result.load} load, "
+                  f"{result.dofs} dofs, {result.timings_s['total']:.1f} s", highlight=False)
     console.print(f"array: pcr {result.pcr_kpa:.3f} kPa; first buckling group: {result.group_modes} modes "
                   f"within 2 %, pattern {result.array_pattern}", highlight=False)
     for k, m in enumerate(result.modes[:6]):
         console.print(f"  mode {k + 1}: {m.pcr_kpa:.3f} kPa, {m.pattern}, n = {m.n}, "
                       f"{len(m.cells)} cells", highlight=False)
-    table = Table(title="mode 1 per cell (FE / analytical flagged beyond "
-                        f"{100 * RATIO_FLAG:.0f} %)")
-    for col in ("row", "col", "n", "share", "orient (deg)", "pcr FE (kPa)", "analytical", "ratio", ""):
+    for w in result.windows:
+        console.print(f"  spectral window at {w.shift_kpa:.3f} kPa: modes {w.modes[0]}-{w.modes[-1]}, "
+                      f"{w.lo_kpa:.3f}-{w.hi_kpa:.3f} kPa, for {len(w.group)} cells", highlight=False)
+    table = Table(title="per cell: the lowest FE mode that moves it (pcr, n, share, orientation all "
+                        f"from that mode; ratio flagged beyond ±{100 * RATIO_FLAG:.0f} %)")
+    for col in ("row", "col", "FE mode", "FE pcr (kPa)", "FE n", "share", "orient (deg)",
+                "analytical pcr (kPa)", "analytical n", "ratio FE/analytical", "flag",
+                "mode 1: n", "mode 1: share"):
         table.add_column(col, justify="right")
     for c in result.cells:
-        table.add_row(str(c.row), str(c.col), str(c.n), f"{c.share:.2f}", f"{c.orientation_deg:.0f}",
-                      "-" if c.pcr_kpa is None else f"{c.pcr_kpa:.3f}", f"{c.analytical_kpa:.3f}",
-                      "-" if c.ratio is None else f"{c.ratio:.2f}", "FLAG" if c.flag else "")
+        def fmt(v, f):
+            return "-" if v is None else format(v, f)
+
+        flag = "NO FE" if c.pcr_kpa is None else ("FLAG" if c.flag else "")
+        if c.n is not None and c.n != c.analytical_n:
+            flag = (flag + " n≠").strip()
+        table.add_row(str(c.row), str(c.col), fmt(c.mode, "d"), fmt(c.pcr_kpa, ".3f"), fmt(c.n, "d"),
+                      fmt(c.share, ".2f"), fmt(c.orientation_deg, ".0f"), f"{c.analytical_kpa:.3f}",
+                      str(c.analytical_n), fmt(c.ratio, ".2f"), flag, str(c.n_mode1),
+                      f"{c.share_mode1:.2f}")
     console.print(table)
     if result.convergence is not None:
         cv = result.convergence
         console.print(f"mesh convergence: {cv.pcr_kpa:.4f} kPa ({cv.dofs} dofs) vs {cv.refined_pcr_kpa:.4f}"
                       f" kPa ({cv.refined_dofs} dofs): {100 * cv.rel_diff:+.2f} %", highlight=False)
+    for w in fe_warnings(result):
+        console.print(f"[yellow]warning:[/] {w}", highlight=False)
     for note in result.notes:
         console.print(f"note: {note}", highlight=False)
     console.print("wrote " + ", ".join(str(p) for p in paths), highlight=False)

@@ -31,7 +31,7 @@ class ReportData:
 
     design: Design
     design_sha256: str
-    cells: list[dict]  # row, col, h_mm, analytical {pcr_kpa, n}, fe {pcr_kpa, n, share} | None
+    cells: list[dict]  # row, col, h_mm, analytical {pcr_kpa, n}, fe {mode, pcr_kpa, n, share} | None
     windows: list[dict] = field(default_factory=list)  # label, lo_kpa, hi_kpa, note, ok
     fe: dict | None = None  # pattern, modes [{pcr_kpa, pattern}], dofs, convergence, note
     casting: dict | None = None  # profile, parts [{name, pour, bed_ok}], pours, steps
@@ -55,7 +55,7 @@ def _e(x: object) -> str:
 
 def _cell_table(cells: list[dict]) -> str:
     head = ("<tr><th>row</th><th>col</th><th>h (mm)</th><th>analytical p<sub>cr</sub> (kPa)</th>"
-            "<th>n</th><th>FE p<sub>cr</sub> (kPa)</th><th>FE n</th><th>FE share</th>"
+            "<th>n</th><th>FE mode</th><th>FE p<sub>cr</sub> (kPa)</th><th>FE n</th><th>FE share</th>"
             "<th>FE / analytical</th></tr>")
     rows = []
     for c in cells:
@@ -63,13 +63,14 @@ def _cell_table(cells: list[dict]) -> str:
         if fe:
             ratio = fe["pcr_kpa"] / a["pcr_kpa"]
             agree = "agree" if c.get("agree", True) else "disagree"
-            fe_cols = (f"<td>{fe['pcr_kpa']:.3f}</td><td>{fe['n']}</td>"
+            fe_cols = (f"<td>{fe['mode']}</td><td>{fe['pcr_kpa']:.3f}</td><td>{fe['n']}</td>"
                        f"<td>{fe.get('share', float('nan')):.2f}</td>"
                        f"<td class='{agree}'>{ratio:.2f}</td>")
         elif c.get("fe_reached") is False:
-            fe_cols = "<td colspan='4' class='muted'>above every computed FE mode</td>"
+            fe_cols = (f"<td colspan='5' class='disagree'>FE found no buckling pressure: "
+                       f"{_e(c.get('fe_reason', ''))}</td>")
         else:
-            fe_cols = "<td colspan='4' class='muted'>FE not run</td>"
+            fe_cols = "<td colspan='5' class='muted'>FE not run</td>"
         rows.append(f"<tr><td>{c['row']}</td><td>{c['col']}</td><td>{c['h_mm']:g}</td>"
                     f"<td>{a['pcr_kpa']:.3f}</td><td>{a['n']}</td>{fe_cols}</tr>")
     return f"<table>{head}{''.join(rows)}</table>"

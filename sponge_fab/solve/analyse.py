@@ -1,19 +1,29 @@
 """``analyse(design)``: the FE validation of a design, as one :class:`FEResult`.
 
-Runs the model at the chosen fidelity and once more at the next finer level (mesh convergence),
-reads mode 1 cell by cell, and compares each cell with the analytical model.
+Coverage by construction: the cells are grouped by their analytical pcr (the actuation groups of
+``sponge_fab.analytical``), and each group gets its FE answer from a spectral window around its
+own pressure, solved on the same mesh and the same assembled forms. The first window holds mode 1
+and is checked: no buckling pressure may lie below its shift. A group whose cells are all moved by
+modes already computed needs no window of its own. Every cell then takes its pcr, lobes, share and
+orientation from ONE mode: the lowest computed mode that moves it. A cell no window reaches is
+reported as unreached with its reason (a failed check), never silently. The mesh-convergence
+evidence is mode 1 solved once more at the next finer level, by a window just below the mode-1
+pressure (with the same check).
 """
 
 from __future__ import annotations
 
+import time
+
+from sponge_fab import progress
 from sponge_fab.analytical import predict
-from sponge_fab.analytical.predict import GROUP_REL_TOL
+from sponge_fab.analytical.predict import GROUP_REL_TOL, actuation_groups
 from sponge_fab.design import Design
 from sponge_fab.errors import DesignError
 from sponge_fab.mesh import FIDELITIES, fidelity_table
-from sponge_fab.solve.model import N_MODES, ModelRun, run_model
+from sponge_fab.solve.model import ModelRun, build_model
 from sponge_fab.solve.modes import PATTERN_MAJORITY, CellMode, classify, participating
-from sponge_fab.solve.result import RATIO_FLAG, Convergence, FECell, FEMode, FEResult
+from sponge_fab.solve.result import RATIO_FLAG, Convergence, FECell, FEMode, FEResult, Window
 
 # A mode is "collective" when at least this fraction of the cells take part in it.
 COLLECTIVE = 0.75
@@ -21,30 +31,63 @@ COLLECTIVE = 0.75
 # actuation-group tolerance): near-degenerate modes combine freely, so the group, not one vector
 # of it, is what the array does at pcr.
 GROUP_TOL = GROUP_REL_TOL
+LOADS = ("follower", "dead")
+# Modes per window: the first window also gives the evidence on mode 1's group (near-degenerate
+# modes, lowest mode per lobe count), so it holds more.
+FIRST_WINDOW_MODES = 12
+WINDOW_MODES = 8
+# Shifts as fractions of a group's analytical pcr. The analytical model has stayed within 25 % of
+# FE and the measurements on every published sample; the first shift is checked (no pressure
+# below it), a group window sits a little below its group so that its lowest modes are inside.
+FIRST_SHIFT = 0.75
+GROUP_SHIFT = 0.9
+# A window that reaches no cell of its group is tried once more, lower and wider.
+RETRY_SHIFT = 0.7
+RETRY_MODES = 16
+# The refinement solves mode 1 only, from a shift just below the chosen mesh's mode 1.
+REFINE_SHIFT = 0.97
+REFINE_MODES = 2
 
 
 def analyse(
-    design: Design, fidelity: str = "default", periodic: bool = False, n_modes: int = N_MODES,
-    convergence: bool = True,
+    design: Design, fidelity: str = "default", periodic: bool = False, convergence: bool = True,
+    load: str = "follower", max_pcr_kpa: float | None = None,
 ) -> tuple[FEResult, ModelRun]:
     """FE buckling of ``design``; returns the result and the solved run (for the output files).
 
-    ``convergence=False`` skips the refined run (then ``result.convergence`` is None).
+    ``convergence=False`` skips the refined run (then ``result.convergence`` is None);
+    ``load="dead"`` drops the follower-pressure load stiffness; ``max_pcr_kpa`` is the search
+    limit: groups whose analytical pcr lies above it get no window (their cells are unreached).
     """
     if fidelity not in FIDELITIES:
         raise DesignError(f"--fidelity = {fidelity!r}: must be one of {', '.join(FIDELITIES)}")
-    run = run_model(design, fidelity, periodic, n_modes)
-    pcr_kpa = [float(p) * 1000.0 for p in run.solution.pcr_mpa]
+    if load not in LOADS:
+        raise DesignError(f"--load = {load!r}: must be one of {', '.join(LOADS)}")
+    if max_pcr_kpa is not None and not max_pcr_kpa > 0:
+        raise DesignError(f"--max-pcr-kpa = {max_pcr_kpa!r}: must be a pressure above 0 kPa")
+    t0 = time.perf_counter()
+    predictions = {(c.row, c.col): c for c in predict(design)}
+    follower = load == "follower"
+    groups = _groups(predictions, periodic)
+    if max_pcr_kpa is not None and groups[0][0] > max_pcr_kpa:
+        raise DesignError(f"--max-pcr-kpa = {max_pcr_kpa:g}: below the lowest analytical pcr "
+                          f"({groups[0][0]:.3f} kPa); nothing would be searched")
+    run = build_model(design, fidelity, periodic, follower)
+    windows, unreached = _solve_windows(run, groups, max_pcr_kpa)
+    pcr_kpa = [float(p) * 1000.0 for p in run.pcr_mpa]
     modes = tuple(_mode(p, r) for p, r in zip(pcr_kpa, run.readings, strict=True))
-    cells = _cells(design, run.readings, pcr_kpa, periodic)
+    cells = _cells(predictions, run.readings, pcr_kpa, periodic, unreached)
+    timings = {**run.seconds, "total": time.perf_counter() - t0}
     conv = None
-    timings = {f"{k}": v for k, v in run.seconds.items()}
     if convergence:
         finer = fidelity_table()[fidelity]["refine"]
-        ref = run_model(design, finer, periodic, n_modes=min(n_modes, 4))
-        conv = Convergence(fidelity, pcr_kpa[0], run.solution.ndof, finer,
-                           float(ref.solution.pcr_mpa[0]) * 1000.0, ref.solution.ndof)
-        timings["refined_total"] = ref.seconds["total"]
+        t1 = time.perf_counter()
+        with progress.step(f"refinement: mode 1 at the {finer} mesh"):
+            ref = build_model(design, finer, periodic, follower)
+            ref.first_window(REFINE_SHIFT * run.pcr_mpa[0], REFINE_MODES)
+        conv = Convergence(fidelity, pcr_kpa[0], run.ndof, finer, float(ref.pcr_mpa[0]) * 1000.0,
+                           ref.ndof)
+        timings["refined_total"] = time.perf_counter() - t1
     notes = _notes(modes, len(cells))
     if periodic and len({h for row in design.h for h in row}) > 1:
         notes = (f"periodic supercell: all four cells use h = {design.h[0][0]:g} mm of cell (0, 0); "
@@ -53,10 +96,67 @@ def analyse(
     result = FEResult(
         design=design.name, model="shell",
         supports="periodic 2x2" if periodic else "side walls fixed",
-        fidelity=fidelity, dofs=run.solution.ndof, modes=modes, cells=cells, timings_s=timings,
-        convergence=conv, notes=notes, group_modes=group, array_pattern=array_pattern,
+        fidelity=fidelity, dofs=run.ndof, modes=modes, cells=cells, timings_s=timings,
+        convergence=conv, notes=notes, group_modes=group, array_pattern=array_pattern, load=load,
+        windows=windows,
     )
     return result, run
+
+
+def _groups(predictions, periodic: bool) -> list[tuple[float, tuple]]:
+    """(analytical pcr in kPa, cells) per actuation group, ascending; the 2 x 2 periodic supercell
+    repeats cell (0, 0), so it is one group."""
+    if periodic:
+        return [(predictions[(0, 0)].pcr_kpa, ((0, 0), (0, 1), (1, 0), (1, 1)))]
+    return [(g.pcr_min_kpa, g.cells) for g in actuation_groups(list(predictions.values()))]
+
+
+def _moved(run: ModelRun) -> set[tuple[int, int]]:
+    return {(c.row, c.col) for reading in run.readings for c in participating(reading)}
+
+
+def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
+    """One window per group that the modes computed so far do not reach yet; returns the windows
+    and {cell: reason} for the cells none reaches."""
+    windows: list[Window] = []
+    unreached: dict[tuple[int, int], str] = {}
+    for g, (pcr_kpa, cells) in enumerate(groups):
+        if run.windows and set(cells) <= _moved(run):
+            continue
+        if max_pcr_kpa is not None and pcr_kpa > max_pcr_kpa:
+            for key in cells:
+                unreached[key] = (f"its group's analytical pcr {pcr_kpa:.3f} kPa lies above the FE "
+                                  f"search limit of {max_pcr_kpa:g} kPa; no window was solved")
+            continue
+        if not run.windows:
+            shift = run.first_window(FIRST_SHIFT * pcr_kpa / 1000.0, FIRST_WINDOW_MODES)
+            found = list(range(len(run.pcr_mpa)))
+        else:
+            shift = GROUP_SHIFT * pcr_kpa / 1000.0
+            found = run.solve_window(shift, WINDOW_MODES, f" for group {g + 1}")
+            if not set(cells) & _moved(run):
+                shift = RETRY_SHIFT * pcr_kpa / 1000.0
+                found = run.solve_window(shift, RETRY_MODES, f" for group {g + 1}, wider")
+        # mode numbers change as later windows merge in: keep pressures, number them at the end
+        windows.append(Window(1000.0 * shift, 0.0, 0.0, tuple(float(run.pcr_mpa[k]) for k in found),
+                              tuple(cells)))
+    moved = _moved(run)
+    for pcr_kpa, cells in groups:
+        for key in cells:
+            if key not in moved and key not in unreached:
+                lo, hi = (1000.0 * min(w[1] for w in run.windows), 1000.0 * max(w[2] for w in run.windows))
+                unreached[key] = (f"no computed mode moves it: the windows found pressures from {lo:.3f} "
+                                  f"to {hi:.3f} kPa (its analytical pcr {pcr_kpa:.3f} kPa)")
+    numbered = []
+    for w in windows:
+        nums = tuple(sorted(int(_index(run, p)) + 1 for p in w.modes))
+        ps = [run.pcr_mpa[n - 1] * 1000.0 for n in nums]
+        numbered.append(Window(w.shift_kpa, min(ps, default=0.0), max(ps, default=0.0), nums, w.group))
+    return tuple(numbered), unreached
+
+
+def _index(run: ModelRun, p: float) -> int:
+    return min(range(len(run.pcr_mpa)), key=lambda k: abs(run.pcr_mpa[k] - p))
 
 
 def _mode(pcr_kpa: float, reading: list[CellMode]) -> FEMode:
@@ -68,23 +168,24 @@ def _mode(pcr_kpa: float, reading: list[CellMode]) -> FEMode:
     return FEMode(pcr_kpa, classify(reading), n, tuple((c.row, c.col) for c in part))
 
 
-def _cells(design: Design, readings, pcr_kpa, periodic: bool) -> tuple[FECell, ...]:
-    analytical = {(c.row, c.col): c.pcr_kpa for c in predict(design)}
-    first: dict[tuple[int, int], float] = {}
-    first_n: dict[tuple[int, int], int] = {}
-    for p, reading in zip(pcr_kpa, readings, strict=True):
-        for c in participating(reading):
-            first.setdefault((c.row, c.col), p)
-            first_n.setdefault((c.row, c.col), c.n)
-    out = []
+def _cells(predictions, readings, pcr_kpa, periodic: bool, unreached) -> tuple[FECell, ...]:
+    """Per cell: the lowest mode that moves it, every reading taken from that one mode."""
     mode1 = {(c.row, c.col) for c in participating(readings[0])}
-    for c in readings[0]:
-        key = (c.row, c.col)
-        ana = analytical[(0, 0)] if periodic else analytical[key]
-        pcr = first.get(key)
-        ratio = pcr / ana if pcr is not None else None
-        out.append(FECell(c.row, c.col, c.n, c.share, c.orientation_deg, key in mode1, pcr, ana, ratio,
-                          ratio is not None and abs(ratio - 1.0) > RATIO_FLAG, first_n.get(key)))
+    out = []
+    for pos, c1 in enumerate(readings[0]):
+        key = (c1.row, c1.col)
+        ana = predictions[(0, 0)] if periodic else predictions[key]
+        k = next((k for k, r in enumerate(readings) if r[pos] in participating(r)), None)
+        if k is None:
+            out.append(FECell(c1.row, c1.col, None, None, None, None, None, ana.pcr_kpa, ana.buckling.n,
+                              None, False, c1.n, c1.share, key in mode1,
+                              unreached.get(key, "no computed mode moves it")))
+            continue
+        c = readings[k][pos]
+        ratio = pcr_kpa[k] / ana.pcr_kpa
+        out.append(FECell(c.row, c.col, pcr_kpa[k], k + 1, c.n, c.share, c.orientation_deg, ana.pcr_kpa,
+                          ana.buckling.n, ratio, abs(ratio - 1.0) > RATIO_FLAG, c1.n, c1.share,
+                          key in mode1))
     return tuple(out)
 
 

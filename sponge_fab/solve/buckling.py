@@ -1,17 +1,18 @@
-"""Linear buckling: pre-buckling state under unit cavity pressure, then the lowest buckling
-pressures of the pencil ``(K0, -(KG - d2V))``.
+"""Linear buckling: pre-buckling state under unit cavity pressure, then buckling pressures of the
+pencil ``(K0, A)`` with ``A = KG - d2V``: ``(K0 + p A) phi = 0``.
 
-The generalized eigenproblem ``-A phi = mu K0 phi`` (``mu = 1/p``) is solved with ARPACK
-(``scipy.sparse.linalg.eigsh``, largest algebraic ``mu``) in K0's inner product; K0 is factorised
-once with NGSolve's sparse Cholesky and wrapped as a scipy LinearOperator (the probe measured it
-~500x faster than scipy's splu). Only the condensed K0 is used: KG and d2V act on the
-displacement, which is never condensed.
+The forms are assembled **once per mesh** (:func:`assemble_forms`): the condensed stiffness K0,
+the load stiffness A (displacement dofs only, never condensed) and the pre-buckling state. Every
+spectral window is then a shift-invert Lanczos run (ARPACK ``eigsh`` in ``buckling`` mode, K0's
+inner product) around its own shift ``s``: the operator ``(K0 + s A)^-1 K0`` has eigenvalues
+``p / (p - s)``, largest in magnitude for the pressures nearest ``s``. ``K0 + s A`` is built by
+adding the two assembled matrices (no re-assembly) and factorised with NGSolve's sparse LDL^T
+(the probe measured it ~500x faster than scipy's splu); factorisations are kept per shift.
+Pressures below the shift show up as negative ``p / (p - s)``: :func:`modes_below` looks for them.
 """
 
 from __future__ import annotations
 
-import contextlib
-import os
 import time
 from dataclasses import dataclass, field
 
@@ -23,132 +24,206 @@ import scipy.sparse.linalg as sla
 from sponge_fab.errors import StageError
 from sponge_fab.solve.shell import ShellSpace, load_stiffness, pressure_load, stiffness
 
-EIG_TOL = 1e-6  # ARPACK relative tolerance on mu = 1/p
-# The eigen-solver's operator calls are many small solves: threads only add overhead on a shared
-# 2-core machine (measured 33 ms vs 97 ms per K_s solve at 16k dofs under load).
-EIG_THREADS = os.environ.get("SPONGE_EIG_THREADS", "0") == "1"
+EIG_TOL = 1e-6  # ARPACK relative tolerance on p / (p - s)
+# A Ritz value of (K0 + s A)^-1 K0 below this proves a buckling pressure under the shift (p = 0.01 s
+# gives -0.0101); values nearer zero are left to rounding.
+BELOW_SHIFT = -0.01
 
 
 @dataclass
-class BucklingSolution:
-    """Buckling pressures (MPa, ascending), mode vectors (full-space GridFunction vectors),
-    the pre-buckling GridFunction and timings (s)."""
+class Forms:
+    """The assembled forms of one mesh on its free dofs ``idx``: K0 (condensed, symmetric), A
+    (symmetrised), the pre-buckling state ``u0`` (unit pressure) and timings (s)."""
 
     space: ShellSpace
-    pcr_mpa: np.ndarray
-    modes: list[np.ndarray]
+    free: ngs.BitArray
+    idx: np.ndarray
+    K: sp.csr_matrix
+    A: sp.csr_matrix
     prebuckling: ngs.GridFunction
-    ndof: int
+    follower: bool
     seconds: dict[str, float] = field(default_factory=dict)
+    _factors: dict[float, Factor] = field(default_factory=dict)
 
-    def mode_gf(self, k: int) -> ngs.GridFunction:
-        """Mode ``k`` as a GridFunction of the compound space (component 0 is u)."""
-        gf = ngs.GridFunction(self.space.fes)
-        gf.vec.FV().NumPy()[:] = self.modes[k]
-        return gf
+    @property
+    def ndof(self) -> int:
+        return len(self.idx)
+
+    def factor(self, shift_mpa: float) -> Factor:
+        """The factorised ``K0 + shift A`` (kept, so windows with the same shift share it)."""
+        if shift_mpa not in self._factors:
+            t0 = time.perf_counter()
+            self._factors[shift_mpa] = Factor(self, shift_mpa)
+            self.seconds["factorise"] = self.seconds.get("factorise", 0.0) + time.perf_counter() - t0
+        return self._factors[shift_mpa]
+
+    def full(self, vec: np.ndarray) -> np.ndarray:
+        """A free-dof vector as a full coefficient vector of the compound space."""
+        out = np.zeros(self.space.fes.ndof)
+        out[self.idx] = vec
+        return out
 
 
-def solve_buckling(
-    space: ShellSpace, n_modes: int = 8, sign: float = 1.0, follower: bool = True,
+class Factor:
+    """``K0 + s A`` on the free dofs, factorised by NGSolve (LDL^T), applied to numpy vectors."""
+
+    def __init__(self, forms: Forms, shift_mpa: float) -> None:
+        n = forms.space.fes.ndof
+        ks = (forms.K + shift_mpa * forms.A).tocoo()
+        low = ks.row >= ks.col
+        rows, cols = forms.idx[ks.row[low]], forms.idx[ks.col[low]]
+        mat = ngs.la.SparseMatrixd.CreateFromCOO(rows, cols, ks.data[low], n, n)
+        self.shift_mpa = shift_mpa
+        self._idx = forms.idx
+        self._inv = mat.Inverse(forms.free, inverse="sparsecholesky")
+        self._x = ngs.la.BaseVector(n)
+        self._y = self._x.CreateVector()
+        self._x[:] = 0.0
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        x = self._x.FV().NumPy()
+        x[self._idx] = rhs.ravel()
+        self._y.data = self._inv * self._x
+        return self._y.FV().NumPy()[self._idx].copy()
+
+    def operator(self) -> sla.LinearOperator:
+        n = len(self._idx)
+        return sla.LinearOperator((n, n), matvec=self.solve, dtype=float)
+
+
+def assemble_forms(
+    space: ShellSpace, sign: float = 1.0, follower: bool = True,
     spring: tuple[str, float] | None = None, extra_fixed: list[int] | None = None,
-    shift_mpa: float = 0.0,
-) -> BucklingSolution:
-    """Lowest ``n_modes`` buckling pressures (MPa) and modes of the shell under cavity pressure.
+) -> Forms:
+    """Assemble K0, solve the pre-buckling state under unit pressure and assemble A, once.
 
     ``sign`` makes ``sign * normal`` the cavity's outward normal; ``extra_fixed`` lists dofs to
-    clamp in addition to the space's Dirichlet dofs (rigid-body supports of a periodic cell).
-    ``shift_mpa`` (a pressure safely below the first buckling pressure, e.g. half the analytical
-    estimate) makes Lanczos work with ``K_s = K0 + s A``: ``-A phi = nu K_s phi``,
-    ``p = s + 1/nu``, which separates the clustered lowest modes far better. ``K_s`` is positive
-    definite only if no buckling pressure lies below ``s``: choose it well below the expected pcr.
+    clamp in addition to the space's Dirichlet dofs (rigid-body supports of a periodic cell);
+    ``follower=False`` drops the load-stiffness term (a pressure that keeps its direction).
     """
+    from sponge_fab import progress
+
     times: dict[str, float] = {}
-    t0 = time.perf_counter()
     free = ngs.BitArray(space.free)
     for dof in extra_fixed or []:
         free[dof] = False
-    with ngs.TaskManager():
+    n = space.fes.ndof
+    idx = np.flatnonzero(np.array([free[i] for i in range(len(free))], dtype=bool))
+    with progress.step(f"assemble stiffness K0 ({len(idx)} dofs)"), ngs.TaskManager():
+        t0 = time.perf_counter()
         a = stiffness(space, spring)
         times["assemble_K0"] = time.perf_counter() - t0
-        t1 = time.perf_counter()
+    with progress.step("pre-buckling state (factorise K0, solve)"), ngs.TaskManager():
+        t0 = time.perf_counter()
         inv = a.mat.Inverse(free, inverse="sparsecholesky")
-        times["factorise"] = time.perf_counter() - t1
         f = pressure_load(space, sign)
         gf0 = ngs.GridFunction(space.fes)
         gf0.vec.data = inv * f.vec
-        t2 = time.perf_counter()
+        del inv
+        times["prebuckling"] = time.perf_counter() - t0
+    with progress.step("assemble load stiffness KG - d2V"), ngs.TaskManager():
+        t0 = time.perf_counter()
         b = load_stiffness(space, gf0.components[0], sign, follower)
-        a0, inv0 = a, inv  # the unshifted K0, kept for the check of the shift
-        if shift_mpa > 0:
-            a = stiffness(space, spring, (shift_mpa, gf0.components[0], sign, follower))
-            inv = a.mat.Inverse(free, inverse="sparsecholesky")
-        times["assemble_KG"] = time.perf_counter() - t2
-    idx = np.flatnonzero(np.array([free[i] for i in range(len(free))], dtype=bool))
-    rows, cols, vals = b.mat.COO()
-    A = sp.csr_matrix(
-        (np.asarray(vals), (np.asarray(rows), np.asarray(cols))), shape=(space.fes.ndof,) * 2
-    )[idx][:, idx]
-    A = 0.5 * (A + A.T)
-    x_ng, y_ng = gf0.vec.CreateVector(), gf0.vec.CreateVector()
+        times["assemble_KG"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    K = _free_block(a.mat, idx, n)
+    A = _free_block(b.mat, idx, n)
+    A = (0.5 * (A + A.T)).tocsr()
+    del a, b
+    times["to_scipy"] = time.perf_counter() - t0
+    return Forms(space, free, idx, K, A, gf0, follower, times)
 
-    def apply(op, xv: np.ndarray) -> np.ndarray:
-        x_ng.FV().NumPy()[:] = 0.0
-        x_ng.FV().NumPy()[idx] = xv.ravel()
-        y_ng.data = op * x_ng
-        return y_ng.FV().NumPy()[idx].copy()
 
-    nf = len(idx)
-    K_op = sla.LinearOperator((nf, nf), matvec=lambda xv: apply(a.mat, xv), dtype=float)
-    Kinv_op = sla.LinearOperator((nf, nf), matvec=lambda xv: apply(inv, xv), dtype=float)
-    t3 = time.perf_counter()
+def _free_block(mat, idx: np.ndarray, n: int) -> sp.csr_matrix:
+    rows, cols, vals = mat.COO()
+    rows, cols, vals = np.asarray(rows), np.asarray(cols), np.asarray(vals)
+    m = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+    if mat.__class__.__name__.startswith("SparseMatrixSymmetric") and not np.any(rows < cols):
+        m = m + sp.tril(m, -1).T  # one triangle stored
+    return m[idx][:, idx].tocsr()
+
+
+def window(forms: Forms, shift_mpa: float, k: int, tol: float = EIG_TOL,
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """The ``k`` buckling pressures (MPa, ascending) nearest ``shift_mpa`` and their free-dof
+    vectors (columns). Raises StageError if ARPACK does not converge."""
+    fac = forms.factor(shift_mpa)
+    nf = forms.ndof
+    k = min(k, nf - 2)
     try:
-        with ngs.TaskManager() if EIG_THREADS else contextlib.nullcontext():
-            mu, vecs = sla.eigsh(
-                sla.aslinearoperator(-A), k=n_modes, M=K_op, Minv=Kinv_op, which="LA", tol=EIG_TOL,
-                ncv=min(max(3 * n_modes, 40), nf - 1),
-                v0=np.random.default_rng(0).standard_normal(nf),  # same design, same modes
-            )
+        lam, vecs = sla.eigsh(
+            forms.K, k=k, M=-forms.A, sigma=shift_mpa, mode="buckling", OPinv=fac.operator(),
+            which="LM", tol=tol, ncv=min(max(2 * k + 1, 20), nf - 1),
+            v0=np.random.default_rng(0).standard_normal(nf),  # same design, same modes
+        )
     except sla.ArpackNoConvergence as exc:
         raise StageError(f"FE eigen-solver did not converge ({exc})") from None
-    t4 = time.perf_counter()
-    if shift_mpa > 0:
-        K0_op = sla.LinearOperator((nf, nf), matvec=lambda xv: apply(a0.mat, xv), dtype=float)
-        K0inv_op = sla.LinearOperator((nf, nf), matvec=lambda xv: apply(inv0, xv), dtype=float)
-        _check_shift(A, K0_op, K0inv_op, shift_mpa, float(np.max(mu)), nf)
-    times["shift_check"] = time.perf_counter() - t4
-    times["eigen"] = t4 - t3
-    order = np.argsort(-mu)
-    mu, vecs = mu[order], vecs[:, order]
-    if shift_mpa > 0:
-        mu = np.where(mu > 0, 1.0 / (shift_mpa + 1.0 / np.where(mu > 0, mu, 1.0)), -1.0)
-    if mu[0] <= 0:
-        raise StageError("FE: no positive buckling pressure found (the structure does not buckle "
-                         "under inflation in the computed modes)")
-    keep = mu > 0
-    modes = []
-    for k in np.flatnonzero(keep):
-        full = np.zeros(space.fes.ndof)
-        full[idx] = vecs[:, k]
-        modes.append(full)
-    times["total"] = time.perf_counter() - t0
-    return BucklingSolution(space, 1.0 / mu[keep], modes, gf0, nf, times)
+    order = np.argsort(lam)
+    return lam[order], vecs[:, order]
 
 
-# The unshifted check may converge to the lowest mode only approximately (from above).
-SHIFT_CHECK_TOL = 0.98
+# Lanczos steps of the check below: a pressure under the shift is a well separated negative end
+# of the spectrum of (K0 + s A)^-1 K0, found in a few steps.
+CHECK_STEPS = 24
+
+
+def modes_below(forms: Forms, shift_mpa: float, steps: int = CHECK_STEPS) -> float | None:
+    """A buckling pressure (MPa) in (0, shift), or None if the check finds none.
+
+    With ``K0 + s A`` factorised, a pressure p below s gives a negative eigenvalue ``p / (p - s)``
+    of ``(K0 + s A)^-1 K0``, while every p above s gives one above 1 (and every negative p one in
+    (0, 1)). A short Lanczos run in K0's inner product (full reorthogonalisation) gives Ritz
+    values that never lie below the smallest eigenvalue, so a negative Ritz value proves a
+    pressure below the shift; the pressure returned is that Ritz value's (an estimate, near the
+    highest pressure under the shift). No negative Ritz value after ``steps`` steps: none found.
+    """
+    fac = forms.factor(shift_mpa)
+    K = forms.K
+    nf = forms.ndof
+    q = np.random.default_rng(1).standard_normal(nf)
+    kq = K @ q
+    q, kq = q / np.sqrt(q @ kq), kq / np.sqrt(q @ kq)
+    Q, KQ, alpha, beta = [q], [kq], [], []
+    for _ in range(min(steps, nf - 1)):
+        w = fac.solve(KQ[-1])
+        alpha.append(float(w @ KQ[-1]))
+        for _ in range(2):  # full reorthogonalisation, twice is enough
+            w -= np.column_stack(Q) @ (np.column_stack(KQ).T @ w)
+        kw = K @ w
+        b = float(np.sqrt(max(w @ kw, 0.0)))
+        if b < 1e-12:
+            break
+        beta.append(b)
+        Q.append(w / b)
+        KQ.append(kw / b)
+    m = len(alpha)
+    T = np.diag(alpha) + np.diag(beta[: m - 1], 1) + np.diag(beta[: m - 1], -1)
+    theta = float(np.linalg.eigvalsh(T)[0])
+    if theta < BELOW_SHIFT:
+        return shift_mpa * theta / (theta - 1.0)
+    return None
 
 
 class ShiftTooHigh(StageError):
-    """A buckling pressure lies below the Lanczos shift: the shifted solve would have missed it."""
+    """Buckling pressures keep appearing below the Lanczos shift of the first window."""
 
 
-def _check_shift(A, K0_op, K0inv_op, shift_mpa: float, nu_max: float, nf: int) -> None:
-    """The shifted solve is only right if no buckling pressure lies below the shift (K_s is then
-    positive definite). Check it on the unshifted pencil: its largest ``mu = 1/p`` is the lowest
-    positive buckling pressure, which must not lie below the shifted solve's lowest one."""
-    p_shifted = shift_mpa + 1.0 / nu_max if nu_max > 0 else np.inf
-    mu0 = sla.eigsh(sla.aslinearoperator(-A), k=1, M=K0_op, Minv=K0inv_op, which="LA", tol=1e-2,
-                    ncv=min(20, nf - 1), v0=np.random.default_rng(1).standard_normal(nf))[0][0]
-    if mu0 > 0 and 1.0 / mu0 < SHIFT_CHECK_TOL * min(p_shifted, shift_mpa * 1e6):
-        raise ShiftTooHigh(f"FE: a buckling pressure ({1000 / mu0:.4g} kPa) lies below the "
-                           f"Lanczos shift's lowest result ({1000 * p_shifted:.4g} kPa)")
+# When a pressure is found below the shift, the shift is moved below it (this fraction of it) and
+# checked again, at most MAX_SHIFT_MOVES times.
+SHIFT_BELOW = 0.8
+MAX_SHIFT_MOVES = 4
+
+
+def checked_shift(forms: Forms, shift_mpa: float) -> float:
+    """A shift (MPa) with no buckling pressure below it (:func:`modes_below`), starting from
+    ``shift_mpa`` and moving below every pressure found; a window there holds mode 1."""
+    from sponge_fab import progress
+
+    for _ in range(MAX_SHIFT_MOVES + 1):
+        with progress.step(f"check: no buckling pressure below {1000 * shift_mpa:.3f} kPa"):
+            below = modes_below(forms, shift_mpa)
+        if below is None:
+            return shift_mpa
+        shift_mpa = SHIFT_BELOW * below
+    raise ShiftTooHigh(f"FE: buckling pressures keep appearing below the Lanczos shift (last "
+                       f"{1000 * shift_mpa:.4g} kPa)")

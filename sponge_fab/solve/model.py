@@ -1,82 +1,135 @@
-"""From a design to buckling modes: mesh the mid-surface, set supports, solve, read the modes.
+"""From a design to buckling modes: mesh the mid-surface, set supports, assemble once, then solve
+spectral windows on the same forms and read the modes.
 
 Choices (see docs/fe.md): a linear HHJ Koiter shell on the mid-surfaces (cylinders h_ij, plates
 t, side walls a), plane-stress small-strain tangent of the material card, cavity pressure as a
-follower load on every face, side walls clamped (as in the published experiments) or a 2 x 2
-periodic supercell without walls whose rigid translation is removed by pinning one vertex.
+follower (or dead) load on every face, side walls clamped (as in the published experiments) or a
+2 x 2 periodic supercell without walls whose rigid translation is removed by pinning one vertex.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import ngsolve as ngs
 import numpy as np
 
-from sponge_fab.analytical import predict
+from sponge_fab import progress
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
 from sponge_fab.mesh import ShellMesh, cavity_surface, fidelity_table, maxh_for, mesh_surface
-from sponge_fab.solve.buckling import BucklingSolution, ShiftTooHigh, solve_buckling
+from sponge_fab.solve.buckling import Forms, assemble_forms, checked_shift, window
 from sponge_fab.solve.modes import CellMode, cell_modes, vertex_displacement
 from sponge_fab.solve.shell import shell_space
 
-N_MODES = 12
-# Lanczos shift, as a fraction of the lowest analytical pcr: the analytical model has stayed within
-# 25 % of FE and measurements on every published sample, so half of it is safely below mode 1.
-SHIFT_FRACTION = 0.5
+# Two computed modes are the same mode when their pressures agree to this relative tolerance and
+# their vectors are parallel (overlapping windows return some modes twice).
+SAME_PRESSURE = 1e-6
+SAME_VECTOR = 0.99
 
 
 @dataclass
 class ModelRun:
-    """One solved model: mesh, buckling solution, vertex data and per-mode cell readings."""
+    """One meshed and assembled model, and every mode computed on it so far (ascending).
+
+    ``windows`` records each spectral window: (shift, lowest, highest pressure found) in MPa.
+    """
 
     shell: ShellMesh
-    solution: BucklingSolution
+    forms: Forms
     points: np.ndarray  # (nv, 3) vertex coordinates, mm
     cells: list[tuple[int, int, float, float, np.ndarray]]  # row, col, x, y, vertex mask
-    readings: list[list[CellMode]]
-    seconds: dict[str, float]
+    z_mid: float
+    length: float
+    pcr_mpa: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    modes: list[np.ndarray] = field(default_factory=list)  # full coefficient vectors
+    readings: list[list[CellMode]] = field(default_factory=list)
+    windows: list[tuple[float, float, float]] = field(default_factory=list)
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def ndof(self) -> int:
+        return self.forms.ndof
 
     def vertex_modes(self, k: int) -> np.ndarray:
         """Nodal displacement (nv, 3) of mode ``k`` (max |u| scaled to 1)."""
-        fes_u = self.solution.space.fes.components[0]
-        disp = vertex_displacement(self.solution.modes[k], fes_u.ndof // 3, len(self.points))
+        fes_u = self.forms.space.fes.components[0]
+        disp = vertex_displacement(self.modes[k], fes_u.ndof // 3, len(self.points))
         return disp / (np.abs(disp).max() or 1.0)
 
+    def solve_window(self, shift_mpa: float, k: int, label: str = "") -> list[int]:
+        """Compute the ``k`` modes nearest ``shift_mpa``, merge them into the run; returns the
+        indices (into ``modes``) of the window's modes after merging."""
+        t0 = time.perf_counter()
+        with progress.step(f"spectral window{label} around {1000 * shift_mpa:.3f} kPa, {k} modes"):
+            try:
+                lam, vecs = window(self.forms, shift_mpa, k)
+            except StageError:
+                raise
+            except Exception as exc:  # NGSolve raises plain exceptions (e.g. a singular factorisation)
+                raise StageError(f"FE solve failed: {exc}") from None
+        self.seconds["eigen"] = self.seconds.get("eigen", 0.0) + time.perf_counter() - t0
+        positive = lam > 0
+        if not positive.any():
+            return []
+        lam, vecs = lam[positive], vecs[:, positive]
+        self.windows.append((shift_mpa, float(lam.min()), float(lam.max())))
+        found = []
+        for p, v in zip(lam, vecs.T, strict=True):
+            found.append(self._merge(float(p), self.forms.full(v)))
+        return sorted(set(found))
 
-def run_model(design: Design, fidelity: str = "default", periodic: bool = False,
-              n_modes: int = N_MODES, follower: bool = True) -> ModelRun:
-    """Mesh ``design`` at ``fidelity``, solve the ``n_modes`` lowest buckling modes and read them."""
+    def _merge(self, p: float, vec: np.ndarray) -> int:
+        for k, q in enumerate(self.pcr_mpa):
+            if abs(q - p) <= SAME_PRESSURE * p:
+                other = self.modes[k]
+                cos = abs(vec @ other) / (np.linalg.norm(vec) * np.linalg.norm(other) or 1.0)
+                if cos > SAME_VECTOR:
+                    return k
+        pos = int(np.searchsorted(self.pcr_mpa, p))
+        self.pcr_mpa = np.insert(self.pcr_mpa, pos, p)
+        self.modes.insert(pos, vec)
+        disp = vertex_displacement(vec, self.forms.space.fes.components[0].ndof // 3, len(self.points))
+        disp = disp / (np.abs(disp).max() or 1.0)
+        self.readings.insert(pos, cell_modes(self.points, disp, self.cells, self.z_mid, self.length))
+        return pos
+
+    def first_window(self, shift_mpa: float, k: int) -> float:
+        """The window holding mode 1: check that no buckling pressure lies below the shift (move
+        the shift below any found, :func:`checked_shift`), then solve it. Returns the
+        shift used (MPa)."""
+        t0 = time.perf_counter()
+        shift_mpa = checked_shift(self.forms, shift_mpa)
+        self.seconds["shift_check"] = self.seconds.get("shift_check", 0.0) + time.perf_counter() - t0
+        self.solve_window(shift_mpa, k, " 1")
+        return shift_mpa
+
+
+def build_model(design: Design, fidelity: str = "default", periodic: bool = False,
+                follower: bool = True) -> ModelRun:
+    """Mesh ``design`` at ``fidelity`` and assemble its forms (no eigen-solve yet)."""
     t0 = time.perf_counter()
     cfg = fidelity_table()[fidelity]
-    surface = cavity_surface(design, periodic)
-    shell = mesh_surface(surface, maxh_for(surface, design.R, fidelity), cfg["order"])
+    with progress.step(f"mesh ({fidelity})"):
+        surface = cavity_surface(design, periodic)
+        shell = mesh_surface(surface, maxh_for(surface, design.R, fidelity), cfg["order"])
     mat = design.material
     space = shell_space(shell, mat.E_mpa, mat.nu, clamped=None if periodic else "wall_.*",
                         periodic=periodic)
     fixed = _pin_one_vertex(space) if periodic else None
     try:
-        shift = SHIFT_FRACTION * min(c.buckling.pcr_mpa for c in predict(design))
-        try:
-            sol = solve_buckling(space, n_modes, sign=1.0, follower=follower, extra_fixed=fixed,
-                                 shift_mpa=shift)
-        except ShiftTooHigh:  # FE far below the analytical estimate: solve unshifted (slower)
-            sol = solve_buckling(space, n_modes, sign=1.0, follower=follower, extra_fixed=fixed)
+        forms = assemble_forms(space, sign=1.0, follower=follower, extra_fixed=fixed)
     except StageError:
         raise
-    except Exception as exc:  # NGSolve raises plain exceptions (e.g. a singular factorisation)
-        raise StageError(f"FE solve failed on {design.name}: {exc}") from None
+    except Exception as exc:  # NGSolve raises plain exceptions
+        raise StageError(f"FE assembly failed on {design.name}: {exc}") from None
     mesh = shell.mesh
     points = np.array([p.p for p in mesh.ngmesh.Points()])
     cells = _cell_vertices(mesh, design, periodic, points)
-    run = ModelRun(shell, sol, points, cells, [], {})
-    z_mid = 0.5 * (surface.z_bottom + surface.z_top)
-    length = surface.z_top - surface.z_bottom
-    run.readings = [cell_modes(points, run.vertex_modes(k), cells, z_mid, length)
-                    for k in range(len(sol.modes))]
-    run.seconds = {"mesh": shell.seconds, **sol.seconds, "total": time.perf_counter() - t0}
+    run = ModelRun(shell, forms, points, cells, 0.5 * (surface.z_bottom + surface.z_top),
+                   surface.z_top - surface.z_bottom)
+    run.seconds = {"mesh": shell.seconds, **forms.seconds, "model": time.perf_counter() - t0}
     return run
 
 

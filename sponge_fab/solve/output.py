@@ -30,8 +30,8 @@ def to_meshio(run: ModelRun, n_modes: int | None = None) -> meshio.Mesh:
     first ``n_modes`` mode shapes (max |u| = 1) as point data."""
     tris, region, thick = _triangles(run)
     point_data = {}
-    for k in range(min(n_modes or len(run.solution.modes), len(run.solution.modes))):
-        pcr = run.solution.pcr_mpa[k] * 1000.0
+    for k in range(min(n_modes or len(run.modes), len(run.modes))):
+        pcr = run.pcr_mpa[k] * 1000.0
         point_data[f"mode_{k + 1}_{pcr:.4f}kPa"] = run.vertex_modes(k)
     return meshio.Mesh(run.points, [("triangle", tris)], point_data=point_data,
                        cell_data={"region": [region], "thickness_mm": [thick]})

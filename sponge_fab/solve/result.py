@@ -11,24 +11,42 @@ RATIO_FLAG = 0.15
 
 @dataclass(frozen=True)
 class FECell:
-    """One cell in mode 1: lobes ``n``, ``share`` of the mode's squared radial amplitude,
-    lobe ``orientation_deg``; ``pcr_kpa`` is the lowest computed buckling pressure of a mode the
-    cell takes part in (None if none of the computed modes moves it), ``analytical_kpa`` the
-    analytical prediction and ``ratio`` = FE / analytical, ``flag`` when it leaves 1 +- RATIO_FLAG;
-    ``n_at_pcr`` the cell's lobes in the mode that gives ``pcr_kpa`` (= ``n`` when it is mode 1).
+    """One cell, every reading from ONE mode: ``pcr_kpa`` is the lowest computed buckling pressure
+    of a mode that moves the cell (amplitude >= PARTICIPATION of the largest), ``mode`` that mode's
+    number (1-based, in ``FEResult.modes``), and ``n``, ``share`` (of that mode's squared radial
+    amplitude) and ``orientation_deg`` are read from the same mode. ``analytical_kpa`` /
+    ``analytical_n``: the analytical prediction; ``ratio`` = FE / analytical, ``flag`` when it
+    leaves 1 +- RATIO_FLAG. The ``*_mode1`` fields are the cell's reading in mode 1. A cell no
+    computed mode moves has ``pcr_kpa`` None and ``unreached`` says why (a failed check).
     """
 
     row: int
     col: int
-    n: int
-    share: float
-    orientation_deg: float
-    participates: bool
     pcr_kpa: float | None
+    mode: int | None
+    n: int | None
+    share: float | None
+    orientation_deg: float | None
     analytical_kpa: float
+    analytical_n: int
     ratio: float | None
     flag: bool
-    n_at_pcr: int | None = None  # lobes of the cell in the mode that gives its pcr_kpa
+    n_mode1: int
+    share_mode1: float
+    participates_mode1: bool
+    unreached: str = ""
+
+
+@dataclass(frozen=True)
+class Window:
+    """One spectral window: its shift and the range of pressures it found (kPa), the modes it
+    gave (1-based numbers in ``FEResult.modes``) and the cells of the group it was solved for."""
+
+    shift_kpa: float
+    lo_kpa: float
+    hi_kpa: float
+    modes: tuple[int, ...]
+    group: tuple[tuple[int, int], ...]
 
 
 @dataclass(frozen=True)
@@ -73,6 +91,8 @@ class FEResult:
     notes: tuple[str, ...] = field(default_factory=tuple)
     group_modes: int = 1  # modes in the first buckling group (within 2 % of mode 1)
     array_pattern: str = ""  # pattern of that group (see analyse.first_group)
+    load: str = "follower"  # "follower" | "dead" (pressure that keeps its direction)
+    windows: tuple[Window, ...] = ()
 
     @property
     def pcr_kpa(self) -> float:
@@ -88,11 +108,16 @@ class FEResult:
         """Cells whose FE and analytical pcr disagree by more than RATIO_FLAG."""
         return [c for c in self.cells if c.flag]
 
+    @property
+    def unreached(self) -> list[FECell]:
+        """Cells no computed mode moves (each carries its reason): a failed check."""
+        return [c for c in self.cells if c.pcr_kpa is None]
+
     def as_dict(self) -> dict:
         """JSON-ready record (pressures in kPa)."""
         out = {
             "design": self.design, "model": self.model, "supports": self.supports,
-            "fidelity": self.fidelity, "dofs": self.dofs,
+            "load": self.load, "fidelity": self.fidelity, "dofs": self.dofs,
             "pcr_kpa": round(self.pcr_kpa, 6), "pattern": self.pattern,
             "array_pattern": self.array_pattern, "group_modes": self.group_modes,
             "modes": [
@@ -103,6 +128,9 @@ class FEResult:
             "cells": [_rounded(asdict(c)) for c in self.cells],
             "ratio_flag_threshold": RATIO_FLAG,
             "flagged_cells": [[c.row, c.col] for c in self.flagged],
+            "unreached_cells": [[c.row, c.col] for c in self.unreached],
+            "windows": [_rounded({**asdict(w), "modes": list(w.modes), "group": [list(g) for g in w.group]})
+                        for w in self.windows],
             "timings_s": {k: round(v, 3) for k, v in self.timings_s.items()},
             "notes": list(self.notes),
         }
