@@ -8,7 +8,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import matplotlib
@@ -18,7 +18,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import meshio  # noqa: E402
 import ngsolve as ngs  # noqa: E402
 import numpy as np  # noqa: E402
-from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from sponge_fab.errors import StageError  # noqa: E402
 from sponge_fab.solve.model import ModelRun  # noqa: E402
@@ -65,50 +64,69 @@ def _atomic(path: Path, write: Callable[[Path], None]) -> None:
 
 
 def plot_mode(run: ModelRun, result: FEResult, path: Path, k: int = 0) -> None:
-    """Mode ``k``: deformed cylinders in 3D and mid-height sections seen from above, coloured by
-    displacement magnitude."""
+    """Mode ``k``: deformed cylinders in 3D (depth-buffered, plates hidden) above the mid-height
+    sections seen from above, both coloured by displacement magnitude."""
+    import trimesh
+
+    from sponge_fab.geometry.render import Shape, crop, render
+
     tris, region, _ = _triangles(run)
     names = run.shell.mesh.GetBoundaries()
     disp = run.vertex_modes(k)
-    span = run.shell.surface.z_top - run.shell.surface.z_bottom
     scale = 0.25 * _radius(run)  # largest displacement drawn as a quarter of the radius
     pts = run.points + scale * disp
     mag = np.linalg.norm(disp, axis=1)
+    mag = mag / (mag.max() or 1.0)
     cyl = np.array([names[r].startswith("cyl_") for r in region])
-    fig = plt.figure(figsize=(12, 5.5))
-    ax = fig.add_subplot(1, 2, 1, projection="3d")
-    t = tris[cyl]
-    poly = Poly3DCollection(pts[t], cmap="viridis", linewidths=0)
-    poly.set_array(mag[t].mean(axis=1))
-    poly.set_clim(0, 1)
-    ax.add_collection3d(poly)
-    lo, hi = pts[t].reshape(-1, 3).min(axis=0), pts[t].reshape(-1, 3).max(axis=0)
-    ax.set_xlim(lo[0], hi[0])
-    ax.set_ylim(lo[1], hi[1])
-    ax.set_zlim(lo[2], hi[2])
-    ax.set_box_aspect(hi - lo)
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
-    ax.view_init(elev=35, azim=-60)
-    ax.set_title("cylinders, deformed (plates hidden)")
-    ax2 = fig.add_subplot(1, 2, 2)
+    mesh = trimesh.Trimesh(pts, tris[cyl], process=False)
+    image, _ = render([Shape(mesh, scalars=mag)], elev=32, azim=-60, size=(1500, 1000))
+    image, _ = crop(image)
+    r = _radius(run)
+    lo, hi = run.points.min(axis=0) - 0.3 * r, run.points.max(axis=0) + 0.3 * r
+    # lay the figure out in inches: title, 3-D picture, sections, horizontal colour bar
+    width, t_h, gap, cb_h = 7.0, 0.62, 0.42, 0.75
+    img_aspect = image.shape[1] / image.shape[0]
+    w3 = min(width - 0.4, 3.6 * img_aspect)
+    h3 = w3 / img_aspect
+    sec_aspect = (hi[1] - lo[1]) / (hi[0] - lo[0])
+    ws = min(width - 1.3, 3.4 / sec_aspect)
+    hs = ws * sec_aspect
+    total = t_h + h3 + gap + hs + 0.55 + cb_h
+    fig = plt.figure(figsize=(width, total), dpi=150)
+
+    def box(x_in: float, y_top_in: float, w_in: float, h_in: float):
+        return (x_in / width, 1 - (y_top_in + h_in) / total, w_in / width, h_in / total)
+
+    ax = fig.add_axes(box(0.5 * (width - w3), t_h + 0.22, w3, h3))
+    ax.imshow(image, interpolation="lanczos")
+    ax.set_axis_off()
+    ax.set_title(f"cylinders, deformed (plates hidden; largest displacement drawn as {scale:.1f} mm)",
+                 fontsize=9)
+    ax2 = fig.add_axes(box(0.5 * (width - ws) + 0.25, t_h + h3 + gap + 0.22, ws, hs))
+    ax2.set_xlim(lo[0], hi[0])
+    ax2.set_ylim(lo[1], hi[1])
     z_mid = 0.5 * (run.shell.surface.z_bottom + run.shell.surface.z_top)
-    band = 0.04 * span
+    band = 0.04 * (run.shell.surface.z_top - run.shell.surface.z_bottom)
+    sc = None
     for _, _, cx, cy, mask in run.cells:
         sel = mask & (np.abs(run.points[:, 2] - z_mid) < band)
         p0, p1 = run.points[sel], pts[sel]
         order = np.argsort(np.arctan2(p0[:, 1] - cy, p0[:, 0] - cx))
-        ax2.plot(*np.vstack([p0[order], p0[order][:1]])[:, :2].T, color="0.75", lw=0.8)
-        ax2.scatter(p1[order, 0], p1[order, 1], c=mag[sel][order], s=6, cmap="viridis", vmin=0, vmax=1)
+        ax2.plot(*np.vstack([p0[order], p0[order][:1]])[:, :2].T, color="0.7", lw=0.8)
+        ax2.plot(*np.vstack([p1[order], p1[order][:1]])[:, :2].T, color="0.35", lw=0.5)
+        sc = ax2.scatter(p1[order, 0], p1[order, 1], c=mag[sel][order], s=7, cmap="viridis", vmin=0,
+                         vmax=1, zorder=3)
     ax2.set_aspect("equal")
     ax2.set_xlabel("x (mm)")
     ax2.set_ylabel("y (mm)")
-    ax2.set_title("mid-height sections (grey: undeformed)")
+    ax2.set_title("mid-height sections seen from above (grey: undeformed)", fontsize=9)
+    cax = fig.add_axes(box(0.25 * width, total - cb_h + 0.05, 0.5 * width, 0.14))
+    fig.colorbar(sc, cax=cax, orientation="horizontal", label="|u| (normalised to 1), both panels")
     m = result.modes[k]
-    fig.suptitle(f"{result.design}: mode {k + 1}, p = {m.pcr_kpa:.3f} kPa, {m.pattern}, n = {m.n} "
-                 f"({result.model}, {result.supports}, {result.dofs} dofs); colour = |u| (max 1)")
-    fig.colorbar(poly, ax=[ax, ax2], shrink=0.6, label="|u| (normalised)")
-    _atomic(path, lambda p: fig.savefig(p, dpi=110, format="png"))
+    fig.suptitle(f"{result.design}: mode {k + 1}, p = {m.pcr_kpa:.3f} kPa, {m.pattern}, n = {m.n}\n"
+                 f"{result.model}, {result.supports}, {result.dofs} DOFs", fontsize=10,
+                 y=1 - 0.06 / total, va="top")
+    _atomic(path, lambda p: fig.savefig(p, dpi=150, format="png"))
     plt.close(fig)
 
 
@@ -118,23 +136,76 @@ def _radius(run: ModelRun) -> float:
     return float(np.median(np.hypot(p[:, 0] - cx, p[:, 1] - cy)))
 
 
-def plot_convergence(result: FEResult, path: Path) -> None:
-    """pcr of mode 1 at the chosen mesh and at one refinement, against DOFs, with the difference."""
+def convergence_levels(result: FEResult) -> list[tuple[int, float]]:
+    """The (DOFs, mode-1 pcr in kPa) pairs of the mesh-convergence study, coarsest first."""
     c = result.convergence
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    ax.plot([c.dofs, c.refined_dofs], [c.pcr_kpa, c.refined_pcr_kpa], "o-")
-    ax.annotate(f"{c.fidelity}\n{c.pcr_kpa:.4f} kPa", (c.dofs, c.pcr_kpa), textcoords="offset points",
-                xytext=(8, -24))
-    ax.annotate(f"{c.refined_fidelity}\n{c.refined_pcr_kpa:.4f} kPa", (c.refined_dofs, c.refined_pcr_kpa),
-                textcoords="offset points", xytext=(-60, 8))
+    if c is None:
+        return []
+    return sorted({(c.dofs, c.pcr_kpa), (c.refined_dofs, c.refined_pcr_kpa)})
+
+
+def observed_rate(levels: Sequence[tuple[int, float]]) -> float | None:
+    """Observed convergence order in the mesh size h ~ DOFs^(-1/2) of a shell, from the last three
+    levels (Richardson): p = log(|e1| / |e2|) / log(h1 / h2) with e = successive differences,
+    for refinements by a non-constant ratio. None with fewer than three levels or a difference of
+    zero."""
+    if len(levels) < 3:
+        return None
+    (n0, p0), (n1, p1), (n2, p2) = sorted(levels)[-3:]
+    d1, d2 = p1 - p0, p2 - p1
+    if d1 * d2 <= 0:  # no change, or an oscillating sequence: no order to observe
+        return None
+    h0, h1, h2 = (n ** -0.5 for n in (n0, n1, n2))
+    ratio = d1 / d2
+    # d1 / d2 = (h0^p - h1^p) / (h1^p - h2^p); solve for p by bisection (monotone in p > 0)
+    def f(p: float) -> float:
+        return (h0 ** p - h1 ** p) / (h1 ** p - h2 ** p) - ratio
+
+    lo, hi = 0.05, 12.0
+    if f(lo) * f(hi) > 0:  # the differences do not shrink like any power of h in that range
+        return None
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if f(lo) * f(mid) <= 0:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+def plot_convergence(levels: Sequence[tuple[int, float]], path: Path, title: str) -> float | None:
+    """Mode-1 pcr against DOFs for each mesh level (at least two); with three or more levels the
+    observed order is fitted and written on the plot. Returns that order (None below three)."""
+    levels = sorted(levels)
+    if len(levels) < 2:
+        raise ValueError(f"convergence plot: {len(levels)} mesh levels given, need at least 2")
+    dofs = np.array([n for n, _ in levels], dtype=float)
+    pcr = np.array([p for _, p in levels])
+    rate = observed_rate(levels)
+    fig, ax = plt.subplots(figsize=(6.0, 4.0), dpi=150)
+    ax.plot(dofs, pcr, "o-", color="#4c78a8")
+    for n, p in zip(dofs, pcr, strict=True):
+        ax.annotate(f"{p:.4f} kPa", (n, p), textcoords="offset points", xytext=(0, 9), ha="center",
+                    fontsize=8)
+    span = pcr.max() - pcr.min() or abs(pcr.max()) * 0.01
+    ax.set_ylim(pcr.min() - 0.35 * span, pcr.max() + 0.45 * span)  # room for the point labels
+    ax.set_xlim(dofs.min() / 1.35, dofs.max() * 1.35)
     ax.set_xscale("log")
     ax.set_xlabel("degrees of freedom")
-    ax.set_ylabel("pcr of mode 1 (kPa)")
-    ax.set_title(f"{result.design}: mesh convergence, difference {100 * c.rel_diff:+.2f} %")
-    ax.grid(True, alpha=0.3)
+    ax.set_ylabel("$p_{cr}$ of mode 1 (kPa)")
+    diff = 100 * (pcr[-2] - pcr[-1]) / pcr[-1]
+    if len(levels) < 3:
+        note = f"{len(levels)} meshes: last change {diff:+.2f} %; an observed rate needs 3 meshes"
+    elif rate is None:
+        note = f"{len(levels)} meshes: last change {diff:+.2f} %; no observed rate (changes not monotone)"
+    else:
+        note = f"{len(levels)} meshes: last change {diff:+.2f} %, observed order {rate:.2f} in h"
+    ax.set_title(f"{title}\n{note}", fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    _atomic(path, lambda p: fig.savefig(p, dpi=110, format="png"))
+    _atomic(path, lambda p: fig.savefig(p, dpi=150, format="png"))
     plt.close(fig)
+    return rate
 
 
 def write_outputs(result: FEResult, run: ModelRun, out_dir: Path) -> list[Path]:
@@ -154,5 +225,5 @@ def _write_all(result: FEResult, run: ModelRun, out_dir: Path) -> list[Path]:
     plot_mode(run, result, paths[2])
     if result.convergence is not None:
         paths.append(out_dir / "fe_convergence.png")
-        plot_convergence(result, paths[-1])
+        plot_convergence(convergence_levels(result), paths[-1], f"{result.design}: mesh convergence")
     return paths
