@@ -38,7 +38,7 @@ CHECK_LABELS = {
     "min_cast_wall": "cast walls not below the process's minimum (mm)",
 }
 LIBRARIES = ("sponge-fab", "numpy", "scipy", "cadquery", "manifold3d", "trimesh", "gmsh", "ngsolve",
-             "pydantic", "matplotlib")
+             "pydantic", "matplotlib", "vtk", "plotly")
 
 
 @dataclass(frozen=True)
@@ -63,6 +63,7 @@ class BuildContext:
     body: Any = None  # the body Part (mesh + solid), checked, not yet written
     molds: Any = None  # (MoldSet, mold checks)
     fe: Any = None  # FEResult
+    fe_run: Any = None  # the FE stage's ModelRun (mesh and mode shapes), for the report's 3-D view
     checks: list[Check] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     images: dict[str, Path] = field(default_factory=dict)
@@ -127,7 +128,7 @@ def _fe(ctx: BuildContext) -> None:
     result, run = analyse_every_cell(ctx.design, fidelity=ctx.options.fidelity)
     fe_dir = ctx.out / "fe"
     paths = write_outputs(result, run, fe_dir)
-    ctx.fe = result
+    ctx.fe, ctx.fe_run = result, run
     for p in paths:
         if p.name.endswith(".png") and "conv" in p.name:
             ctx.images["fe_convergence"] = p
@@ -173,14 +174,15 @@ def _export(ctx: BuildContext) -> None:
 
 def _report(ctx: BuildContext) -> None:
     from sponge_fab.analytical.designspace import design_space, plot_map
-    from sponge_fab.report import figures
+    from sponge_fab.geometry import body_manifold
+    from sponge_fab.geometry.mesh import to_trimesh
+    from sponge_fab.report import figures, views
 
     pics = ctx.out / "report_files"
     pics.mkdir()
     d = ctx.design
-    from sponge_fab.geometry import body_manifold
-
-    ctx.images["body"] = figures.body_cutaway(body_manifold(d), pics / "body.png",
+    body = body_manifold(d)
+    ctx.images["body"] = figures.body_cutaway(body, pics / "body.png",
                                               f"{d.name}: body, cut at mid-depth")
     key = {(c.row, c.col): c for c in ctx.analytical}
     ctx.images["lattice"] = figures.lattice_map(
@@ -189,14 +191,15 @@ def _report(ctx: BuildContext) -> None:
     curves = design_space(points=150, d_over_r=d.d / d.R, nu=d.material.nu, model=d.model)
     plot_map(curves, pics / "map.png", d, model=d.model)
     ctx.images["map"] = pics / "map.png"
+    view_html = {"body": views.body_view(d, body)}
     if ctx.molds is not None:
-        molds, _ = ctx.molds
-        from sponge_fab.geometry.mesh import to_trimesh
-
-        ctx.images["molds"] = figures.exploded(
-            [(p.name, to_trimesh(p.solid)) for p in molds.parts], pics / "molds.png",
-            f"{d.name}: mold parts in cast pose, exploded")
-    data = report_data(ctx)
+        parts = [(p.name, p.pour, p.pull, to_trimesh(p.solid)) for p in ctx.molds[0].parts]
+        ctx.images["molds"] = figures.exploded(parts, pics / "molds.png",
+                                               f"{d.name}: mold parts, exploded")
+        view_html["molds"] = views.molds_view(d, parts)
+    if ctx.fe_run is not None:
+        view_html["fe_modes"] = views.modes_view(ctx.fe, ctx.fe_run)
+    data = report_data(ctx, view_html)
     (ctx.out / REPORT_NAME).write_text(render_report(data))
 
 
@@ -278,8 +281,9 @@ def _finish(ctx: BuildContext) -> dict:
     return m.as_dict()
 
 
-def report_data(ctx: BuildContext) -> ReportData:
-    """What the report shows, taken from the context (nothing is recomputed)."""
+def report_data(ctx: BuildContext, views: dict[str, str] | None = None) -> ReportData:
+    """What the report shows, taken from the stages' results in the context (nothing is read back
+    from the manifest; the casting plan comes from the same MoldSet functions the manifest uses)."""
     fe_cells = {(c.row, c.col): c for c in ctx.fe.cells} if ctx.fe is not None else {}
     cells = []
     for c in ctx.analytical:
@@ -306,31 +310,30 @@ def report_data(ctx: BuildContext) -> ReportData:
                          f"({ctx.windows.grasp_source})",
                 "lo_kpa": w.grasp.lo_kpa, "hi_kpa": w.grasp.hi_kpa, "ok": w.grasp.selective,
                 "note": "user-supplied grasp pressures"})
-    fe = None
+    convergence = []
     if ctx.fe is not None:
-        r = ctx.fe
-        conv = None
-        if r.convergence is not None:
-            conv = {"pcr_kpa": r.convergence.pcr_kpa, "pcr_refined_kpa": r.convergence.refined_pcr_kpa,
-                    "rel_diff": r.convergence.rel_diff}
-        fe = {"model": f"{r.model} ({r.supports}, {r.fidelity} mesh)", "dofs": r.dofs,
-              "pattern": r.pattern, "modes": [{"pcr_kpa": m.pcr_kpa, "pattern": m.pattern}
-                                              for m in r.modes[:6]],
-              "convergence": conv, "note": " ".join(r.notes)}
+        from sponge_fab.solve.output import convergence_levels
+
+        convergence = convergence_levels(ctx.fe)
     casting = None
     if ctx.molds is not None:
-        sec = ctx.manifest.sections.get("casting", {})
+        from sponge_fab.casting import plan
+        from sponge_fab.casting.export import pour_entries
+
+        molds = ctx.molds[0]
+        pours = pour_entries(ctx.design, molds)
         casting = {
-            "profile": sec.get("process", ctx.design.process), "strategy": sec.get("strategy", ""),
-            "parts": [{"name": p.name, "pour": p.pour} for p in ctx.molds[0].parts],
+            "profile": molds.profile["name"], "strategy": molds.strategy,
+            "parts": [{"name": p.name, "pour": p.pour} for p in molds.parts],
             "pours": [{"pour": p["name"], "region": p["region"], "volume_ml": p["fill_ml"],
-                       "mix_ml": p["mix_ml"], "mix_g": p["mix_g"]} for p in sec.get("pours", [])],
-            "steps": sec.get("steps", []),
-            "waste_margin": sec.get("pours", [{}])[0].get("waste_margin", 0.0),
+                       "mix_ml": p["mix_ml"], "mix_g": p["mix_g"]} for p in pours],
+            "steps": plan.steps(ctx.design, molds),
+            "waste_margin": pours[0]["waste_margin"] if pours else 0.0,
         }
     return ReportData(
-        design=ctx.design, design_sha256=ctx.design_sha256, cells=cells, windows=windows, fe=fe,
-        casting=casting, checks=ctx.checks, warnings=ctx.warnings, images=ctx.images,
+        design=ctx.design, design_sha256=ctx.design_sha256, cells=cells, windows=windows, fe=ctx.fe,
+        convergence=convergence, casting=casting, checks=ctx.checks, warnings=ctx.warnings,
+        images=ctx.images, views=dict(views or {}),
         versions=library_versions(),
         fe_skipped_reason="--no-fe was given" if not ctx.options.fe else None,
     )

@@ -1,5 +1,5 @@
-"""The design-space map: nondimensional pcr/E against R/L for a few h/R, with lobe regions
-(the analytical counterpart of the paper's Fig. 3)."""
+"""The design-space map: nondimensional pcr/E against R/L for a few h/R, with the lobe number
+along every curve (the analytical counterpart of the paper's Fig. 3)."""
 
 from __future__ import annotations
 
@@ -61,30 +61,40 @@ def write_csv(curves: list[MapCurve], path: Path) -> None:
                 out.writerow([f"{c.h_over_r:g}", f"{rb:.6g}", f"{pb:.6e}", int(n), int(m)])
 
 
+def lobe_changes(curve: MapCurve) -> list[tuple[float, float, int, int]]:
+    """Where the curve's lobe number changes: (R/L, pcr/E, n before, n after), taken midway
+    between the two sampled points that differ."""
+    out = []
+    for i in np.flatnonzero(np.diff(curve.n)):
+        out.append((0.5 * (curve.rbar[i] + curve.rbar[i + 1]),
+                    float(np.sqrt(curve.pbar[i] * curve.pbar[i + 1])),
+                    int(curve.n[i]), int(curve.n[i + 1])))
+    return out
+
+
 def plot_map(curves: list[MapCurve], path: Path, design: Design | None = None,
              model: str = DEFAULT_MODEL) -> None:
-    """Draw the map to ``path`` (PNG). Lobe regions are shaded for the middle h/R curve; a
-    design's cells are marked with their own (R/L, pcr/E)."""
+    """Draw the map to ``path`` (PNG). Every curve carries its own lobe numbers: each stretch of
+    one n is labelled on the curve and each change of n is marked on it; a design's cells are
+    marked with their own (R/L, pcr/E)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4.8), dpi=120)
-    ref = curves[len(curves) // 2]
-    palette = plt.get_cmap("Pastel1")
-    edges = np.flatnonzero(np.diff(ref.n)) + 1
-    starts = np.r_[0, edges]
-    ends = np.r_[edges, len(ref.n)]
-    for s, e in zip(starts, ends, strict=True):
-        lo = ref.rbar[s] if s == 0 else 0.5 * (ref.rbar[s - 1] + ref.rbar[s])
-        hi = ref.rbar[e - 1] if e == len(ref.n) else 0.5 * (ref.rbar[e - 1] + ref.rbar[e])
-        n = int(ref.n[s])
-        ax.axvspan(lo, hi, color=palette((n - 2) % 9), alpha=0.6, lw=0)
-        ax.text(0.5 * (lo + hi), 0.97, f"n = {n}", transform=ax.get_xaxis_transform(),
-                ha="center", va="top", fontsize=8)
-    for c in curves:
-        ax.plot(c.rbar, c.pbar, lw=1.6, label=f"h/R = {c.h_over_r:g}")
+    fig, ax = plt.subplots(figsize=(7, 4.8), dpi=150)
+    colours = plt.get_cmap("tab10")
+    for k, c in enumerate(curves):
+        colour = colours(k)
+        ax.plot(c.rbar, c.pbar, lw=1.6, color=colour, label=f"h/R = {c.h_over_r:g}")
+        edges = np.r_[0, np.flatnonzero(np.diff(c.n)) + 1, len(c.n)]
+        for s, e in zip(edges[:-1], edges[1:], strict=True):
+            mid = (s + e - 1) // 2
+            ax.annotate(f"n={int(c.n[s])}", (c.rbar[mid], c.pbar[mid]), textcoords="offset points",
+                        xytext=(0, 6), ha="center", va="bottom", fontsize=8, color=colour)
+        for rb, pb, _, _ in lobe_changes(c):
+            ax.plot(rb, pb, marker="o", ms=6, mfc="white", mec=colour, mew=1.5, ls="none")
+    ax.plot([], [], marker="o", mfc="white", mec="0.3", ls="none", label="lobe number changes")
     if design is not None:
         for cell in predict(design, model):
             rb = design.R / design.L
@@ -92,10 +102,12 @@ def plot_map(curves: list[MapCurve], path: Path, design: Design | None = None,
         ax.plot([], [], "k*", label=f"{design.name} cells")
     ax.set_yscale("log")
     ax.set_xlabel("R / L")
-    ax.set_ylabel("p_cr / E")
-    ax.set_title(f"Analytical design space ({model}, d/R = 3, regions for h/R = {ref.h_over_r:g})",
+    ax.set_ylabel("$p_{cr}$ / E")
+    d_over_r = f"{design.d / design.R:g}" if design is not None else "3"
+    ax.set_title(f"Analytical design space ({model}, d/R = {d_over_r}); n = lobes in the lowest mode",
                  fontsize=9)
     ax.legend(fontsize=8, loc="lower right")
+    ax.grid(True, which="both", alpha=0.25)
     fig.tight_layout()
-    fig.savefig(path)
+    fig.savefig(path, dpi=150)
     plt.close(fig)

@@ -168,12 +168,12 @@ def exploded(parts: Sequence[tuple[str, str, tuple[float, float, float], trimesh
     """The exploded mold view (see :func:`exploded_layout`), every part named beside it."""
     laid = exploded_layout(parts)
     shapes = [Shape(m, _rgb(PALETTE[k % len(PALETTE)]), opacity=1.0) for k, (_, m) in enumerate(laid)]
-    labels = [Label(name, _label_anchor(m), PALETTE[k % len(PALETTE)]) for k, (name, m) in enumerate(laid)]
+    labels = [Label(name, label_anchor(m), PALETTE[k % len(PALETTE)]) for k, (name, m) in enumerate(laid)]
     return picture_3d(shapes, path, title, elev=24, azim=-58, labels=labels,
                       note="each part moved along its pull direction; pours side by side")
 
 
-def _label_anchor(mesh: trimesh.Trimesh) -> np.ndarray:
+def label_anchor(mesh: trimesh.Trimesh) -> np.ndarray:
     """A point on the part's surface near the top of the side facing the viewer (-y, +z)."""
     v = mesh.vertices
     score = v[:, 2] - 0.5 * v[:, 1] + 0.2 * v[:, 0]

@@ -1,17 +1,25 @@
-"""The pre-fabrication report: one self-contained HTML file (pictures embedded as base64 PNG).
+"""The pre-fabrication report: one self-contained HTML file (pictures embedded as base64 PNG,
+plotly.js inlined for the interactive 3-D views, so it opens offline).
 
-The report reads only what the earlier stages produced (a :class:`ReportData`); it computes nothing
-new, so every number in it is the number in the manifest.
+The report reads only what the earlier stages produced (a :class:`ReportData` built from their
+typed results); it computes nothing new, so every number in it is the number in the manifest.
+Every picture is shown at its own aspect ratio and at most at the size it was drawn for; the
+interactive views are left out of the printed page, where the static pictures stand in for them.
 """
 
 from __future__ import annotations
 
 import base64
 import html
+import struct
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from sponge_fab.design import Design
+from sponge_fab.report.advice import Advice, advise
+from sponge_fab.report.interactive import scripts
+from sponge_fab.solve.result import FEResult
 
 STATUS_COLOURS = {"pass": "#2e7d32", "warn": "#b26a00", "fail": "#c62828", "skip": "#666666"}
 
@@ -27,26 +35,60 @@ class Check:
 
 @dataclass
 class ReportData:
-    """Everything the report shows. Pressures in kPa, volumes in mL, masses in g."""
+    """Everything the report shows. Pressures in kPa, volumes in mL, masses in g.
+
+    ``fe`` is the FE stage's own :class:`FEResult`; ``convergence`` its mesh levels as
+    (DOFs, mode-1 pcr in kPa); ``views`` maps a place in the report (``body``, ``molds``,
+    ``fe_modes``, ``inflation``) to the HTML of an interactive view.
+    """
 
     design: Design
     design_sha256: str
     cells: list[dict]  # row, col, h_mm, analytical {pcr_kpa, n}, fe {pcr_kpa, n, share} | None
     windows: list[dict] = field(default_factory=list)  # label, lo_kpa, hi_kpa, note, ok
-    fe: dict | None = None  # pattern, modes [{pcr_kpa, pattern}], dofs, convergence, note
-    casting: dict | None = None  # profile, parts [{name, pour, bed_ok}], pours, steps
+    fe: FEResult | None = None
+    convergence: Sequence[tuple[int, float]] = ()
+    casting: dict | None = None  # profile, strategy, parts [{name, pour}], pours, steps, waste_margin
     checks: list[Check] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     images: dict[str, Path] = field(default_factory=dict)  # key -> PNG
+    views: dict[str, str] = field(default_factory=dict)
     versions: dict[str, str] = field(default_factory=dict)
     fe_skipped_reason: str | None = None
 
 
-def _img(path: Path | None, alt: str) -> str:
+def png_size(data: bytes) -> tuple[int, int, float]:
+    """Width and height (pixels) of a PNG and its resolution in dots per inch (96 if unstated)."""
+    if data[:8] != b"\x89PNG\r\n\x1a\n":
+        raise ValueError("not a PNG file")
+    width, height = struct.unpack(">II", data[16:24])
+    dpi = 96.0
+    pos = 8
+    while pos + 8 <= len(data):
+        length, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        if kind == b"pHYs":
+            ppx, _, unit = struct.unpack(">IIB", data[pos + 8:pos + 17])
+            if unit == 1:
+                dpi = ppx * 0.0254
+            break
+        if kind == b"IDAT":
+            break
+        pos += 12 + length
+    return width, height, dpi
+
+
+def _img(path: Path | None, alt: str, caption: str = "") -> str:
+    """A figure showing the PNG at its natural aspect ratio, never wider than it was drawn for
+    (its width in inches at 96 CSS px per inch), so its text reads at its set point size."""
     if path is None or not Path(path).is_file():
         return f"<p class='muted'>({html.escape(alt)}: not available)</p>"
-    data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
-    return f"<img alt='{html.escape(alt)}' src='data:image/png;base64,{data}'>"
+    raw = Path(path).read_bytes()
+    w, h, dpi = png_size(raw)
+    css_w = round(w * 96 / dpi)
+    data = base64.b64encode(raw).decode("ascii")
+    cap = f"<figcaption>{caption}</figcaption>" if caption else ""
+    return (f"<figure class='pic' style='max-width:{css_w}px'><img alt='{html.escape(alt)}' "
+            f"width='{w}' height='{h}' src='data:image/png;base64,{data}'>{cap}</figure>")
 
 
 def _e(x: object) -> str:
@@ -87,27 +129,36 @@ def _windows(windows: list[dict]) -> str:
 
 
 def _fe(data: ReportData) -> str:
-    if data.fe is None:
+    r = data.fe
+    if r is None:
         reason = data.fe_skipped_reason or "not run"
         return f"<p class='muted'>FE stage skipped: {_e(reason)}.</p>"
-    fe = data.fe
+    m1 = r.modes[0]
     modes = "".join(
-        f"<tr><td>{k + 1}</td><td>{m['pcr_kpa']:.3f}</td><td>{_e(m.get('pattern', ''))}</td></tr>"
-        for k, m in enumerate(fe.get("modes", []))
-    )
-    conv = fe.get("convergence") or {}
-    conv_txt = ""
-    if conv:
-        conv_txt = (f"<p>Mesh convergence: p<sub>cr</sub> = {conv['pcr_kpa']:.4f} kPa at the chosen "
-                    f"mesh, {conv['pcr_refined_kpa']:.4f} kPa at one refinement "
-                    f"({100 * conv['rel_diff']:+.2f} %).</p>")
+        f"<tr><td>{k + 1}</td><td>{m.pcr_kpa:.3f}</td><td>{_e(m.pattern)}</td><td>{m.n}</td>"
+        f"<td>{len(m.cells)}</td></tr>" for k, m in enumerate(r.modes[:6]))
+    levels = sorted(data.convergence)
+    if len(levels) >= 2:
+        (n0, p0), (n1, p1) = levels[-2], levels[-1]
+        conv_txt = (f"<p>Mesh convergence: mode 1 at {len(levels)} meshes; between the last two "
+                    f"({n0} and {n1} DOFs) p<sub>cr</sub> goes from {p0:.4f} to {p1:.4f} kPa "
+                    f"({100 * (p0 - p1) / p1:+.2f} %).")
+        conv_txt += (" Two meshes show the size of the last change but not an observed rate of "
+                     "convergence; that needs three.</p>" if len(levels) < 3 else "</p>")
+    else:
+        conv_txt = "<p class='muted'>No mesh-convergence study in this build.</p>"
+    inflation = data.views.get("inflation") or (
+        "<p class='muted'>Nonlinear inflation states: this build has no nonlinear stage. When one "
+        "runs, its states appear here in the same viewer as the mode shapes.</p>")
     return (
-        f"<p>Model: {_e(fe.get('model', ''))}, {fe.get('dofs', '?')} DOFs. Mode 1 pattern: "
-        f"<b>{_e(fe.get('pattern', ''))}</b>. {_e(fe.get('note', ''))}</p>"
-        f"<div class='row'>{_img(data.images.get('fe_mode'), 'FE mode 1')}"
-        f"{_img(data.images.get('fe_convergence'), 'mesh convergence')}</div>"
-        f"<table><tr><th>mode</th><th>p<sub>cr</sub> (kPa)</th><th>pattern</th></tr>{modes}</table>"
-        f"{conv_txt}"
+        f"<p>Model: {_e(r.model)} ({_e(r.supports)}), {_e(r.fidelity)} mesh, {r.dofs} degrees of "
+        f"freedom.</p><p>Mode 1 buckles at <b>{m1.pcr_kpa:.3f} kPa</b>: pattern <b>{_e(m1.pattern)}"
+        f"</b>, n = {m1.n} lobes, {len(m1.cells)} of {len(r.cells)} cells taking part.</p>"
+        f"<div class='figrow'>{_img(data.images.get('fe_mode'), 'FE mode 1')}"
+        f"{_img(data.images.get('fe_convergence'), 'mesh convergence')}</div>{conv_txt}"
+        f"{data.views.get('fe_modes', '')}"
+        "<table><tr><th>mode</th><th>p<sub>cr</sub> (kPa)</th><th>pattern</th><th>n</th>"
+        f"<th>cells taking part</th></tr>{modes}</table>{inflation}"
     )
 
 
@@ -124,7 +175,7 @@ def _casting(data: ReportData) -> str:
     return (
         f"<p>Process profile: <b>{_e(c['profile'])}</b>. Strategy: {_e(c.get('strategy', ''))}. "
         f"Waste margin: {100 * c.get('waste_margin', 0):.0f} %.</p>"
-        f"{_img(data.images.get('molds'), 'mold parts, exploded')}"
+        f"{_img(data.images.get('molds'), 'mold parts, exploded')}{data.views.get('molds', '')}"
         f"<h3>Parts to print</h3><ul>{parts}</ul>"
         "<h3>Elastomer to mix</h3><table><tr><th>pour</th><th>forms</th><th>part volume (mL)</th>"
         f"<th>mix (mL)</th><th>mix (g)</th></tr>{pours}</table>"
@@ -134,28 +185,57 @@ def _casting(data: ReportData) -> str:
 
 def _checks(checks: list[Check]) -> str:
     rows = "".join(
-        f"<tr><td>{_e(c.name)}</td><td style='color:{STATUS_COLOURS.get(c.status, '#000')}'>"
+        f"<tr><td>{_e(c.name)}</td><td class='status' style='color:{STATUS_COLOURS.get(c.status, '#000')}'>"
         f"<b>{_e(c.status)}</b></td><td>{_e(c.detail)}</td></tr>" for c in checks
     )
     return f"<table><tr><th>check</th><th>result</th><th>detail</th></tr>{rows}</table>"
 
 
+def _advice(items: list[Advice]) -> str:
+    if not items:
+        return "<p>No warnings.</p>"
+    out = []
+    for a in sorted(items, key=lambda a: a.level != "warning"):
+        out.append(
+            f"<div class='advice {a.level}'><p class='advice-title'><b>{_e(a.title)}</b></p>"
+            f"<p><i>Why it matters:</i> {_e(a.why)}</p><p><i>What to do:</i> {_e(a.todo)}</p>"
+            f"<details><summary>technical detail</summary><p>{_e(a.detail)}</p></details></div>")
+    n_warn = sum(a.level == "warning" for a in items)
+    head = (f"<p><b>Before you print:</b> {n_warn} warning{'s' if n_warn != 1 else ''}, "
+            f"{len(items) - n_warn} note{'s' if len(items) - n_warn != 1 else ''}.</p>")
+    return head + "".join(out)
+
+
 CSS = """
-body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
-h1{margin-bottom:0}.muted{color:#777}table{border-collapse:collapse;margin:.6em 0}
-td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#f0f0f0}
-img{max-width:100%;height:auto;border:1px solid #eee}.row{display:flex;gap:1em;flex-wrap:wrap}
-.row img{max-width:48%}.warn{background:#fff4e0;border-left:4px solid #b26a00;padding:.5em 1em}
+body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222;
+line-height:1.4}
+h1{margin-bottom:0}.muted{color:#666}
+table{border-collapse:collapse;margin:.6em 0;max-width:100%}
+td,th{border:1px solid #ccc;padding:3px 8px;text-align:right;overflow-wrap:anywhere}
+th{background:#f0f0f0}td:last-child{text-align:left}td.status{white-space:nowrap}code{overflow-wrap:anywhere}
+figure.pic{margin:.8em 0;width:100%}figure.pic img{display:block;width:100%;height:auto;
+border:1px solid #eee}figcaption{font-size:.9em;color:#555}
+.figrow{display:grid;grid-template-columns:repeat(auto-fit,minmax(min(100%,440px),1fr));
+gap:1em;align-items:start}
+.advice{border-left:4px solid #b26a00;background:#fff7e8;padding:.3em 1em;margin:.6em 0}
+.advice.note{border-left-color:#4c78a8;background:#eef4fb}.advice p{margin:.3em 0}
+details summary{cursor:pointer;color:#555}
 li.fail{color:#c62828}td.disagree{background:#ffe0e0}td.agree{background:#e6f4e6}
+.view3d{margin:1em 0;border:1px solid #ddd;padding:.4em}.sf-view{width:100%;height:520px}
+.view-controls label{margin-right:1.5em}.view-controls input[type=range]{vertical-align:middle}
+@media print{
+ body{max-width:none;margin:0;padding:0;font-size:10pt}.view3d{display:none}
+ h2{break-after:avoid}h3{break-after:avoid}figure.pic,.advice,tr,.figrow{break-inside:avoid}
+ table{break-inside:auto}thead{display:table-header-group}
+ .figrow{display:block}figure.pic{max-height:none}
+}
 """
 
 
 def render_report(data: ReportData) -> str:
     """The report as one HTML string that opens offline in any browser."""
     d = data.design
-    warn = "".join(f"<li>{_e(w)}</li>" for w in data.warnings)
-    warn_block = (f"<div class='warn'><b>Before you print</b><ul>{warn}</ul></div>" if warn
-                  else "<p>No warnings.</p>")
+    warn_block = _advice([advise(w) for w in data.warnings])
     versions = ", ".join(f"{_e(k)} {_e(v)}" for k, v in sorted(data.versions.items()))
     summary = (
         f"<table><tr><th>lattice</th><td>{d.rows} rows × {d.cols} cols, pitch d = {d.d:g} mm</td></tr>"
@@ -174,8 +254,8 @@ def render_report(data: ReportData) -> str:
 <h1>{_e(d.name)}</h1><p class="muted">{_e(d.description)} — sponge-fab pre-fabrication report</p>
 <h2>Warnings</h2>{warn_block}
 <h2>Design</h2>{summary}
-<div class="row">{_img(data.images.get('body'), 'body cut-away')}
-{_img(data.images.get('lattice'), 'cell map')}</div>
+<div class="figrow">{_img(data.images.get('body'), 'body cut-away')}
+{_img(data.images.get('lattice'), 'cell map')}</div>{data.views.get('body', '')}
 <h2>Cells</h2>{_cell_table(data.cells)}
 <h2>Actuation sequence</h2>{_windows(data.windows)}
 <h2>Finite-element check</h2>{_fe(data)}
@@ -183,5 +263,6 @@ def render_report(data: ReportData) -> str:
 <h2>Casting plan</h2>{_casting(data)}
 <h2>Checks</h2>{_checks(data.checks)}
 <p class="muted">Versions: {versions}</p>
+{scripts() if data.views else ""}
 </body></html>
 """

@@ -169,12 +169,28 @@ SCRIPT = r"""
     return Plotly.newPlot(el, [trace], layout(d, {}), config);
   }
   const kinds = {parts: parts, shapes: shapes};
+  // Each view is drawn when it first comes near the screen, so opening the page stays quick;
+  // sfRenderAll() draws every view now (used before printing and by the browser test).
+  const pending = new Map();
+  function draw(el) {
+    if (!pending.has(el)) {
+      const d = JSON.parse(document.getElementById(el.id + '-data').textContent);
+      pending.set(el, Promise.resolve(kinds[d.kind](el, d)).then(function () {
+        el.dataset.ready = '1';
+      }, function (err) { console.error('3-D view ' + el.id + ' failed: ' + err); }));
+    }
+    return pending.get(el);
+  }
   const views = Array.from(document.querySelectorAll('.sf-view'));
-  Promise.all(views.map(function (el) {
-    const d = JSON.parse(document.getElementById(el.id + '-data').textContent);
-    return kinds[d.kind](el, d);
-  })).then(function () { window.sfViewsReady = true; },
-           function (err) { console.error('3-D view failed: ' + err); });
+  window.sfRenderAll = function () { return Promise.all(views.map(draw)); };
+  if ('IntersectionObserver' in window) {
+    const watch = new IntersectionObserver(function (entries) {
+      entries.forEach(function (e) { if (e.isIntersecting) { watch.unobserve(e.target); draw(e.target); } });
+    }, {rootMargin: '300px'});
+    views.forEach(function (el) { watch.observe(el); });
+  } else {
+    window.sfRenderAll();
+  }
 })();
 """
 

@@ -63,6 +63,15 @@ def _atomic(path: Path, write: Callable[[Path], None]) -> None:
             os.unlink(tmp)
 
 
+def cylinder_surface(run: ModelRun) -> tuple[np.ndarray, np.ndarray]:
+    """The points (mm) and the triangles of the cylinder walls only (plates left out, so the
+    mode shapes can be seen from outside)."""
+    tris, region, _ = _triangles(run)
+    names = run.shell.mesh.GetBoundaries()
+    cyl = np.array([names[r].startswith("cyl_") for r in region])
+    return run.points, tris[cyl]
+
+
 def plot_mode(run: ModelRun, result: FEResult, path: Path, k: int = 0) -> None:
     """Mode ``k``: deformed cylinders in 3D (depth-buffered, plates hidden) above the mid-height
     sections seen from above, both coloured by displacement magnitude."""
@@ -70,18 +79,16 @@ def plot_mode(run: ModelRun, result: FEResult, path: Path, k: int = 0) -> None:
 
     from sponge_fab.geometry.render import Shape, crop, render
 
-    tris, region, _ = _triangles(run)
-    names = run.shell.mesh.GetBoundaries()
+    _, cyl_tris = cylinder_surface(run)
     disp = run.vertex_modes(k)
-    scale = 0.25 * _radius(run)  # largest displacement drawn as a quarter of the radius
+    scale = 0.25 * radius(run)  # largest displacement drawn as a quarter of the radius
     pts = run.points + scale * disp
     mag = np.linalg.norm(disp, axis=1)
     mag = mag / (mag.max() or 1.0)
-    cyl = np.array([names[r].startswith("cyl_") for r in region])
-    mesh = trimesh.Trimesh(pts, tris[cyl], process=False)
+    mesh = trimesh.Trimesh(pts, cyl_tris, process=False)
     image, _ = render([Shape(mesh, scalars=mag)], elev=32, azim=-60, size=(1500, 1000))
     image, _ = crop(image)
-    r = _radius(run)
+    r = radius(run)
     lo, hi = run.points.min(axis=0) - 0.3 * r, run.points.max(axis=0) + 0.3 * r
     # lay the figure out in inches: title, 3-D picture, sections, horizontal colour bar
     width, t_h, gap, cb_h = 7.0, 0.62, 0.42, 0.75
@@ -130,7 +137,8 @@ def plot_mode(run: ModelRun, result: FEResult, path: Path, k: int = 0) -> None:
     plt.close(fig)
 
 
-def _radius(run: ModelRun) -> float:
+def radius(run: ModelRun) -> float:
+    """Median radius (mm) of the first cell's wall points."""
     _, _, cx, cy, mask = run.cells[0]
     p = run.points[mask]
     return float(np.median(np.hypot(p[:, 0] - cx, p[:, 1] - cy)))

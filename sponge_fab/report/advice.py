@@ -1,0 +1,135 @@
+"""Warnings in plain language: what happened, why it matters for the print, what to do.
+
+The stages phrase their warnings for engineers; :func:`advise` recognises each kind and adds the
+reader's version. The stage's own sentence is kept as the technical detail. A warning of a kind
+not listed here is still shown, with its sentence as the headline and advice to read it.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Advice:
+    """One warning for the reader. ``level`` is ``warning`` (act before printing) or ``note``
+    (for information); ``detail`` is the stage's technical sentence."""
+
+    title: str
+    why: str
+    todo: str
+    detail: str
+    level: str = "warning"
+
+
+Rule = tuple[re.Pattern, Callable[[re.Match, str], Advice]]
+
+
+def _near_modes(m: re.Match, text: str) -> Advice:
+    return Advice(
+        f"{m['k']} buckling shapes lie within 2 % of the lowest pressure",
+        "The cells buckle at almost the same pressure, so in the printed part small differences "
+        "(a wall a little thinner, a bubble) decide which cells collapse first and in which "
+        "pattern. The pattern shown here is only one of several equally likely ones.",
+        "If the part must buckle in a set order, make the wall thicknesses of the groups differ "
+        "more; otherwise expect the first cells to buckle to vary from print to print.",
+        text)
+
+
+def _lobes(m: re.Match, text: str) -> Advice:
+    return Advice(
+        "For information: lowest pressure for each number of lobes",
+        "The FE found buckling shapes with different numbers of lobes (the bumps around a "
+        "cylinder) at nearby pressures. The lowest one is what the part should show.",
+        "Nothing to do before printing. When you test the part, count the lobes and compare.",
+        text, level="note")
+
+
+def _collective(m: re.Match, text: str) -> Advice:
+    return Advice(
+        f"For information: most cells buckle together at {m['p']} kPa",
+        "Above this pressure the whole array collapses, not just the weakest cells.",
+        "Keep the working pressure below it if only some cells should buckle.",
+        text, level="note")
+
+
+def _fe_vs_formula(m: re.Match, text: str) -> Advice:
+    return Advice(
+        f"Cell ({m['cell']}): the finite-element check and the formula disagree",
+        f"The formula predicts {m['ana']} kPa, the FE {m['fe']} kPa. The actuation windows above "
+        "are planned with the formula, so their pressures may be off for this cell.",
+        "Plan the pressures with the FE value; if it matters, test-inflate a print of this cell.",
+        text)
+
+
+def _narrow_window(m: re.Match, text: str) -> Advice:
+    kind = "grasp" if m["grasp"] else "buckle"
+    return Advice(
+        f"Groups {m['a']} and {m['b']} may {kind} together",
+        "The pressure range in which one group is active and the next is not is narrower than the "
+        "uncertainty of the model, so in the printed part both groups may respond at once.",
+        "Make the wall-thickness difference between the two groups larger, or treat them as "
+        "one group when you drive the part.",
+        text)
+
+
+def _grasp_low(m: re.Match, text: str) -> Advice:
+    return Advice(
+        f"Cell ({m['cell']}): the measured grasp pressure is below its buckling pressure",
+        "A cell cannot grasp before it buckles, so the measurement and the prediction do not fit.",
+        "Check the measured value in the design file (units are kPa).",
+        text)
+
+
+def _thin_walls(m: re.Match, text: str) -> Advice:
+    return Advice(
+        f"{m['k']} cell walls are thinner than the mold process can cast",
+        f"The {m['process']} process needs walls of at least {m['min']} mm; thinner walls may not "
+        "fill with elastomer or may tear on demolding.",
+        "Make those walls thicker, or choose a finer process profile (e.g. resin molds).",
+        text)
+
+
+def _thick_shell(m: re.Match, text: str) -> Advice:
+    return Advice(
+        "The walls are thick for the simple buckling formula",
+        f"With h/R = {m['hr']} the thin-shell formula is less accurate.",
+        "Run the FE check (do not pass --no-fe) and plan the pressures with its values.",
+        text)
+
+
+def _mold_check(m: re.Match, text: str) -> Advice:
+    return Advice(
+        f"Mold check '{m['check']}' needs a look ({m['subject']})",
+        "The molds were built, but this check is close to its limit: the part may print or "
+        "demold less cleanly than planned.",
+        "Read the detail; check that part in your slicer before printing.",
+        text)
+
+
+RULES: tuple[Rule, ...] = (
+    (re.compile(r"^(?P<k>\d+) modes lie within 2 %"), _near_modes),
+    (re.compile(r"^lowest mode per lobe count"), _lobes),
+    (re.compile(r"^first collective mode .*?: (?P<p>[\d.]+) kPa"), _collective),
+    (re.compile(r"^cell \((?P<cell>\d+,\d+)\): FE and analytical pcr differ.*?FE (?P<fe>[\d.]+) kPa vs "
+                r"(?P<ana>[\d.]+) kPa"), _fe_vs_formula),
+    (re.compile(r"^(?P<grasp>grasp )?window (?P<a>\d+)-(?P<b>\d+) is too narrow"), _narrow_window),
+    (re.compile(r"^actuation\.grasp of cell \((?P<cell>\d+,\d+)\)"), _grasp_low),
+    (re.compile(r"^(?P<k>\d+) cell walls are thinner than the (?P<process>\S+) process's minimum of "
+                r"(?P<min>[\d.]+) mm"), _thin_walls),
+    (re.compile(r"^h/R = (?P<hr>[\d.]+) exceeds"), _thick_shell),
+    (re.compile(r"^mold check (?P<check>\S+) \((?P<subject>[^)]*)\)"), _mold_check),
+)
+
+
+def advise(text: str) -> Advice:
+    """The reader's version of one stage warning (see the module docstring)."""
+    for pattern, make in RULES:
+        m = pattern.search(text)
+        if m:
+            return make(m, text)
+    head = text.split(":")[0].strip()
+    return Advice(head[:1].upper() + head[1:], "The build flagged this; it may affect the print.",
+                  "Read the technical detail below before printing.", text)
