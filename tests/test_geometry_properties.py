@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 import sponge_fab.export.body as body_stage
 from sponge_fab.cli.app import app
 from sponge_fab.design import design_from_dict
-from sponge_fab.design.model import INLET_MARGIN_MM
+from sponge_fab.design.model import INLET_MARGIN_MM, MIN_L_OVER_R
 from sponge_fab.errors import DesignError
 from sponge_fab.geometry import (
     body_bounds,
@@ -41,7 +41,7 @@ def valid_designs(draw) -> dict:
     t, a = draw(st.floats(1.0, 5.0)), draw(st.floats(1.0, 6.0))
     tube = draw(st.floats(1.0, 6.0))
     bore_d, boss_d = tube / 2, tube + 4
-    L_min = max(bore_d + 2 * INLET_MARGIN_MM, boss_d - 2 * t) + 0.1
+    L_min = max(bore_d + 2 * INLET_MARGIN_MM, boss_d - 2 * t, MIN_L_OVER_R * R) + 0.1
     L = draw(st.floats(L_min, 80.0))
     z_max = min(L / 2 - bore_d / 2 - INLET_MARGIN_MM, L / 2 + t - boss_d / 2)
     side = draw(st.sampled_from(["-x", "+x", "-y", "+y"]))

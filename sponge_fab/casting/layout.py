@@ -17,6 +17,8 @@ from sponge_fab.errors import DesignError
 from sponge_fab.geometry.inlet import BARB_BOSS, BARB_MAX_D, BARB_SHANK_LEN
 from sponge_fab.geometry.layout import array_size, body_bounds, inlet_frame, pores
 
+# Fraction of its radius by which the barb-crest vent sits past the crest (see _fitting_vents).
+CREST_VENT_SHIFT = 0.1
 Point = tuple[float, float]
 
 
@@ -122,6 +124,12 @@ def _check_core_webs(design: Design, profile: dict[str, Any]) -> None:
     half_l = design.L / 2
     grow = half_l * math.tan(math.radians(profile_value(profile, "pin_draft_deg", 0.0)))  # hole at the tip
     side = half_l * math.tan(math.radians(profile_value(profile, "draft_deg")))  # face moves in
+    if design.a - side <= clearance:  # the drafted core's face would reach through the side wall
+        raise DesignError(
+            f"a = {design.a:g} mm: the side wall is {design.a - side:.3g} mm thick where the cavity "
+            f"core's {profile_value(profile, 'draft_deg'):g} deg draft widens the core over L/2, not "
+            f"thicker than the clearance_mm = {clearance:g} mm of process {profile.get('name')!r}; "
+            "it cannot be molded")
     by_cell = {(p.row, p.col): p for p in pores(design)}
     for (i, j), p in by_cell.items():
         webs = [design.d - p.r_out - by_cell[n].r_out - 2 * grow
@@ -205,7 +213,11 @@ def _fitting_vents(design: Design, profile: dict[str, Any]) -> tuple[tuple[Point
         spots = [(s_boss, r_boss, rb)]
         s_crest = (BARB_BOSS + BARB_SHANK_LEN) * inlet.tube_od
         r_crest = BARB_MAX_D * inlet.tube_od / 2
-        spots.append((s_crest, min(r_vent, 0.75 * r_crest), r_crest))
+        r = min(r_vent, 0.75 * r_crest)
+        # Centred a little past the crest's step face, not on it: there, the vent polygon's own
+        # vertices would lie (to rounding) in the step's plane, nanometres from the vertices the
+        # boolean cuts, and the lid would read back with open edges.
+        spots.append((s_crest + CREST_VENT_SHIFT * r, r, r_crest))
     else:
         spots = [(max(inlet.boss_length / 2, r_boss + keep), r_boss, rb)]
     return tuple(((ox + ax * s, oy + ay * s), r, z_in - rr) for s, r, rr in spots)

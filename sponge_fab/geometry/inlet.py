@@ -52,6 +52,14 @@ class Profile:
         pts = [(0.0, self.points[0][0]), *((r, s) for s, r in self.points), (0.0, self.points[-1][0])]
         return [pts[0]] + [p for q, p in zip(pts, pts[1:], strict=False) if p != q]
 
+    def without_inner_rings(self) -> Profile:
+        """The same r(s) without the points inside a run of constant radius: each such point would
+        only add a ring of vertices to the revolved solid."""
+        pts = self.points
+        keep = [pts[0]]
+        keep += [q for p, q, n in zip(pts, pts[1:], pts[2:], strict=False) if not p[1] == q[1] == n[1]]
+        return Profile((*keep, pts[-1]) if len(pts) > 1 else pts)
+
     def volume(self) -> float:
         """Volume (mm^3) of the solid of revolution under r(s): a sum of frustums."""
         vol = 0.0
@@ -93,7 +101,9 @@ def fitting_tool(design: Design) -> Profile:
     """The fitting as a boolean tool: :func:`outer_profile` reaching ``a/2`` back into the side
     wall, so the union shares no face with the wall (that part adds no volume)."""
     prof = outer_profile(design)
-    return Profile(((-design.a / 2, prof.points[0][1]), *prof.points))
+    # No ring of vertices at s = 0: it would lie, to rounding, in the wall's outer face, beside the
+    # ring the union cuts there, nanometres apart; a float32 STL merges such pairs (open edges).
+    return Profile(((-design.a / 2, prof.points[0][1]), *prof.points)).without_inner_rings()
 
 
 def passage_tool(design: Design) -> Profile:
@@ -103,4 +113,5 @@ def passage_tool(design: Design) -> Profile:
     prof = passage_profile(design)
     into_cavity = -design.a - min(0.25, cavity_gap(design) / 2)
     s_end, r_end = prof.points[-1]
-    return Profile(((into_cavity, prof.points[0][1]), *prof.points, (s_end + OVERSHOOT_MM, r_end)))
+    tool = Profile(((into_cavity, prof.points[0][1]), *prof.points, (s_end + OVERSHOOT_MM, r_end)))
+    return tool.without_inner_rings()  # no rings on the wall's faces or at the tip (see above)
