@@ -6,6 +6,7 @@ unit such as ``"1.5 mm"``, ``"0.06 in"``, ``"0.8 kPa"`` or ``"0.234 MPa"``.
 
 from __future__ import annotations
 
+import math
 import re
 
 LENGTH_TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "um": 1e-3, "in": 25.4, "inch": 25.4}
@@ -34,17 +35,29 @@ def parse_quantity(value: object, kind: str, default_unit: str) -> float:
     Raises ``ValueError`` with the accepted units when the unit is unknown.
     """
     table = LENGTH_TO_MM if kind == "length" else PRESSURE_TO_MPA
+    expected = f"expected a number or a {kind} such as '1.5 {default_unit}'"
     if isinstance(value, bool):
-        raise ValueError(f"expected a number or a {kind} such as '1.5 {default_unit}', got {value!r}")
+        raise ValueError(f"{expected}, got {value!r}")
     if isinstance(value, int | float):
-        return float(value) * table[default_unit.lower()]
+        return _finite(value, 1.0) * table[default_unit.lower()]
     if isinstance(value, str):
-        match = _QUANTITY.match(value)
+        match = _QUANTITY.match(value[:100])
         if match:
-            number, unit = float(match.group(1)), (match.group(2) or default_unit).lower()
+            unit = (match.group(2) or default_unit).lower()
             if unit in table:
-                return number * table[unit]
+                return _finite(float(match.group(1)), table[unit])
             raise ValueError(
                 f"unknown {kind} unit {match.group(2)!r}; use one of {', '.join(sorted(table))}"
             )
-    raise ValueError(f"expected a number or a {kind} such as '1.5 {default_unit}', got {value!r}")
+    raise ValueError(f"{expected}, got {'a text' if isinstance(value, str) else type(value).__name__}")
+
+
+def _finite(number: float, scale: float) -> float:
+    """``number * scale`` as a float; refuses NaN, infinities and numbers too large for a float."""
+    try:
+        out = float(number) * scale
+    except OverflowError:
+        out = math.inf
+    if not math.isfinite(out):
+        raise ValueError("must be a finite number (not NaN, infinity, or beyond 1e308)")
+    return out

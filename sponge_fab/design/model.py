@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import math
 import re
+import unicodedata
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from sponge_fab.design.actuation import ACTUATION_CELL_FIELDS, Actuation
 from sponge_fab.design.materials import Material, material_cards
@@ -32,6 +33,15 @@ Side = Literal["-x", "+x", "-y", "+y"]
 THIN_SHELL_MAX_H_OVER_R = 0.3
 # Smallest ligament (mm) of elastomer left between the bore and a plate.
 INLET_MARGIN_MM = 0.5
+# Below this L/R a cell is a ring rather than a cylinder: the shell model finds no buckling mode
+# (it fails near L/R = 0.15), so such a design is refused.
+MIN_L_OVER_R = 0.25
+# Every size (d, R, L, t, a, h, inlet.tube_od) lies in this range (mm): a mold is printed and cast
+# to a tenth of a millimetre or so, and no printer bed reaches a metre.
+SIZE_RANGE_MM = (0.01, 1000.0)
+E_RANGE_MPA = (1e-4, 1e4)  # 0.1 kPa to 10 GPa: from the softest gel to a stiff plastic
+DENSITY_RANGE = (0.1, 25.0)  # g/cm^3
+DESCRIPTION_MAX_CHARS = 2000
 # The design name is the stem of every file written and of the default output folder.
 NAME_MAX_CHARS = 100
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*")
@@ -45,22 +55,62 @@ def _pressure(value: Any) -> float:
     return parse_quantity(value, "pressure", "kPa")
 
 
+def size_mm(value: Any) -> float:
+    """A size (mm) that something can be made at: within :data:`SIZE_RANGE_MM`."""
+    mm = _length(value)
+    lo, hi = SIZE_RANGE_MM
+    if mm <= 0:
+        raise ValueError(f"{mm:g} mm: must be positive")
+    if not lo <= mm <= hi:
+        raise ValueError(f"{mm:g} mm: outside the range {lo:g} to {hi:g} mm that can be made and cast")
+    return mm
+
+
+def _position_mm(value: Any) -> float:
+    mm = _length(value)
+    if abs(mm) > SIZE_RANGE_MM[1]:
+        raise ValueError(f"{mm:g} mm: beyond +-{SIZE_RANGE_MM[1]:g} mm")
+    return mm
+
+
+def check_text(value: Any, max_chars: int) -> str:
+    """``value`` if it is a text of at most ``max_chars`` characters without control characters
+    (tab and newline allowed): it is written into STEP headers, 3MF XML and the report."""
+    if not isinstance(value, str):
+        raise ValueError("must be a text")
+    if len(value) > max_chars:
+        raise ValueError(f"is {len(value)} characters long; at most {max_chars}")
+    bad = next((c for c in value if unicodedata.category(c) in ("Cc", "Cs") and c not in "\t\n"), None)
+    if bad is not None:
+        raise ValueError(f"contains the control character U+{ord(bad):04X}; only tab and newline are allowed")
+    return value
+
+
 class _Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 class MaterialSpec(_Frozen):
     """Explicit elastic constants. ``E`` is a pressure (default unit kPa), ``density`` g/cm^3."""
 
-    E: float = Field(gt=0)
+    E: float
     nu: float = Field(gt=-1.0, lt=0.5)
-    density: float = Field(default=1.05, gt=0)
+    density: float = Field(default=1.05, ge=DENSITY_RANGE[0], le=DENSITY_RANGE[1])
     name: str = "custom"
 
     @field_validator("E", mode="before")
     @classmethod
     def _e_units(cls, v: Any) -> float:
-        return _pressure(v)
+        mpa = _pressure(v)
+        lo, hi = E_RANGE_MPA
+        if not lo <= mpa <= hi:  # said in kPa, the user's unit (the input is quoted beside it)
+            raise ValueError(f"{mpa * 1e3:g} kPa: Young's modulus must be {lo * 1e3:g} to {hi * 1e3:g} kPa")
+        return mpa
+
+    @field_validator("name", mode="before")
+    @classmethod
+    def _name(cls, v: Any) -> str:
+        return check_text(v, NAME_MAX_CHARS)
 
 
 class Inlet(_Frozen):
@@ -76,10 +126,15 @@ class Inlet(_Frozen):
     tube_od: float = Field(default=4.0, gt=0)
     fitting: Literal["barb", "push-fit"] = "barb"
 
-    @field_validator("offset", "z", "tube_od", mode="before")
+    @field_validator("offset", "z", mode="before")
     @classmethod
     def _units(cls, v: Any) -> float:
-        return _length(v)
+        return _position_mm(v)
+
+    @field_validator("tube_od", mode="before")
+    @classmethod
+    def _size(cls, v: Any) -> float:
+        return size_mm(v)
 
     @property
     def bore_d(self) -> float:
@@ -102,8 +157,8 @@ class Design(_Frozen):
 
     name: str
     material: Material
-    rows: int = Field(ge=1, le=64)
-    cols: int = Field(ge=1, le=64)
+    rows: int = Field(ge=1, le=64, strict=True)
+    cols: int = Field(ge=1, le=64, strict=True)
     d: float = Field(gt=0)
     R: float = Field(gt=0)
     L: float = Field(gt=0)
@@ -125,7 +180,12 @@ class Design(_Frozen):
     @field_validator("d", "R", "L", "t", "a", mode="before")
     @classmethod
     def _lengths(cls, v: Any) -> float:
-        return _length(v)
+        return size_mm(v)
+
+    @field_validator("description", mode="before")
+    @classmethod
+    def _description(cls, v: Any) -> str:
+        return check_text(v, DESCRIPTION_MAX_CHARS)
 
     @field_validator("process")
     @classmethod
@@ -148,7 +208,12 @@ class Design(_Frozen):
         if isinstance(v, dict) and "E_mpa" in v:  # a dumped Material (see Design.replace)
             return Material(**v)
         if isinstance(v, dict):
-            spec = MaterialSpec(**v)
+            from sponge_fab.design.load import format_validation_error
+
+            try:
+                spec = MaterialSpec.model_validate(v)
+            except ValidationError as exc:  # one line, as every message (not pydantic's report)
+                raise ValueError(format_validation_error(exc, prefix="material.")) from None
             return Material(name=spec.name, E_mpa=spec.E, nu=spec.nu, density_g_cm3=spec.density)
         raise ValueError("must be a card name or a mapping with E, nu (and density)")
 
@@ -158,7 +223,7 @@ class Design(_Frozen):
         rows, cols = (data.get("rows"), data.get("cols")) if isinstance(data, dict) else (0, 0)
         if _positive_int(rows) and _positive_int(cols) and "h" in data:
             data = dict(data)
-            data["h"] = expand_cell_field(data["h"], data.get("rows"), data.get("cols"), "h")
+            data["h"] = expand_cell_field(data["h"], data.get("rows"), data.get("cols"), "h", size_mm)
         if _positive_int(rows) and _positive_int(cols) and isinstance(data.get("actuation"), dict):
             act = dict(data["actuation"])
             for key, parse in ACTUATION_CELL_FIELDS.items():
@@ -170,6 +235,11 @@ class Design(_Frozen):
     # -- rules that involve several keys --------------------------------------------------
     @model_validator(mode="after")
     def _buildable(self) -> Design:
+        if self.L < MIN_L_OVER_R * self.R:
+            raise ValueError(
+                f"L = {self.L:g} mm: the cylinders are too short to buckle as shells; need "
+                f"L >= {MIN_L_OVER_R:g} R = {MIN_L_OVER_R * self.R:g} mm"
+            )
         for i, row in enumerate(self.h):
             for j, h in enumerate(row):
                 where = f"h[{i}][{j}]" if self.rows * self.cols > 1 else "h"

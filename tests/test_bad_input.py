@@ -1,0 +1,181 @@
+"""A battery of bad design files, each run through ``predict``, ``build --no-fe`` and ``validate``:
+every one is refused before any work with exit 2, exactly one line on stderr, no traceback, and
+nothing written."""
+
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from sponge_fab.cli import app
+
+BASE = {
+    "name": "bad",
+    "description": "a test",
+    "material": "elite-double-8",
+    "rows": 2,
+    "cols": 2,
+    "d": 30,
+    "R": 10,
+    "L": 35,
+    "t": 3,
+    "a": 3,
+    "h": 1.5,
+    "inlet": {"side": "-x", "tube_od": 4, "offset": 0, "z": 0},
+}
+CUSTOM = {"E": 234, "nu": 0.45, "density": 1.05}
+
+
+def with_(key: str, value) -> bytes:
+    """BASE with ``key`` (dotted: inlet.z, material.E) set to ``value``, as YAML."""
+    data = copy.deepcopy(BASE)
+    *path, last = key.split(".")
+    where = data
+    for p in path:
+        if p == "material" and not isinstance(where.get(p), dict):
+            where[p] = dict(CUSTOM)
+        where = where[p]
+    where[last] = value
+    return yaml.safe_dump(data, allow_unicode=True).encode()
+
+
+def text(s: str) -> bytes:
+    return s.encode()
+
+
+GOOD = yaml.safe_dump(BASE)
+# billion laughs: nine levels of nine-fold aliases, 9**9 values once expanded
+BOMB = "lol_a: &a ['lol','lol','lol','lol','lol','lol','lol','lol','lol']\n" + "".join(
+    f"lol_{c}: &{c} [{','.join(['*' + p] * 9)}]\n" for p, c in zip("abcdefgh", "bcdefghi", strict=True)
+)
+
+# (case id, file content or a path, fragments the one line must hold)
+CASES: list[tuple[str, bytes | str, list[str]]] = [
+    *[
+        (f"nan-{k}", with_(k, math.nan), [k.split(".")[-1], "finite"])
+        for k in ("L", "d", "inlet.offset", "inlet.z", "material.E", "material.density", "R", "t")
+    ],
+    *[
+        (f"inf-{k}", with_(k, sign * math.inf), [k.split(".")[-1]])
+        for k, sign in (
+            ("L", 1),
+            ("d", -1),
+            ("inlet.offset", 1),
+            ("inlet.z", -1),
+            ("material.E", 1),
+            ("material.density", 1),
+            ("a", 1),
+            ("inlet.tube_od", 1),
+        )
+    ],
+    *[(f"1e400-{k}", with_(k, "1e400"), [k.split(".")[-1], "finite"]) for k in ("L", "t", "h", "inlet.z")],
+    *[(f"tiny-{k}", with_(k, 1e-300), [k.split(".")[-1]]) for k in ("t", "a", "inlet.tube_od", "h", "d")],
+    *[(f"huge-{k}", with_(k, 1e300), [k.split(".")[-1]]) for k in ("t", "a", "inlet.tube_od", "h", "L")],
+    ("huge-int-L", text(GOOD.replace("L: 35", "L: " + "9" * 400)), ["L", "finite"]),
+    ("E-negative-kpa", with_("material.E", -234), ["E", "-234", "kPa"]),
+    ("E-zero", with_("material.E", 0), ["E", "kPa"]),
+    ("nu-half", with_("material.nu", 0.5), ["nu"]),
+    ("density-zero", with_("material.density", 0), ["density"]),
+    ("rows-float", with_("rows", 2.0), ["rows", "whole number"]),
+    ("rows-string", with_("rows", "2"), ["rows", "whole number"]),
+    ("rows-true", with_("rows", True), ["rows"]),
+    ("cols-zero", with_("cols", 0), ["cols"]),
+    ("cols-65", with_("cols", 65), ["cols"]),
+    ("int-key", text(GOOD + "1: 2\n"), ["key 1", "not a name"]),
+    ("duplicate-key", text(GOOD + "rows: 3\n"), ["rows", "twice"]),
+    ("duplicate-nested", text(GOOD.replace("  side: -x\n", "  side: -x\n  side: +x\n")), ["side", "twice"]),
+    ("unknown-key", with_("colour", "red"), ["colour", "unknown key"]),
+    ("unknown-material", with_("material", "unobtainium"), ["material", "unobtainium"]),
+    ("material-list", with_("material", [1, 2]), ["material"]),
+    ("inlet-side", with_("inlet.side", "top"), ["inlet.side"]),
+    ("inlet-scalar", with_("inlet", 5), ["inlet"]),
+    ("inlet-unknown", with_("inlet.colour", 1), ["inlet.colour"]),
+    ("process", with_("process", "laser"), ["process", "laser"]),
+    ("h-text", with_("h", "abc"), ["h"]),
+    ("h-matrix", with_("h", [[1, 1]]), ["h", "rows"]),
+    ("h-flat", with_("h", [1.5, 1.5]), ["h", "ambiguous"]),
+    ("h-ge-R", with_("h", 10), ["h", "radius"]),
+    ("L-unit", with_("L", "5 furlongs"), ["L", "furlongs"]),
+    ("L-too-short", with_("L", 1.5), ["L", "too short"]),
+    ("name-dot", with_("name", "."), ["name"]),
+    ("name-dotdot", with_("name", ".."), ["name"]),
+    ("name-slash", with_("name", "a/b"), ["name"]),
+    ("name-245", with_("name", "n" * 245), ["name", "245"]),
+    ("name-esc", with_("name", "a\x1bb"), ["name"]),
+    ("name-number", with_("name", 5), ["name"]),
+    ("description-esc", with_("description", "grip\x1b[31mper"), ["description", "U+001B"]),
+    ("description-1mb", with_("description", "x" * 1_000_000), ["description", "1000000"]),
+    ("description-list", with_("description", ["a"]), ["description"]),
+    ("list-document", text("- 1\n- 2\n"), ["mapping"]),
+    ("scalar-document", text("42\n"), ["mapping"]),
+    ("empty", b"", ["mapping"]),
+    ("missing-key", text(GOOD.replace("R: 10\n", "")), ["missing", "R"]),
+    ("bad-yaml", text(GOOD + "rows: [1, 2\n"), ["YAML"]),
+    ("tab-indent", text(GOOD + "inlet:\n\tz: 1\n"), ["YAML"]),
+    ("nul-bytes", text(GOOD + "\0\0\0"), ["NUL"]),
+    ("binary", bytes(range(256)) * 4, ["UTF-8"]),
+    ("utf16", GOOD.encode("utf-16"), ["UTF-8"]),
+    ("deep-list", text("name: " + "[" * 100_000 + "]" * 100_000 + "\n"), ["deep"]),
+    ("deep-map", text("name: " + "{a: " * 5000 + "1" + "}" * 5000 + "\n"), ["deep"]),
+    ("too-big", text(GOOD + "#" * (2 << 20) + "\n"), ["bytes"]),
+    ("bomb-name", text(BOMB + GOOD.replace("name: bad", "name: *i")), ["alias"]),
+    ("bomb-description", text(BOMB + GOOD.replace("description: a test", "description: *i")), ["alias"]),
+    ("bomb-rows", text(BOMB + GOOD.replace("rows: 2", "rows: *i")), ["alias"]),
+    ("small-bomb-h", text(BOMB.split("lol_e:")[0] + GOOD.replace("h: 1.5", "h: *d")), ["h"]),
+    ("recursive-alias", text(GOOD.replace("h: 1.5", "h: &r [*r]")), ["alias"]),
+    ("dev-zero", "/dev/zero", ["regular file"]),
+    ("directory", "DIR", ["regular file"]),
+    ("missing-file", "MISSING", ["cannot read"]),
+]
+
+COMMANDS = {
+    "predict": lambda f, out: ["predict", f],
+    "build": lambda f, out: ["build", f, "-o", out, "--no-fe"],
+    "validate": lambda f, out: ["validate", f, "-o", out, "--fidelity", "coarse"],
+}
+
+
+def test_the_battery_is_large_enough():
+    assert len(CASES) >= 60 and len({c[0] for c in CASES}) == len(CASES)
+
+
+def _design_path(tmp_path: Path, content: bytes | str) -> str:
+    if isinstance(content, bytes):
+        path = tmp_path / "in" / "design.yaml"
+        path.parent.mkdir()
+        path.write_bytes(content)
+        return str(path)
+    if content == "DIR":
+        (tmp_path / "in").mkdir()
+        return str(tmp_path / "in")
+    if content == "MISSING":
+        return str(tmp_path / "no_such.yaml")
+    return content
+
+
+def _tree(folder: Path) -> set[str]:
+    return {str(p.relative_to(folder)) for p in folder.rglob("*")}
+
+
+@pytest.mark.parametrize("command", list(COMMANDS))
+@pytest.mark.parametrize(("case", "content", "fragments"), CASES, ids=[c[0] for c in CASES])
+def test_bad_input_is_refused_in_one_line(case, content, fragments, command, tmp_path, monkeypatch):
+    design = _design_path(tmp_path, content)
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)  # a default output (build/<name>) would land here
+    before = _tree(tmp_path)
+    res = CliRunner().invoke(app, COMMANDS[command](design, str(work / "out")))
+    assert res.exit_code == 2, (res.exit_code, res.stderr, res.exception)
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, res.stderr
+    assert "Traceback" not in res.stderr + res.stdout and res.stdout == ""
+    assert len(lines[0]) < 400, lines[0]
+    for frag in fragments:
+        assert frag in lines[0], lines[0]
+    assert _tree(tmp_path) == before  # nothing written
