@@ -3,6 +3,11 @@
 Each module registers its commands on the one typer app; heavy libraries (CAD kernel, NGSolve)
 are imported inside the commands so that ``--help`` and ``predict`` start fast.
 """
+# ruff: noqa: E402  (the signal handlers go in before the other imports)
+
+from sponge_fab.cli import signals as _signals
+
+_signals.quiet_until_ready()  # before the imports below: Ctrl-C there gives no traceback
 
 from sponge_fab.cli import analytical as _analytical  # noqa: F401  (predict, map)
 from sponge_fab.cli import body as _body  # noqa: F401  (body)
@@ -15,4 +20,5 @@ from sponge_fab.cli.app import app
 
 def main() -> None:
     """Entry point of the ``sponge-fab`` console script."""
+    _signals.ready()
     app()

@@ -29,18 +29,28 @@ OutputDir = Annotated[Path, typer.Option(
 err_console = Console(stderr=True)
 
 
+def _committed() -> tuple[Path, ...]:
+    atomic = sys.modules.get("sponge_fab.export.atomic")  # not imported yet: nothing written
+    return atomic.committed_outputs() if atomic is not None else ()
+
+
 def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     """Show a :class:`SpongeError` as ``error: ...`` on stderr and exit with its code."""
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        before = len(_committed())
         try:
             return fn(*args, **kwargs)
         except SpongeError as exc:
             err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
             raise typer.Exit(exc.exit_code) from None
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
+            done = _committed()[before:]
+            if done:  # the signal came after the output was swapped in: it is complete
+                sys.stderr.write(f"stopped after writing {done[-1]} (the output is complete)\n")
+                raise typer.Exit(0) from None
             sys.stderr.write("interrupted\n")
-            raise typer.Exit(130) from None
+            raise typer.Exit(128 + getattr(exc, "signum", 2)) from None
 
     return wrapper

@@ -8,11 +8,14 @@ unchanged since it was written (see :func:`check_output_dir`).
 
 from __future__ import annotations
 
+import ctypes
+import errno
 import hashlib
 import json
 import os
 import re
 import shutil
+import signal
 import tempfile
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
@@ -186,34 +189,165 @@ def check_output_dir(out: str | Path, protect: Iterable[str | Path] = ()) -> Pat
     return out
 
 
+# Temporaries beside OUT: ".sfab-<tag>-<pid>-<random>.partial" (the folder being written) and
+# ".old" (an earlier OUT moved aside during a swap without RENAME_EXCHANGE). Short, whatever the
+# length of OUT's name; <tag> ties them to OUT, <pid> to the run, so a later run removes only its
+# own OUT's temporaries, and only those whose run is gone.
+_TEMP = re.compile(r"^\.sfab-([0-9a-f]{8})-(\d+)-[a-z0-9_]+\.(partial|old)$")
+_committed: list[Path] = []  # outputs swapped in by this process (see committed_outputs)
+
+
+def _tag(out: Path) -> str:
+    return hashlib.sha256(out.name.encode("utf-8", "surrogateescape")).hexdigest()[:8]
+
+
+def committed_outputs() -> tuple[Path, ...]:
+    """Every OUT this process swapped into place, in order: an interrupt that arrives after an
+    output was swapped in did not stop that output being written."""
+    return tuple(_committed)
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def clean_stale_temporaries(out: str | Path) -> list[str]:
+    """Remove the temporaries an earlier, killed run left beside ``out`` (only ours, by name, and
+    only those whose process is gone). If ``out`` itself is missing and such a run left the
+    earlier output moved aside (``.old``), it is put back first. Returns the names removed."""
+    out = Path(out).absolute()
+    parent, tag = out.parent, _tag(out)
+    try:
+        names = sorted(os.listdir(parent))
+    except OSError:
+        return []
+    stale = []
+    for name in names:
+        m = _TEMP.match(name)
+        if m and m.group(1) == tag and not _alive(int(m.group(2))):
+            stale.append((name, m.group(3)))
+    legacy = re.compile(rf"^\.{re.escape(out.name)}\.[a-z0-9_]{{8}}\.(partial|old)$")  # before 0.x
+    stale += [(name, m.group(1)) for name in names if (m := legacy.match(name))]
+    removed = []
+    for name, kind in sorted(stale, key=lambda e: e[1] != "old"):
+        path = parent / name
+        if path.is_symlink() or not path.is_dir():
+            continue
+        if kind == "old" and not os.path.lexists(out):
+            os.replace(path, out)  # the swap was killed half-way: the earlier output comes back
+            continue
+        shutil.rmtree(path, ignore_errors=True)
+        removed.append(name)
+    return removed
+
+
+def _mkdirs(parent: Path) -> list[Path]:
+    """Create ``parent`` and its missing ancestors; return those created, deepest first."""
+    missing = []
+    p = parent
+    while not p.exists():
+        missing.append(p)
+        p = p.parent
+    parent.mkdir(parents=True, exist_ok=True)
+    return missing
+
+
+def _remove_created(created: list[Path]) -> None:
+    for p in created:
+        try:
+            p.rmdir()
+        except OSError:
+            break  # something else was put there meanwhile: keep it
+
+
 @contextmanager
 def atomic_output_dir(out: str | Path, protect: Iterable[str | Path] = ()) -> Iterator[Path]:
     """Yield a fresh temp folder beside ``out``; on success it replaces ``out`` in one rename.
 
-    On any exception the temp folder is removed and ``out`` is untouched; an ``OSError`` (disk
-    full, permissions, a folder that cannot be created) becomes a :class:`StageError` (exit 1).
-    ``out`` is checked with :func:`check_output_dir` first (before any work is done).
+    On any exception (an interrupt included) the temp folder and any parent folders created for
+    it are removed and ``out`` is untouched; an ``OSError`` (disk full, permissions) becomes a
+    :class:`StageError` (exit 1). ``out`` is checked with :func:`check_output_dir` first (before
+    any work is done), and temporaries of earlier killed runs beside it are cleaned up.
     """
     out = check_output_dir(out, protect)
     parent = out.absolute().parent
     try:
-        parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=parent))
+        created = _mkdirs(parent)
     except OSError as exc:
         raise StageError(f"-o {out}: cannot create the output folder ({exc.strerror})") from None
+    try:
+        clean_stale_temporaries(out)
+        check_output_dir(out, protect)  # a restored earlier output is checked like any other
+        tmp = Path(
+            tempfile.mkdtemp(prefix=f".sfab-{_tag(out)}-{os.getpid()}-", suffix=".partial", dir=parent)
+        )
+    except OSError as exc:
+        _remove_created(created)
+        raise StageError(f"-o {out}: cannot create the output folder ({exc.strerror})") from None
+    except BaseException:
+        _remove_created(created)
+        raise
     try:
         yield tmp
     except OSError as exc:
         shutil.rmtree(tmp, ignore_errors=True)
+        _remove_created(created)
         raise StageError(f"{out}: writing the output failed ({exc.strerror or exc})") from None
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
+        _remove_created(created)
         raise
     try:
-        _swap_in(tmp, out.absolute())
+        with _signals_held():
+            _swap_in(tmp, out.absolute())
+            _committed.append(out)
     except OSError as exc:
         shutil.rmtree(tmp, ignore_errors=True)
         raise StageError(f"{out}: cannot move the finished output into place ({exc.strerror})") from None
+
+
+@contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back while the swap runs (they arrive right after it)."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    try:
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    except (AttributeError, OSError, ValueError):  # no pthread_sigmask here
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+_RENAME_EXCHANGE = 2
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two paths in one atomic step (Linux ``renameat2(RENAME_EXCHANGE)``); False if the
+    system or the file system cannot."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd = -100
+    res = fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), _RENAME_EXCHANGE)
+    if res == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP):
+        return False
+    raise OSError(err, os.strerror(err), str(b))
 
 
 def _swap_in(tmp: Path, out: Path) -> None:
@@ -221,8 +355,10 @@ def _swap_in(tmp: Path, out: Path) -> None:
     if not out.exists():
         os.replace(tmp, out)
         return
-    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=out.parent))
-    os.rmdir(old)
+    if _exchange(tmp, out):  # tmp now holds the earlier output
+        shutil.rmtree(tmp, ignore_errors=True)
+        return
+    old = tmp.with_name(tmp.name.removesuffix(".partial") + ".old")
     os.replace(out, old)
     try:
         os.replace(tmp, out)

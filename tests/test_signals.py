@@ -1,0 +1,162 @@
+"""Signals and leftovers: SIGTERM like Ctrl-C, no traceback at start-up, no 'interrupted' once the
+output is in place, stale temporaries of killed runs cleaned up, links and long names, and no
+parent folders left behind by a failed run."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+import sponge_fab.cli.body as body_cli
+from sponge_fab.cli import app, signals
+from sponge_fab.design import load_design
+from sponge_fab.errors import DesignError
+from sponge_fab.export import atomic_output_dir, export_body
+from sponge_fab.export.atomic import _tag, clean_stale_temporaries
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def tree(folder: Path) -> dict[str, str]:
+    return {
+        str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "dir"
+        for p in sorted(folder.rglob("*"))
+    }
+
+
+@pytest.fixture(scope="module")
+def fluidic(templates):
+    return load_design(templates / "fluidic2x1.yaml")
+
+
+def _dead_pid() -> int:
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    return proc.pid
+
+
+def test_stale_temporaries_of_killed_runs_are_cleaned_and_nothing_else(fluidic, tmp_path):
+    out = tmp_path / "out"
+    export_body(fluidic, out, formats=("stl",))
+    tag, dead = _tag(out), _dead_pid()
+    stale = [f".sfab-{tag}-{dead}-abc_12.partial", ".out.k2j4_x9q.partial", ".out.zz11aa22.old"]
+    kept = [
+        f".sfab-{tag}-{os.getpid()}-live.partial",  # a run that is still going
+        f".sfab-{_tag(tmp_path / 'other')}-{dead}-abc.partial",  # another OUT's
+        ".out.notes",
+        "out.partial",
+        ".sfab-notes.partial",
+    ]  # not our names
+    for name in stale + kept:
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "f").write_text("x")
+    export_body(fluidic, out, formats=("stl",))
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["out", *kept])
+
+
+def test_a_swap_killed_half_way_gets_the_earlier_output_back(fluidic, tmp_path):
+    out = tmp_path / "out"
+    export_body(fluidic, out, formats=("stl",))
+    before = tree(out)
+    old = tmp_path / f".sfab-{_tag(out)}-{_dead_pid()}-abcdefgh.old"
+    os.replace(out, old)  # what a SIGKILL between the two renames of a plain swap leaves
+    (tmp_path / f".sfab-{_tag(out)}-{_dead_pid()}-abcdefgh.partial").mkdir()
+    clean_stale_temporaries(out)
+    assert tree(out) == before and sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_an_output_link_is_refused_and_left_alone(fluidic, tmp_path):
+    target = tmp_path / "real"
+    export_body(fluidic, target, formats=("stl",))
+    before = tree(target)
+    link = tmp_path / "link"
+    link.symlink_to(target)
+    with pytest.raises(DesignError, match="symbolic link"):
+        export_body(fluidic, link, formats=("stl",))
+    assert link.is_symlink() and os.readlink(link) == str(target)
+    assert tree(target) == before and sorted(p.name for p in tmp_path.iterdir()) == ["link", "real"]
+
+
+def test_a_250_character_output_name_works(fluidic, tmp_path):
+    out = tmp_path / ("o" * 250)
+    export_body(fluidic, out, formats=("stl",))
+    export_body(fluidic, out, formats=("stl",))  # and is replaced
+    assert [p.name for p in tmp_path.iterdir()] == [out.name]
+
+
+def test_a_failed_run_leaves_no_parent_folders_it_made(tmp_path):
+    (tmp_path / "kept").mkdir()
+    with pytest.raises(RuntimeError), atomic_output_dir(tmp_path / "kept" / "a" / "b" / "out") as tmp:
+        (tmp / "x").write_text("x")
+        raise RuntimeError("a stage failed")
+    assert [p.name for p in tmp_path.rglob("*")] == ["kept"]
+
+
+def test_sigterm_is_handled_like_ctrl_c(tmp_path):
+    out = tmp_path / "out"
+    previous = {s: signal.getsignal(s) for s in signals.HANDLED}
+    signals.ready()
+    try:
+        with pytest.raises(signals.Terminated), atomic_output_dir(out) as tmp:
+            (tmp / "x").write_text("x")
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1)  # the handler raises before this ends
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_interrupt_after_the_swap_is_not_reported_as_interrupted(templates, tmp_path, monkeypatch):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(body_cli.console, "print", interrupted)  # Ctrl-C while the summary prints
+    res = CliRunner().invoke(app, ["body", str(templates / "fluidic2x1.yaml"), "-o", str(tmp_path / "o")])
+    assert res.exit_code == 0 and "interrupted" not in res.stderr and "complete" in res.stderr
+    assert (tmp_path / "o" / "manifest.json").is_file()
+
+
+def test_an_interrupt_before_the_swap_is(templates, tmp_path, monkeypatch):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(body_cli, "export_body", interrupted, raising=False)
+    import sponge_fab.export as export
+
+    monkeypatch.setattr(export, "export_body", interrupted)
+    res = CliRunner().invoke(app, ["body", str(templates / "fluidic2x1.yaml"), "-o", str(tmp_path / "o")])
+    assert res.exit_code == 130 and res.stderr == "interrupted\n"
+
+
+@pytest.mark.parametrize("delay", [0.05, 0.2, 0.5])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_during_start_up_gives_no_traceback(delay, sig, templates):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sponge_fab", "predict", str(templates / "fluidic2x1.yaml")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    time.sleep(delay)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    if "init_import_site" in err:  # the signal came while Python itself started, before any of ours
+        pytest.skip("signal arrived during the interpreter's own start-up (site import)")
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    if proc.returncode != 0:  # it may also have finished before the signal came
+        quiet_kill = proc.returncode == -sig and err == ""  # SIGTERM before our handler: killed quietly
+        assert quiet_kill or (proc.returncode == 128 + sig and err.strip() == "interrupted"), (
+            proc.returncode,
+            err,
+        )
