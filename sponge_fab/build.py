@@ -24,7 +24,6 @@ from sponge_fab.export.manifest import Manifest
 from sponge_fab.export.writers import write_part
 from sponge_fab.mesh import FIDELITIES
 from sponge_fab.planning import pressure_windows
-from sponge_fab.profiles import load_profile
 from sponge_fab.report import Check, ReportData, render_report
 
 REPORT_NAME = "report.html"
@@ -93,7 +92,7 @@ def _molds(ctx: BuildContext) -> None:
                                 f"{len(mine)} checked — {detail}" + (" …" if len(mine) > 3 else "")))
         ctx.warnings.extend(f"mold check {c.name} ({c.subject}): {c.detail}"
                             for c in mine if c.status == "warn")
-    bed = molds.profile["bed_mm"]
+    bed = molds.profile.bed_mm
     sizes = {p.name: p.print_size_mm() for p in molds.parts}
     largest = max(sizes, key=lambda k: max(sizes[k]))
     ctx.checks.append(Check("molds: every part fits the printer bed", "pass",
@@ -106,11 +105,7 @@ def _analytical(ctx: BuildContext) -> None:
     ctx.windows = pressure_windows(ctx.design, cells=ctx.analytical)
     ctx.warnings.extend(ctx.design.warnings())
     ctx.warnings.extend(ctx.windows.warnings)
-    min_wall = load_profile(ctx.design.process).get("min_cast_wall_mm", 0.0)
-    thin = [(c.row, c.col) for c in ctx.design.cells if c.h < min_wall]
-    if thin:
-        ctx.warnings.append(f"{len(thin)} cell walls are thinner than the {ctx.design.process} "
-                            f"process's minimum of {min_wall:g} mm: {thin[:6]}")
+    # Walls thinner than the process casts: the molds stage's min_cast_wall check warns (one rule).
     ctx.manifest.add_cell_data({
         (c.row, c.col): {"analytical": {"pcr_kpa": round(c.pcr_kpa, 6), "n": c.buckling.n,
                                         "m": c.buckling.m}}

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-TEMPLATES = ROOT / "templates"
+TEMPLATES = ROOT / "sponge_fab" / "templates"  # ROOT / "templates" links here
 _FIGURES = pytest.StashKey[list]()
 
 
@@ -32,8 +32,8 @@ def report(request):
 
 @pytest.fixture(scope="session")
 def published() -> dict:
-    """The project's copy of the published reference values (validate/published.yaml)."""
-    return yaml.safe_load((ROOT / "validate" / "published.yaml").read_text())
+    """The published reference values the library reads (sponge_fab/data/published.yaml)."""
+    return yaml.safe_load((ROOT / "sponge_fab" / "data" / "published.yaml").read_text())
 
 
 @pytest.fixture(scope="session")

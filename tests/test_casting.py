@@ -109,7 +109,7 @@ def test_mating_parts_keep_their_clearance_and_the_keys_register(molds, gripper_
     # lid/core, pin/lid, pin/core, and mold B's alignment pins in the cured tray's pores
     assert len(clear) == 4 and all(c.status == "pass" for c in clear)
     plate = next(p for p in molds.parts if p.name == "top_plate")
-    shifted = plate.solid.translate((2 * molds.profile["clearance_mm"] + 0.1, 0, 0))
+    shifted = plate.solid.translate((2 * molds.profile.clearance_mm + 0.1, 0, 0))
     assert (shifted ^ molds.pour("tray").cast).volume() > 1.0  # the alignment pins do register
     (reg,) = _of(gripper_checks, "registration")
     assert reg.status == "pass" and reg.value > 1.0
@@ -141,7 +141,7 @@ def test_enclosed_space_is_the_body_region(design_name, request, report):
     # The core's draft (nominal at mid-height) moves the side walls' inner faces by up to
     # +-(L/2) tan(draft): two thin wedges per face, perimeter * L * delta / 2 in all, the same
     # volume added as removed. The top plate's pins lean the same way over t.
-    k = math.tan(math.radians(molds.profile["draft_deg"]))
+    k = math.tan(math.radians(molds.profile.draft_deg))
     ring = sum(2 * math.pi * p.r_in for p in pores(design))
     wedges = {"tray": 2 * (design.cols + design.rows) * design.d * design.L * (design.L / 2 * k) / 2,
               "top-plate": ring * design.t * (design.t / 2 * k) / 2}
@@ -178,7 +178,7 @@ def test_written_parts_put_back_by_cast_transform_enclose_the_tray(checker, out)
     z_open = checker.t + checker.L
     body = _from_file(out / f"{checker.name}_body.stl", np.eye(4)) - ft.box((-1e3, -1e3, z_open),
                                                                            (1e3, 1e3, 1e3))
-    k = math.tan(math.radians(built.profile["draft_deg"]))
+    k = math.tan(math.radians(built.profile.draft_deg))
     wedge = 2 * (checker.cols + checker.rows) * checker.d * (checker.L / 2) * (checker.L / 2 * k) / 2
     for name, entry in molds.items():
         if entry["pour"] == "tray":
@@ -212,7 +212,7 @@ def test_withdrawal_check_finds_undercuts(molds):
 # -- print pose and bed ---------------------------------------------------------------------------
 
 def test_parts_lie_flat_on_the_bed_without_overhangs(molds, report):
-    bed = load_profile("fdm-0.4")["bed_mm"]
+    bed = load_profile("fdm-0.4").bed_mm
     for part in molds.parts:
         mesh = to_trimesh(part.print_solid())
         lo, hi = mesh.bounds
@@ -247,7 +247,7 @@ def test_too_large_a_design_is_refused_naming_part_and_bed():
 def test_a_part_is_turned_on_the_bed_when_that_makes_it_fit(gripper):
     part = next(p for p in build_molds(gripper).parts if p.name == "tray_lid")
     x, y, z = part.print_size_mm()
-    turned = ck.place_on_bed(part, {"name": "narrow", "bed_mm": [y + 1, x + 1, z + 1]})
+    turned = ck.place_on_bed(part, load_profile("fdm-0.4").model_copy(update={"bed_mm": (y + 1, x + 1, z + 1)}))
     tx, ty, tz = turned.print_size_mm()
     assert (tx, ty, tz) == pytest.approx((y, x, z))
     assert turned.print_solid().bounding_box()[:3] == pytest.approx((0, 0, 0), abs=1e-9)
@@ -361,7 +361,7 @@ def test_pins_and_holes_have_the_radii_the_design_asks_for(checker, out, report)
 
 
 def test_drafted_pins_keep_the_wall_thickness(checker, report):
-    profile = {**load_profile("fdm-0.4"), "pin_draft_deg": 1.5}
+    profile = load_profile("fdm-0.4").model_copy(update={"pin_draft_deg": 1.5})
     molds = two_pour(checker, profile)
     lid = next(p for p in molds.parts if p.name == "tray_lid").solid
     core = next(p for p in molds.parts if p.name == "tray_core").solid
@@ -406,9 +406,9 @@ def test_amounts_follow_volume_margin_and_density(checker, out):
     for p in pours.values():
         fill = (p["volume_mm3"] + p["sprue_mm3"]) / 1000
         assert p["fill_ml"] == pytest.approx(fill)
-        want = max(fill * (1 + profile["waste_margin"]), profile["min_batch_g"] / rho)
+        want = max(fill * (1 + profile.waste_margin), profile.min_batch_g / rho)
         assert p["mix_ml"] == pytest.approx(want) and p["mix_g"] == pytest.approx(want * rho)
-        assert p["density_g_cm3"] == rho and p["waste_margin"] == profile["waste_margin"]
+        assert p["density_g_cm3"] == rho and p["waste_margin"] == profile.waste_margin
     assert pours["tray"]["sprue_mm3"] > 0
     text = (out / CASTING_TEXT).read_text()
     assert f"{pours['tray']['mix_g']:.1f}" in text and "## Steps" in text
@@ -417,9 +417,9 @@ def test_amounts_follow_volume_margin_and_density(checker, out):
 def test_resin_profile_builds_tighter_molds(gripper):
     resin = build_molds(gripper, process="resin")
     fdm = build_molds(gripper)
-    assert resin.profile["clearance_mm"] < fdm.profile["clearance_mm"]
+    assert resin.profile.clearance_mm < fdm.profile.clearance_mm
     size = dict((p.name, p.print_size_mm()) for p in resin.parts)
-    assert all(s <= b for s, b in zip(size["tray_lid"], resin.profile["bed_mm"], strict=True))
+    assert all(s <= b for s, b in zip(size["tray_lid"], resin.profile.bed_mm, strict=True))
     assert all(c.status != "fail" for c in run_all(gripper, resin))
 
 

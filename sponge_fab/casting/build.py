@@ -3,23 +3,19 @@
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any
 
 from sponge_fab.casting.checks import place_on_bed
 from sponge_fab.casting.model import MoldSet
 from sponge_fab.casting.strategy import DEFAULT_STRATEGY, STRATEGIES
 from sponge_fab.design import Design
 from sponge_fab.errors import DesignError
-from sponge_fab.profiles import load_profile, profile_names
+from sponge_fab.profiles import ProcessProfile, load_profile
 
 
-def resolve_profile(design: Design, process: str | None = None) -> dict[str, Any]:
-    """The process profile to use: ``process`` if given, else ``design.process``."""
-    name = process or design.process
-    try:
-        return load_profile(name)
-    except KeyError:
-        raise DesignError(f"process {name!r}: unknown; known: {', '.join(profile_names())}") from None
+def resolve_profile(design: Design, process: str | None = None) -> ProcessProfile:
+    """The process profile to use: ``process`` if given, else ``design.process`` (an unknown name
+    raises :class:`DesignError` listing the known ones)."""
+    return load_profile(process or design.process)
 
 
 def build_molds(design: Design, process: str | None = None, strategy: str = DEFAULT_STRATEGY) -> MoldSet:

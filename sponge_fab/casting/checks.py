@@ -23,13 +23,13 @@ import numpy as np
 import trimesh
 
 from sponge_fab.casting import features as ft
-from sponge_fab.casting.layout import profile_value
 from sponge_fab.casting.model import MoldPart, MoldSet
 from sponge_fab.design import Design
 from sponge_fab.errors import DesignError, StageError
 from sponge_fab.export.checks import check_mesh
 from sponge_fab.geometry.layout import array_size, body_bounds
 from sponge_fab.geometry.mesh import to_trimesh
+from sponge_fab.profiles import ProcessProfile
 
 INTERFERENCE_TOL_MM3 = 0.01
 ENCLOSED_REL_TOL = 0.01
@@ -119,7 +119,7 @@ def clearance(molds: MoldSet, tol: float = INTERFERENCE_TOL_MM3) -> list[Check]:
     ``clearance_mm`` across both pull directions creates no overlap (faces that stop a part along
     its pull, like the inlet pin's head, are contacts, not fits). And the keys register: the tray
     core shifted by twice the clearance + 0.3 mm in x or y collides with the lid."""
-    c = profile_value(molds.profile, "clearance_mm")
+    c = molds.profile.clearance_mm
     out = []
     for pour, parts, _ in stages(molds):
         if molds.pour(pour).mold:
@@ -255,21 +255,27 @@ def _fmt_dir(d: np.ndarray) -> str:
 
 
 def cast_wall(design: Design, molds: MoldSet) -> list[Check]:
-    """The thinnest cylinder wall, side wall (at its top, where the core's draft thins it) and
-    plate against the process's ``min_cast_wall_mm``."""
-    limit = profile_value(molds.profile, "min_cast_wall_mm")
-    side_top = design.a - design.L / 2 * math.tan(math.radians(profile_value(molds.profile, "draft_deg")))
-    thinnest = min(min(min(row) for row in design.h), side_top, design.t)
-    status = "pass" if thinnest >= limit else "warn"
-    return [Check("min_cast_wall", design.name, status, thinnest, limit,
-                  "thinnest elastomer wall (h; a less the core's draft; t) against what the process "
-                  "casts reliably")]
+    """The cylinder walls, the side wall (at its top, where the core's draft thins it) and the
+    plates against the process's ``min_cast_wall_mm`` (:meth:`ProcessProfile.thin_walls`, the one
+    thin-wall rule); a thin wall is a warning naming it."""
+    prof = molds.profile
+    side_top = design.a - design.L / 2 * math.tan(math.radians(prof.draft_deg))
+    walls = {f"h of cell ({c.row},{c.col})": c.h for c in design.cells}
+    walls.update({"side wall a at its top (less the core's draft)": side_top, "plate t": design.t})
+    thin = prof.thin_walls(walls)
+    detail = "thinnest elastomer wall (h; a less the core's draft; t) against what the process casts reliably"
+    if thin:
+        names = list(thin)
+        detail = (f"{len(thin)} walls thinner than the {prof.name} process's minimum of "
+                  f"{prof.min_cast_wall_mm:g} mm: " + ", ".join(names[:6]) + (" ..." if len(names) > 6 else ""))
+    return [Check("min_cast_wall", design.name, "warn" if thin else "pass", min(walls.values()),
+                  prof.min_cast_wall_mm, detail)]
 
 
-def place_on_bed(part: MoldPart, profile: dict) -> MoldPart:
+def place_on_bed(part: MoldPart, profile: ProcessProfile) -> MoldPart:
     """The part with a print pose that fits the profile's bed (turned 90 degrees about z if that
     is what makes it fit). Raises :class:`DesignError` naming the part and the bed."""
-    bx, by, bz = (float(v) for v in profile["bed_mm"])
+    bx, by, bz = (float(v) for v in profile.bed_mm)
     x, y, z = part.print_size_mm()
     if x <= bx and y <= by and z <= bz:
         return part
@@ -278,7 +284,7 @@ def place_on_bed(part: MoldPart, profile: dict) -> MoldPart:
         return replace(part, print_transform=turn @ part.print_transform)
     raise DesignError(
         f"mold part {part.name}: {x:.1f} x {y:.1f} x {z:.1f} mm does not fit the bed of process "
-        f"{profile['name']!r} ({bx:g} x {by:g} x {bz:g} mm); choose a smaller design or another process"
+        f"{profile.name!r} ({bx:g} x {by:g} x {bz:g} mm); choose a smaller design or another process"
     )
 
 

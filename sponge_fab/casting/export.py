@@ -20,6 +20,7 @@ from sponge_fab.casting.text import casting_text
 from sponge_fab.design import Design
 from sponge_fab.export import DEFAULT_FORMATS, Manifest, Part, atomic_output_dir, write_body, write_part
 from sponge_fab.geometry.mesh import to_trimesh
+from sponge_fab.profiles import ProcessProfile
 
 MOLD_FORMATS: tuple[str, ...] = ("stl", "3mf")
 CASTING_TEXT = "casting.md"
@@ -38,7 +39,7 @@ def _matrix(m: Any) -> list[list[float]]:
     return [[round(float(v), 9) + 0.0 for v in row] for row in m]
 
 
-def part_entry(part: MoldPart, profile: dict[str, Any]) -> dict[str, Any]:
+def part_entry(part: MoldPart, profile: ProcessProfile) -> dict[str, Any]:
     """The casting keys of a mold part's manifest entry."""
     return {
         "pour": part.pour,
@@ -48,7 +49,7 @@ def part_entry(part: MoldPart, profile: dict[str, Any]) -> dict[str, Any]:
         "demold_order": part.order,
         "description": part.description,
         "print_size_mm": [round(v, 3) for v in part.print_size_mm()],
-        "bed_mm": [float(v) for v in profile["bed_mm"]],
+        "bed_mm": [float(v) for v in profile.bed_mm],
     }
 
 
@@ -75,7 +76,7 @@ def casting_section(design: Design, molds: MoldSet, checks: list[Check]) -> dict
     """The manifest's ``casting`` section."""
     return {
         "strategy": molds.strategy,
-        "process": molds.profile["name"],
+        "process": molds.profile.name,
         "pours": pour_entries(design, molds),
         "steps": plan.steps(design, molds),
         "checks": [c.as_dict() for c in checks],

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 from sponge_fab.design import Design
 from sponge_fab.errors import DesignError
 from sponge_fab.geometry.inlet import BARB_BOSS, BARB_MAX_D, BARB_SHANK_LEN
 from sponge_fab.geometry.layout import array_size, body_bounds, inlet_frame, pores
+from sponge_fab.profiles import ProcessProfile
 
 Point = tuple[float, float]
 
@@ -52,20 +52,11 @@ class PlateLayout:
     align_depth: float
 
 
-def profile_value(profile: dict[str, Any], key: str, default: float | None = None) -> float:
-    """A number from the process profile; missing without default -> DesignError naming it."""
-    if key not in profile:
-        if default is None:
-            raise DesignError(f"process profile {profile.get('name')!r}: key {key!r} is missing")
-        return default
-    return float(profile[key])
-
-
-def tray_layout(design: Design, profile: dict[str, Any]) -> TrayLayout:
+def tray_layout(design: Design, profile: ProcessProfile) -> TrayLayout:
     """Mold A's numbers. Raises :class:`DesignError` when the inlet boss reaches above the
     tray's open face (the two-pour molds need the whole fitting in the tray)."""
-    wall = profile_value(profile, "min_wall_mm")
-    hole = max(profile_value(profile, "key_diameter_mm"), profile_value(profile, "bolt_diameter_mm"))
+    wall = profile.min_wall_mm
+    hole = max(profile.key_diameter_mm, profile.bolt_diameter_mm)
     ring = hole + 2 * wall
     (bx0, by0, _), (bx1, by1, _) = body_bounds(design)
     z_open = design.t + design.L
@@ -79,7 +70,7 @@ def tray_layout(design: Design, profile: dict[str, Any]) -> TrayLayout:
             f"the two-pour molds need inlet.z <= {z_open - inlet.boss_d / 2 - design.t - design.L / 2:g} mm"
         )
     _check_core_webs(design, profile)
-    socket = profile_value(profile, "socket_depth_mm", 2.0)
+    socket = profile.socket_depth_mm
     outline = (bx0 - ring, by0 - ring, bx1 + ring, by1 + ring)
     x0, y0, x1, y1 = outline
     half = ring / 2
@@ -95,33 +86,33 @@ def tray_layout(design: Design, profile: dict[str, Any]) -> TrayLayout:
     )
 
 
-def plate_layout(design: Design, profile: dict[str, Any]) -> PlateLayout:
+def plate_layout(design: Design, profile: ProcessProfile) -> PlateLayout:
     """Mold B's numbers: a ring of one minimum wall around the block, a floor of two."""
-    wall = profile_value(profile, "min_wall_mm")
+    wall = profile.min_wall_mm
     wx, wy = array_size(design)
     a = design.a
     outline = (-a - wall, -a - wall, wx + a + wall, wy + a + wall)
     z_rim = design.t + design.L
     z_floor = design.L + 2 * design.t
-    align = min(profile_value(profile, "align_depth_mm", 6.0), design.L / 2)
+    align = min(profile.align_depth_mm, design.L / 2)
     return PlateLayout(outline, z_rim, z_floor, z_floor + 2 * wall, align)
 
 
-def _check_core_webs(design: Design, profile: dict[str, Any]) -> None:
+def _check_core_webs(design: Design, profile: ProcessProfile) -> None:
     """The cavity core must stay printable: between two neighbouring holes, and between an outer
     hole and the core's drafted side face at its narrow tip, at least ``min_feature_mm`` of core;
     and every wall must be thicker than the clearance. Raises :class:`DesignError` naming the cell
     and the rule."""
-    least = profile_value(profile, "min_feature_mm")
-    clearance = profile_value(profile, "clearance_mm")
+    least = profile.min_feature_mm
+    clearance = profile.clearance_mm
     for i, row in enumerate(design.h):
         for j, h in enumerate(row):
             if h <= clearance:  # the pin's socket, one clearance wider than the pin, would cut the core
                 raise DesignError(f"h[{i}][{j}] = {h:g} mm: not thicker than the clearance_mm = "
-                                  f"{clearance:g} mm of process {profile.get('name')!r}; it cannot be molded")
+                                  f"{clearance:g} mm of process {profile.name!r}; it cannot be molded")
     half_l = design.L / 2
-    grow = half_l * math.tan(math.radians(profile_value(profile, "pin_draft_deg", 0.0)))  # hole at the tip
-    side = half_l * math.tan(math.radians(profile_value(profile, "draft_deg")))  # face moves in
+    grow = half_l * math.tan(math.radians(profile.pin_draft_deg))  # hole at the tip
+    side = half_l * math.tan(math.radians(profile.draft_deg))  # face moves in
     by_cell = {(p.row, p.col): p for p in pores(design)}
     for (i, j), p in by_cell.items():
         webs = [design.d - p.r_out - by_cell[n].r_out - 2 * grow
@@ -133,7 +124,7 @@ def _check_core_webs(design: Design, profile: dict[str, Any]) -> None:
                 raise DesignError(
                     f"h[{i}][{j}] = {design.h[i][j]:g} mm: the cavity core between this cell and its "
                     f"neighbour or the side wall is {web:.2f} mm, thinner than the {least:g} mm process "
-                    f"{profile.get('name')!r} can print (min_feature_mm); increase d or reduce R or h"
+                    f"{profile.name!r} can print (min_feature_mm); increase d or reduce R or h"
                 )
 
 
@@ -165,14 +156,14 @@ def _nodes(design: Design) -> list[Point]:
     return [(k * design.d, m * design.d) for m in range(design.rows + 1) for k in range(design.cols + 1)]
 
 
-def _spout(design: Design, profile: dict[str, Any], lid: float) -> tuple[Point, float]:
+def _spout(design: Design, profile: ProcessProfile, lid: float) -> tuple[Point, float]:
     """The pour spout: at the lattice node nearest the array centre (the plate between four
     pores), radius at the lid's face from the profile, shrunk if its narrow end would touch a
     pin (0.5 mm of plate kept around it)."""
     wx, wy = array_size(design)
     node = min(_nodes(design), key=lambda q: (math.hypot(q[0] - wx / 2, q[1] - wy / 2), q))
-    r_wide = profile_value(profile, "pour_diameter_mm") / 2
-    taper = math.tan(math.radians(profile_value(profile, "pour_taper_deg")))
+    r_wide = profile.pour_diameter_mm / 2
+    taper = math.tan(math.radians(profile.pour_taper_deg))
     room = _free_radius(design, *node) - 0.5
     r_narrow = max(0.5 * r_wide, r_wide - lid * taper)
     if r_narrow > room:
@@ -180,15 +171,15 @@ def _spout(design: Design, profile: dict[str, Any], lid: float) -> tuple[Point, 
     return node, r_wide
 
 
-def _plate_vents(design: Design, profile: dict[str, Any], spout: Point) -> tuple[Point, ...]:
+def _plate_vents(design: Design, profile: ProcessProfile, spout: Point) -> tuple[Point, ...]:
     """Vents through the lid at every lattice node but the spout's: while the tray cures upside
     down the bottom plate is a flat layer under the lid, so every patch of plate between four
     pores is a high point where air would stay. Nodes where a vent would touch a pin are skipped."""
-    r = profile_value(profile, "vent_diameter_mm") / 2
+    r = profile.vent_diameter_mm / 2
     return tuple(q for q in _nodes(design) if q != spout and _free_radius(design, *q) >= r + 0.5)
 
 
-def _fitting_vents(design: Design, profile: dict[str, Any]) -> tuple[tuple[Point, float, float], ...]:
+def _fitting_vents(design: Design, profile: ProcessProfile) -> tuple[tuple[Point, float, float], ...]:
     """Vents at the fitting's high points while the tray cures upside down (its lowest z in body
     coordinates): on the boss (at least ``min_feature_mm`` of mold away from the side wall, so no
     face of the lid is pinched to nothing), and at the crest of the barb."""
@@ -196,8 +187,8 @@ def _fitting_vents(design: Design, profile: dict[str, Any]) -> tuple[tuple[Point
     frame = inlet_frame(design)
     ox, oy, z_in = frame.origin
     ax, ay, _ = frame.axis
-    r_vent = profile_value(profile, "vent_diameter_mm") / 2
-    keep = profile_value(profile, "min_feature_mm")  # mold left between the vent and the side wall
+    r_vent = profile.vent_diameter_mm / 2
+    keep = profile.min_feature_mm  # mold left between the vent and the side wall
     rb = inlet.boss_d / 2
     r_boss = min(r_vent, 0.75 * rb)
     s_boss = max(BARB_BOSS * inlet.tube_od / 2, r_boss + keep)

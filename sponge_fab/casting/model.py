@@ -8,6 +8,8 @@ from typing import Any
 import manifold3d as mf
 import numpy as np
 
+from sponge_fab.profiles import ProcessProfile
+
 Vec3 = tuple[float, float, float]
 MOLD_ROLE = "mold"
 
@@ -77,7 +79,7 @@ class MoldSet:
     numbers the steps and checks refer to (``info``)."""
 
     strategy: str
-    profile: dict[str, Any]
+    profile: ProcessProfile
     parts: tuple[MoldPart, ...]
     pours: tuple[Pour, ...]
     info: dict[str, Any] = field(default_factory=dict)

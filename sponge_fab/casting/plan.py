@@ -9,13 +9,12 @@ density.
 from __future__ import annotations
 
 import math
-from typing import Any
 
-from sponge_fab.casting.layout import profile_value
 from sponge_fab.casting.model import MoldSet, Pour
 from sponge_fab.design import Design
 from sponge_fab.geometry.layout import array_size, pores
 from sponge_fab.geometry.volumes import body_volume_mm3
+from sponge_fab.profiles import ProcessProfile
 
 MM3_PER_ML = 1000.0
 
@@ -39,10 +38,10 @@ def joint_area_mm2(design: Design) -> float:
     return x * y - wx * wy + sum(math.pi * (p.r_out**2 - p.r_in**2) for p in pores(design))
 
 
-def mix(pour: Pour, design: Design, profile: dict[str, Any]) -> dict[str, float]:
+def mix(pour: Pour, design: Design, profile: ProcessProfile) -> dict[str, float]:
     """Elastomer to mix for one pour: volume (mL) and mass (g), with the waste margin applied."""
-    waste = profile_value(profile, "waste_margin", 0.15)
-    min_g = profile_value(profile, "min_batch_g", 5.0)
+    waste = profile.waste_margin
+    min_g = profile.min_batch_g
     rho = design.material.density_g_cm3
     need_ml = (pour.nominal_volume_mm3 + pour.sprue_mm3) / MM3_PER_ML
     mix_ml = max(need_ml * (1 + waste), min_g / rho)
@@ -57,10 +56,10 @@ def steps(design: Design, molds: MoldSet) -> list[str]:
     bolt_len = math.ceil(lay.z_top - lay.z_bottom + 8)
     mat = design.material.name
     out = [
-        f"Print the four parts flat on the bed as written (no supports; {prof.get('label', prof['name'])}, "
-        f"{prof.get('layer_height_mm', 0.2):g} mm layers).",
+        f"Print the four parts flat on the bed as written (no supports; {prof.label}, "
+        f"{prof.layer_height_mm:g} mm layers).",
     ]
-    if prof.get("name") == "resin":
+    if prof.name == "resin":
         out.append("Post-cure the resin parts fully (or seal them) so they do not inhibit the "
                    "silicone's cure.")
     out += [
@@ -81,7 +80,7 @@ def steps(design: Design, molds: MoldSet) -> list[str]:
         f"({amounts['top-plate']['mix_ml']:.1f} mL), degas, and fill the pocket exactly to its rim.",
         "Let the top plate cure fully in mold B (leave it in the mold).",
         f"Mix {amounts['bond']['mix_g']:.1f} g for the bond coat; brush a thin even coat (about "
-        f"{profile_value(prof, 'bond_layer_mm', 0.3):g} mm) on the plate's free face and on the tray's "
+        f"{prof.bond_layer_mm:g} mm) on the plate's free face and on the tray's "
         "wall tops.",
         "Lower the tray, open face down, over mold B's alignment pins (inlet on the side of the rib) "
         "until its walls rest on the plate; put a light flat weight on it.",

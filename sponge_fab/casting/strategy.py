@@ -11,16 +11,17 @@ from collections.abc import Callable
 from typing import Any
 
 from sponge_fab.casting import plan
-from sponge_fab.casting.layout import plate_layout, profile_value, tray_layout
+from sponge_fab.casting.layout import plate_layout, tray_layout
 from sponge_fab.casting.model import MoldSet, Pour
 from sponge_fab.casting.top_plate import plate_cast, plate_part
 from sponge_fab.casting.tray import sprue_channels, tray_cast, tray_parts
 from sponge_fab.design import Design
+from sponge_fab.profiles import ProcessProfile
 
 DEFAULT_STRATEGY = "two-pour"
 
 
-def two_pour(design: Design, profile: dict[str, Any]) -> MoldSet:
+def two_pour(design: Design, profile: ProcessProfile) -> MoldSet:
     """Mold A (tray: lid, core, inlet pin) and mold B (top plate), with three pours: ``tray``,
     ``top-plate`` and the ``bond`` coat that joins them."""
     lay_a = tray_layout(design, profile)
@@ -35,11 +36,11 @@ def two_pour(design: Design, profile: dict[str, Any]) -> MoldSet:
              plate_cast(design, profile, lay_b), plan.top_plate_volume_mm3(design), None,
              up=(0.0, 0.0, -1.0)),
         Pour("bond", f"joint between the tray's open face and the top plate (z = {z_open:g} mm)",
-             None, plan.joint_area_mm2(design) * profile_value(profile, "bond_layer_mm", 0.3), None,
+             None, plan.joint_area_mm2(design) * profile.bond_layer_mm, None,
              up=(0.0, 0.0, -1.0), present=("tray", "top-plate"), mold="top-plate"),
     )
     info = {"tray": lay_a, "plate": lay_b}
-    return MoldSet(DEFAULT_STRATEGY, dict(profile), parts, pours, info)
+    return MoldSet(DEFAULT_STRATEGY, profile, parts, pours, info)
 
 
 STRATEGIES: dict[str, Callable[[Design, dict[str, Any]], MoldSet]] = {"two-pour": two_pour}

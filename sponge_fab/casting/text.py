@@ -14,7 +14,7 @@ def casting_text(design: Design, molds: MoldSet, checks: list[Check]) -> str:
     lines = [
         f"# Casting {design.name}",
         "",
-        f"Strategy `{molds.strategy}`, process `{prof['name']}` ({prof.get('label', '')}), elastomer "
+        f"Strategy `{molds.strategy}`, process `{prof.name}` ({prof.label}), elastomer "
         f"{design.material.name} (density {design.material.density_g_cm3:g} g/cm³).",
         "",
         "## Pours",
@@ -45,9 +45,9 @@ def casting_text(design: Design, molds: MoldSet, checks: list[Check]) -> str:
         "",
         "## Notes",
         "",
-        f"- Draft: the cavity core's outer faces lean {prof['draft_deg']:g}° (nominal size at mid-height, "
+        f"- Draft: the cavity core's outer faces lean {prof.draft_deg:g}° (nominal size at mid-height, "
         "so the side walls are a little thicker at the bottom and thinner at the top, same volume); "
-        f"pore pins and the core's holes lean {prof.get('pin_draft_deg', 0.0):g}°, so every cylinder wall "
+        f"pore pins and the core's holes lean {prof.pin_draft_deg:g}°, so every cylinder wall "
         "keeps the thickness h and the radius R the buckling prediction is for.",
         f"- Checks: {summary(checks)}." if checks else "- Checks were not run.",
         "",

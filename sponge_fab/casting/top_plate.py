@@ -11,25 +11,25 @@ A rib on the ring marks the side where the tray's inlet goes.
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import manifold3d as mf
 import numpy as np
 
 from sponge_fab.casting import features as ft
-from sponge_fab.casting.layout import PlateLayout, profile_value
+from sponge_fab.casting.layout import PlateLayout
 from sponge_fab.casting.model import MoldPart
 from sponge_fab.casting.tray import at_origin, pin_radii
 from sponge_fab.design import Design
 from sponge_fab.geometry.layout import array_size, pores, segments
+from sponge_fab.profiles import ProcessProfile
 
 
-def plate_pins(design: Design, profile: dict[str, Any], lay: PlateLayout, with_alignment: bool = True
+def plate_pins(design: Design, profile: ProcessProfile, lay: PlateLayout, with_alignment: bool = True
                ) -> mf.Manifold:
     """The pore pins of mold B (mm): drafted through the plate (narrow end down, towards the
     tray), then the alignment pins into the tray's pores."""
-    k = math.tan(math.radians(profile_value(profile, "draft_deg")))
-    c = profile_value(profile, "clearance_mm")
+    k = math.tan(math.radians(profile.draft_deg))
+    c = profile.clearance_mm
     z_mid = (lay.z_rim + lay.z_floor) / 2
     z_root = lay.z_floor + 0.5  # into the floor, so each pin is one with the mold
     solids = []
@@ -44,7 +44,7 @@ def plate_pins(design: Design, profile: dict[str, Any], lay: PlateLayout, with_a
     return ft.union(solids)
 
 
-def plate_cast(design: Design, profile: dict[str, Any], lay: PlateLayout) -> mf.Manifold:
+def plate_cast(design: Design, profile: ProcessProfile, lay: PlateLayout) -> mf.Manifold:
     """The top plate as mold B casts it (mm)."""
     wx, wy = array_size(design)
     a = design.a
@@ -52,12 +52,12 @@ def plate_cast(design: Design, profile: dict[str, Any], lay: PlateLayout) -> mf.
     return plate - plate_pins(design, profile, lay, with_alignment=False)
 
 
-def plate_part(design: Design, profile: dict[str, Any], lay: PlateLayout) -> MoldPart:
+def plate_part(design: Design, profile: ProcessProfile, lay: PlateLayout) -> MoldPart:
     """Mold B in cast pose, printed upside down (its outer face on the bed, pocket up)."""
     wx, wy = array_size(design)
     a = design.a
     x0, y0, x1, y1 = lay.outline
-    wall = profile_value(profile, "min_wall_mm")
+    wall = profile.min_wall_mm
     body = ft.box((x0, y0, lay.z_rim), (x1, y1, lay.z_top))
     body = body - ft.box((-a, -a, lay.z_rim - 1.0), (wx + a, wy + a, lay.z_floor))
     body = body + plate_pins(design, profile, lay) + _inlet_mark(design, lay, wall)

@@ -19,18 +19,18 @@ profiles), both the same way, so the wall thickness ``h`` stays exact and only `
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import manifold3d as mf
 import numpy as np
 
 from sponge_fab.casting import features as ft
-from sponge_fab.casting.layout import TrayLayout, profile_value
+from sponge_fab.casting.layout import TrayLayout
 from sponge_fab.casting.model import MoldPart
 from sponge_fab.design import Design
 from sponge_fab.geometry.inlet import Profile, passage_profile
 from sponge_fab.geometry.layout import array_size, inlet_frame, pores, segments
 from sponge_fab.geometry.mesh import fitting
+from sponge_fab.profiles import ProcessProfile
 
 HEAD_THICKNESS_MM = 3.0
 
@@ -43,16 +43,16 @@ def envelope(design: Design) -> mf.Manifold:
     return block + fitting(design)
 
 
-def pin_radii(design: Design, profile: dict[str, Any], r_nominal: float, z0: float, z1: float
+def pin_radii(design: Design, profile: ProcessProfile, r_nominal: float, z0: float, z1: float
               ) -> tuple[float, float]:
     """Radii at z0 and z1 of a pore pin or core hole of nominal radius ``r_nominal`` (mm),
     narrowing upwards by ``pin_draft_deg``, nominal at the cylinders' mid-height."""
-    k = math.tan(math.radians(profile_value(profile, "pin_draft_deg", 0.0)))
+    k = math.tan(math.radians(profile.pin_draft_deg))
     z_mid = design.t + design.L / 2
     return r_nominal - k * (z0 - z_mid), r_nominal - k * (z1 - z_mid)
 
 
-def pore_pins(design: Design, profile: dict[str, Any], z0: float, z1: float, grow: float = 0.0
+def pore_pins(design: Design, profile: ProcessProfile, z0: float, z1: float, grow: float = 0.0
               ) -> mf.Manifold:
     """One pin per pore from z0 to z1 (radius ``R - h_ij/2``, drafted), grown by ``grow`` (mm)."""
     solids = []
@@ -63,12 +63,12 @@ def pore_pins(design: Design, profile: dict[str, Any], z0: float, z1: float, gro
     return mf.Manifold.compose(solids)
 
 
-def cavity_core(design: Design, profile: dict[str, Any]) -> mf.Manifold:
+def cavity_core(design: Design, profile: ProcessProfile) -> mf.Manifold:
     """The negative of the cavity (z = t .. t + L, reaching 1 mm into the base): outer faces
     drafted by ``draft_deg``, a hole of radius ``R + h_ij/2`` at each cell."""
     wx, wy = array_size(design)
     z0, z1 = design.t, design.t + design.L
-    draft = profile_value(profile, "draft_deg")
+    draft = profile.draft_deg
     block = ft.drafted_block(0.0, 0.0, wx, wy, z0, z1, draft, narrow_at_bottom=True)
     block = block + ft.box((0.0, 0.0, z1 - 0.5), (wx, wy, z1 + 1.0))
     holes = []
@@ -112,26 +112,26 @@ def inlet_channel(design: Design, lay: TrayLayout, clearance: float) -> mf.Manif
     return _on_axis(design, ft.revolve_x(prof))
 
 
-def tray_cast(design: Design, profile: dict[str, Any], lay: TrayLayout) -> mf.Manifold:
+def tray_cast(design: Design, profile: ProcessProfile, lay: TrayLayout) -> mf.Manifold:
     """The tray as this mold casts it (mm): the envelope minus the drafted core, the pins and the
     inlet pin."""
     pins = pore_pins(design, profile, -1.0, lay.z_open + 1.0)
     return envelope(design) - cavity_core(design, profile) - pins - inlet_pin(design, lay)
 
 
-def tray_parts(design: Design, profile: dict[str, Any], lay: TrayLayout) -> list[MoldPart]:
+def tray_parts(design: Design, profile: ProcessProfile, lay: TrayLayout) -> list[MoldPart]:
     """The three parts of mold A in cast pose, with their pull directions and print poses."""
-    c = profile_value(profile, "clearance_mm")
+    c = profile.clearance_mm
     x0, y0, x1, y1 = lay.outline
     env = envelope(design)
     channel = inlet_channel(design, lay, c)
     bolts = mf.Manifold.compose([
-        ft.pin(x, y, lay.z_bottom - 1, lay.z_top + 1, profile_value(profile, "bolt_diameter_mm") / 2)
+        ft.pin(x, y, lay.z_bottom - 1, lay.z_top + 1, profile.bolt_diameter_mm / 2)
         for x, y in lay.bolts
     ])
-    key_r = profile_value(profile, "key_diameter_mm") / 2
-    key_h = profile_value(profile, "key_height_mm")
-    draft = profile_value(profile, "draft_deg")
+    key_r = profile.key_diameter_mm / 2
+    key_h = profile.key_height_mm
+    draft = profile.draft_deg
     # keys: full radius at the parting plane, drafted towards the tip
     k = math.tan(math.radians(draft))
     keys = mf.Manifold.compose([
@@ -163,10 +163,10 @@ def tray_parts(design: Design, profile: dict[str, Any], lay: TrayLayout) -> list
     ]
 
 
-def _plate_holes(profile: dict[str, Any], lay: TrayLayout) -> list[mf.Manifold]:
+def _plate_holes(profile: ProcessProfile, lay: TrayLayout) -> list[mf.Manifold]:
     """The tapered pour spout and the plate vents, through the lid slab and 0.5 mm on."""
-    taper = profile_value(profile, "pour_taper_deg")
-    r_vent = profile_value(profile, "vent_diameter_mm") / 2
+    taper = profile.pour_taper_deg
+    r_vent = profile.vent_diameter_mm / 2
     holes = [ft.cone_hole(*lay.spout, lay.z_bottom - 0.5, 0.5, lay.spout_r, taper)]
     return holes + [ft.pin(x, y, lay.z_bottom - 1.0, 0.5, r_vent) for x, y in lay.vents]
 
@@ -176,12 +176,12 @@ def _fitting_vent_holes(lay: TrayLayout, z0: float, reach: float) -> list[mf.Man
     return [ft.pin(x, y, z0, z_high + reach, r) for (x, y), r, z_high in lay.fitting_vents]
 
 
-def _lid_holes(profile: dict[str, Any], lay: TrayLayout) -> mf.Manifold:
+def _lid_holes(profile: ProcessProfile, lay: TrayLayout) -> mf.Manifold:
     """Everything cut through the lid from its outer face: spout and vents."""
     return mf.Manifold.compose(_plate_holes(profile, lay) + _fitting_vent_holes(lay, lay.z_bottom - 1.0, 0.5))
 
 
-def sprue_channels(profile: dict[str, Any], lay: TrayLayout) -> mf.Manifold:
+def sprue_channels(profile: ProcessProfile, lay: TrayLayout) -> mf.Manifold:
     """The spout and vent channels outside the body (mm): what fills with elastomer beyond the
     tray and is cut off after demolding."""
     slab = ft.box((-1e4, -1e4, lay.z_bottom), (1e4, 1e4, 0.0))

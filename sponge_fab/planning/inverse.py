@@ -118,7 +118,7 @@ def _target_kpa(value: Any) -> float:
 
 def h_range(design: Design) -> tuple[float, float, str]:
     """Wall thicknesses (mm) the inverse search may use, and a phrase naming the limits."""
-    cast = float(load_profile(design.process)["min_cast_wall_mm"])
+    cast = load_profile(design.process).min_cast_wall_mm
     thin = THIN_SHELL_MAX_H_OVER_R * design.R
     overlap = math.nextafter(design.d - 2 * design.R, 0.0)
     hi = min(thin, overlap)

@@ -1,6 +1,6 @@
 """How far to trust an analytical pcr: the model's error against the published measurements.
 
-The margin is computed, not typed in: each published 4 x 4 sample of ``validate/published.yaml``
+The margin is computed, not typed in: each published 4 x 4 sample of ``sponge_fab/data/published.yaml``
 (geometry and measured pcr) is predicted with the chosen shell theory, and the margin is the largest
 relative error ``|pcr_model / pcr_measured - 1|`` over the samples. A predicted pcr is then read as
 the band ``pcr * (1 - margin) .. pcr * (1 + margin)``.
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cache
-from pathlib import Path
+from importlib import resources
 
 import yaml
 
@@ -22,7 +22,9 @@ from sponge_fab.analytical import predict
 from sponge_fab.design import design_from_dict
 from sponge_fab.errors import StageError
 
-PUBLISHED = Path(__file__).resolve().parents[2] / "validate" / "published.yaml"
+# Package data (read with importlib.resources, so a wheel install has it); validate/published.yaml
+# in the repository is a link to this file.
+PUBLISHED = "data/published.yaml"
 
 
 @dataclass(frozen=True)
@@ -41,7 +43,7 @@ class Margin:
         """One line naming where the margin comes from."""
         errs = ", ".join(f"{sid} {100 * e:+.1f} %" for sid, e in self.errors)
         return (f"largest error of the {self.model} model against the published measured pcr "
-                f"({errs}; validate/published.yaml)")
+                f"({errs}; sponge_fab/{PUBLISHED})")
 
     def as_dict(self) -> dict:
         return {"model": self.model, "rel": round(self.rel, 6), "source": self.source,
@@ -52,9 +54,9 @@ class Margin:
 def model_margin(model: str) -> Margin:
     """The margin of the analytical ``model`` ("donnell" or "sanders") from the published samples."""
     try:
-        published = yaml.safe_load(PUBLISHED.read_text())
+        published = yaml.safe_load((resources.files("sponge_fab") / PUBLISHED).read_text())
     except OSError as exc:
-        raise StageError(f"{PUBLISHED}: cannot read the published reference values "
+        raise StageError(f"sponge_fab/{PUBLISHED}: cannot read the published reference values "
                          f"({exc.strerror})") from None
     errors = []
     for s in published["samples"]:
@@ -62,7 +64,7 @@ def model_margin(model: str) -> Margin:
             "name": s["id"], "rows": 1, "cols": 1, "R": s["R"], "L": s["L"], "h": s["h"],
             "d": s["d"], "t": s["t"], "a": s["a"], "model": model,
             "material": "elite-double-8",  # the card built from the published C10, D1 (tested)
-        }, source="validate/published.yaml")
+        }, source=f"sponge_fab/{PUBLISHED}")
         pcr = predict(design)[0].pcr_kpa
         errors.append((s["id"], pcr / s["pcr_experiment"] - 1.0))
     return Margin(model, max(abs(e) for _, e in errors), tuple(errors))
