@@ -266,8 +266,9 @@ def cast_wall(design: Design, molds: MoldSet) -> list[Check]:
     detail = "thinnest elastomer wall (h; a less the core's draft; t) against what the process casts reliably"
     if thin:
         names = list(thin)
+        more = " ..." if len(names) > 6 else ""
         detail = (f"{len(thin)} walls thinner than the {prof.name} process's minimum of "
-                  f"{prof.min_cast_wall_mm:g} mm: " + ", ".join(names[:6]) + (" ..." if len(names) > 6 else ""))
+                  f"{prof.min_cast_wall_mm:g} mm: " + ", ".join(names[:6]) + more)
     return [Check("min_cast_wall", design.name, "warn" if thin else "pass", min(walls.values()),
                   prof.min_cast_wall_mm, detail)]
 

@@ -26,13 +26,30 @@ MOLD_FORMATS: tuple[str, ...] = ("stl", "3mf")
 CASTING_TEXT = "casting.md"
 
 
-def mold_part(design: Design, part: MoldPart) -> Part:
+def print_settings(profile: ProcessProfile) -> dict[str, str]:
+    """PrusaSlicer settings for printing a mold with ``profile``: layer height, perimeters, infill,
+    no supports (the parts are oriented to need none) and no brim-free surprises: README "3MF"."""
+    return {
+        "layer_height": f"{profile.layer_height_mm:g}",
+        "first_layer_height": f"{profile.layer_height_mm:g}",
+        "perimeters": str(profile.perimeters),
+        "top_solid_layers": "5",
+        "bottom_solid_layers": "4",
+        "fill_density": f"{profile.infill_percent}%",
+        "support_material": "0",
+        "support_material_auto": "0",
+    }
+
+
+def mold_part(design: Design, part: MoldPart, profile: ProcessProfile | None = None) -> Part:
     """The export-layer :class:`Part` of a mold part: its mesh in print pose; the expected volume
     is the solid's own (the file round trip is what is checked here; the molds' geometry is
-    checked by :mod:`sponge_fab.casting.checks`)."""
+    checked by :mod:`sponge_fab.casting.checks`). With ``profile``, its 3MF carries the print
+    settings (:func:`print_settings`)."""
     solid = part.print_solid()
     return Part(name=f"{design.name}_{part.name}", role=MOLD_ROLE, mesh=to_trimesh(solid),
-                expected_volume_mm3=solid.volume())
+                expected_volume_mm3=solid.volume(), label=part.name,
+                print_settings=print_settings(profile) if profile is not None else {})
 
 
 def _matrix(m: Any) -> list[list[float]]:
@@ -90,7 +107,8 @@ def write_molds(design: Design, out_dir: Path, manifest: Manifest, molds: MoldSe
     """Write every mold part and casting.md into ``out_dir`` (an open output folder) and add
     them to ``manifest`` (not written)."""
     for part in molds.parts:
-        record = write_part(mold_part(design, part), out_dir, manifest.metadata, MOLD_FORMATS)
+        record = write_part(mold_part(design, part, molds.profile), out_dir, manifest.metadata,
+                            MOLD_FORMATS)
         manifest.add_part(replace(record, extra=part_entry(part, molds.profile)))
     manifest.add_section("casting", casting_section(design, molds, checks))
     (Path(out_dir) / CASTING_TEXT).write_text(casting_text(design, molds, checks))

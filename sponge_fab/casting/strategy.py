@@ -8,7 +8,6 @@ with a thin coat of fresh elastomer while mold B's alignment pins hold every por
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 from sponge_fab.casting import plan
 from sponge_fab.casting.layout import plate_layout, tray_layout
@@ -43,4 +42,5 @@ def two_pour(design: Design, profile: ProcessProfile) -> MoldSet:
     return MoldSet(DEFAULT_STRATEGY, profile, parts, pours, info)
 
 
-STRATEGIES: dict[str, Callable[[Design, dict[str, Any]], MoldSet]] = {"two-pour": two_pour}
+# The names are also in sponge_fab.choices.STRATEGY_NAMES (the CLI reads them without this module).
+STRATEGIES: dict[str, Callable[[Design, ProcessProfile], MoldSet]] = {"two-pour": two_pour}

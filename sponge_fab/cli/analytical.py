@@ -10,15 +10,14 @@ import typer
 from rich.table import Table
 
 from sponge_fab.analytical import MODELS, predict
-from sponge_fab.analytical.designspace import DEFAULT_H_OVER_R, design_space, plot_map, write_csv
-from sponge_fab.cli.app import DesignFile, app, console, user_errors
+from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, example, user_errors
 from sponge_fab.design import Design, load_design
 from sponge_fab.errors import DesignError
 from sponge_fab.planning import WindowPlan, pressure_windows
 
 ModelOpt = Annotated[
     str | None,
-    typer.Option("--model", help=f"Shell theory: {' | '.join(MODELS)} (default: the design's)."),
+    typer.Option("--model", metavar=choice(MODELS), help="Shell theory (default: the design's)."),
 ]
 
 
@@ -27,12 +26,12 @@ def _check_model(model: str | None) -> None:
         raise DesignError(f"--model = {model!r}: must be one of {', '.join(MODELS)}")
 
 
-@app.command("predict")
+@app.command("predict", epilog=example("sponge-fab predict templates/gripper4x2.yaml --model sanders"))
 @user_errors
 def predict_cmd(
     design_file: DesignFile,
     model: ModelOpt = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print JSON for scripts.")] = False,
+    as_json: JsonFlag = False,
 ) -> None:
     """Per-cell critical pressure (kPa) and lobe count, the actuation order and pressure windows."""
     _check_model(model)
@@ -42,18 +41,27 @@ def predict_cmd(
     groups = plan.groups
     warnings = design.warnings() + list(plan.warnings)
     if as_json:
-        print(json.dumps({
-            "design": design.name,
-            "model": model or design.model,
-            "cells": [c.as_dict() for c in cells],
-            "groups": [
-                {"cells": [list(rc) for rc in g.cells], "pcr_min_kpa": round(g.pcr_min_kpa, 6),
-                 "pcr_max_kpa": round(g.pcr_max_kpa, 6), "n": list(g.n)}
-                for g in groups
-            ],
-            **{k: v for k, v in plan.as_dict().items() if k != "warnings"},
-            "warnings": warnings,
-        }, indent=2))
+        print(
+            json.dumps(
+                {
+                    "design": design.name,
+                    "model": model or design.model,
+                    "cells": [c.as_dict() for c in cells],
+                    "groups": [
+                        {
+                            "cells": [list(rc) for rc in g.cells],
+                            "pcr_min_kpa": round(g.pcr_min_kpa, 6),
+                            "pcr_max_kpa": round(g.pcr_max_kpa, 6),
+                            "n": list(g.n),
+                        }
+                        for g in groups
+                    ],
+                    **{k: v for k, v in plan.as_dict().items() if k != "warnings"},
+                    "warnings": warnings,
+                },
+                indent=2,
+            )
+        )
         return
     for w in warnings:
         console.print(f"[yellow]warning:[/] {w}", highlight=False)
@@ -61,8 +69,9 @@ def predict_cmd(
     for col in ("row", "col", "h (mm)", "pcr (kPa)", "n", "m"):
         table.add_column(col, justify="right")
     for c in cells:
-        table.add_row(str(c.row), str(c.col), f"{c.h_mm:g}", f"{c.pcr_kpa:.3f}",
-                      str(c.buckling.n), str(c.buckling.m))
+        table.add_row(
+            str(c.row), str(c.col), f"{c.h_mm:g}", f"{c.pcr_kpa:.3f}", str(c.buckling.n), str(c.buckling.m)
+        )
     console.print(table)
     _print_windows(plan, design)
 
@@ -72,41 +81,66 @@ def _print_windows(plan: WindowPlan, design: Design) -> None:
     console.print("Actuation order (row 0 / col 0 is the corner at the origin):")
     for k, g in enumerate(plan.groups):
         cells_txt = " ".join(f"({r},{c})" for r, c in g.cells)
-        console.print(f"  {k + 1}. predicted pcr {g.pcr_min_kpa:.3f}-{g.pcr_max_kpa:.3f} kPa, n = "
-                      f"{'/'.join(map(str, g.n))}: {cells_txt}", highlight=False)
+        console.print(
+            f"  {k + 1}. predicted pcr {g.pcr_min_kpa:.3f}-{g.pcr_max_kpa:.3f} kPa, n = "
+            f"{'/'.join(map(str, g.n))}: {cells_txt}",
+            highlight=False,
+        )
         if k < len(plan.windows):
             w = plan.windows[k]
             b = w.buckling
             flag = "" if b.selective else "  [red]TOO NARROW[/]"
-            console.print(f"     window {k + 1}-{k + 2}: group {k + 1} buckled, group {k + 2} not: predicted "
-                          f"{w.predicted.lo_kpa:.3f}-{w.predicted.hi_kpa:.3f} kPa, with the +-{m:.1f} % "
-                          f"margin {b.lo_kpa:.3f}-{b.hi_kpa:.3f} kPa{flag}", highlight=False)
+            console.print(
+                f"     window {k + 1}-{k + 2}: group {k + 1} buckled, group {k + 2} not: predicted "
+                f"{w.predicted.lo_kpa:.3f}-{w.predicted.hi_kpa:.3f} kPa, with the +-{m:.1f} % "
+                f"margin {b.lo_kpa:.3f}-{b.hi_kpa:.3f} kPa{flag}",
+                highlight=False,
+            )
             if w.grasp is not None:
                 flag = "" if w.grasp.selective else "  [red]TOO NARROW[/]"
-                console.print(f"     grasp window {k + 1}-{k + 2}: group {k + 1} grasps, group {k + 2} does "
-                              f"not: {w.grasp.lo_kpa:.3f}-{w.grasp.hi_kpa:.3f} kPa "
-                              f"({plan.grasp_source}){flag}", highlight=False)
-    console.print(f"Every cell buckled above {plan.all_buckled_above_kpa:.3f} kPa, none below "
-                  f"{plan.none_buckled_below_kpa:.3f} kPa (margin included).", highlight=False)
+                console.print(
+                    f"     grasp window {k + 1}-{k + 2}: group {k + 1} grasps, group {k + 2} does "
+                    f"not: {w.grasp.lo_kpa:.3f}-{w.grasp.hi_kpa:.3f} kPa "
+                    f"({plan.grasp_source}){flag}",
+                    highlight=False,
+                )
+    console.print(
+        f"Every cell buckled above {plan.all_buckled_above_kpa:.3f} kPa, none below "
+        f"{plan.none_buckled_below_kpa:.3f} kPa (margin included).",
+        highlight=False,
+    )
     console.print(f"Model margin +-{m:.1f} %: {plan.margin.source}.", highlight=False)
     if plan.grasp_source is not None:
         src = design.actuation.source or "no source given in actuation.source"
         console.print(f"Grasp pressures are {plan.grasp_source} ({src}), not predicted.", highlight=False)
 
 
-@app.command("map")
+@app.command(
+    "map",
+    epilog=example(
+        "sponge-fab map -o build/map.png --design templates/gripper4x2.yaml --h-over-r 0.1 --h-over-r 0.2",
+        design=False,
+    ),
+)
 @user_errors
 def map_cmd(
-    output: Annotated[Path, typer.Option("-o", "--output", help="PNG file to write.")] = Path(
-        "design_space.png"),
-    design_file: Annotated[Path | None, typer.Option("--design", help="Mark this design's cells.")]
-    = None,
-    points: Annotated[int, typer.Option(help="Points per curve.", min=10, max=5000)] = 200,
-    h_over_r: Annotated[list[float] | None, typer.Option("--h-over-r", help="Curves (repeat).")]
-    = None,
+    output: Annotated[Path, typer.Option("-o", "--output", metavar="PNG", help="PNG file to write.")] = Path(
+        "build/design_space.png"
+    ),
+    design_file: Annotated[
+        Path | None, typer.Option("--design", metavar="DESIGN.yaml", help="Mark this design's cells.")
+    ] = None,
+    points: Annotated[
+        int, typer.Option(metavar="INTEGER", help="Points per curve (10-5000).", min=10, max=5000)
+    ] = 200,
+    h_over_r: Annotated[
+        list[float] | None, typer.Option("--h-over-r", metavar="FLOAT", help="Curves (repeat).")
+    ] = None,
     model: ModelOpt = None,
 ) -> None:
     """Draw pcr/E against R/L with lobe regions (PNG) and write the data beside it (CSV)."""
+    from sponge_fab.analytical.designspace import DEFAULT_H_OVER_R, design_space, plot_map, write_csv
+
     _check_model(model)
     design = load_design(design_file) if design_file else None
     hr = tuple(h_over_r) if h_over_r else DEFAULT_H_OVER_R

@@ -1,32 +1,77 @@
-"""The typer application and the one rule every command follows: user errors are one line."""
+"""The typer application and the one rule every command follows: user errors are one line.
+
+Help is Click's plain style (``--fidelity [coarse|default|fine]``, ``--json``, ``TEXT``), built
+without importing the CAD kernel, the FE solver or matplotlib: every command imports what it
+needs inside its body.
+"""
 
 from __future__ import annotations
 
 import functools
+import os
 import sys
-from collections.abc import Callable
+import tempfile
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 from rich.console import Console
 
+from sponge_fab import __version__
 from sponge_fab.errors import SpongeError
+
+
+def _version(value: bool) -> None:
+    if value:
+        print(f"sponge-fab {__version__}")
+        raise typer.Exit()
+
 
 app = typer.Typer(
     name="sponge-fab",
-    help="Design, fabricate and validate inflatable soft porous metamaterials (SPoNGe).",
+    help="Design, fabricate and validate inflatable soft porous metamaterials (SPoNGe).\n\n"
+    "\b\nExample:\n  sponge-fab new gripper4x2 -o my.yaml && sponge-fab build my.yaml --no-fe",
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     add_completion=False,
+    rich_markup_mode=None,
 )
-console = Console()
 
-DesignFile = Annotated[Path, typer.Argument(help="Design file (YAML).")]
-OutputDir = Annotated[Path, typer.Option(
-    "-o", "--output", help="Output folder (replaced whole; must be new, empty, or an earlier "
-    "sponge-fab output).")]
+
+@app.callback()
+def _root(
+    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                          help="Print the version and exit.")] = False,
+) -> None:
+    """Design, fabricate and validate inflatable soft porous metamaterials (SPoNGe)."""
+
+
+console = Console()
 err_console = Console(stderr=True)
+
+
+def choice(values: Sequence[str]) -> str:
+    """The help metavar of a closed set of values: ``[coarse|default|fine]``."""
+    return "[" + "|".join(values) + "]"
+
+
+def example(*lines: str, design: bool = True) -> str:
+    """The help's closing paragraphs: what the ``DESIGN.yaml`` argument is (``design``), then example
+    command lines kept as written (Click's ``\\b`` marker)."""
+    arg = ("DESIGN.yaml: a design file (YAML); `sponge-fab templates` lists the bundled ones.\n\n"
+           if design else "")
+    return arg + "\b\nExample:\n" + "\n".join(f"  {line}" for line in lines)
+
+
+# Hidden from the argument list (typer would print it as ``DESIGN.yaml <path>``); the usage line
+# shows it and :func:`example` says what it is.
+DesignFile = Annotated[Path, typer.Argument(help="Design file (YAML).", metavar="DESIGN.yaml",
+                                            show_default=False, hidden=True)]
+OutputDir = Annotated[Path, typer.Option(
+    "-o", "--output", metavar="DIR", help="Output folder (replaced whole; must be new, empty, or an "
+    "earlier sponge-fab output).")]
+JsonFlag = Annotated[bool, typer.Option("--json", help="Print JSON for scripts.")]
 
 
 def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -44,3 +89,25 @@ def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
             raise typer.Exit(130) from None
 
     return wrapper
+
+
+def write_files(*outputs: tuple[Path, Callable[[Path], None]]) -> None:
+    """Write each ``(path, writer)`` to a temporary file beside it, then move them all in place: a
+    failure in any writer leaves no half-written file and the earlier files untouched. The files
+    get the usual mode 0644 less the umask (``mkstemp`` makes them 0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    temps = []
+    try:
+        for path, write in outputs:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+            os.close(fd)
+            temps.append(Path(tmp))
+            write(Path(tmp))
+            os.chmod(tmp, 0o644 & ~umask)
+        for (path, _), tmp in zip(outputs, temps, strict=True):
+            os.replace(tmp, path)
+    finally:
+        for tmp in temps:
+            tmp.unlink(missing_ok=True)

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from sponge_fab.analytical import predict
-from sponge_fab.cli.app import DesignFile, OutputDir, app, console, user_errors
+from sponge_fab.cli.app import DesignFile, OutputDir, app, console, example, user_errors
 from sponge_fab.design import load_design
 
 
-@app.command("body")
+@app.command("body", epilog=example("sponge-fab body templates/gripper4x2.yaml -o build/body"))
 @user_errors
 def body_cmd(
     design_file: DesignFile,

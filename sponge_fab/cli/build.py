@@ -8,20 +8,24 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from sponge_fab.cli.app import DesignFile, app, console, user_errors
+from sponge_fab.choices import FIDELITIES
+from sponge_fab.cli.app import DesignFile, app, choice, console, example, user_errors
 
-FIDELITY_HELP = "FE mesh: coarse | default | fine."
+FidelityOpt = Annotated[str, typer.Option(
+    "--fidelity", "--mesh", metavar=choice(FIDELITIES),
+    help="FE mesh (the next finer level is run once more for the convergence figure).")]
 
 
-@app.command("build")
+@app.command("build", epilog=example("sponge-fab build templates/gripper4x2.yaml -o build/gripper4x2",
+                                     "sponge-fab build my.yaml --no-fe   # about 10 s, no FE"))
 @user_errors
 def build_cmd(
     design_file: DesignFile,
     output: Annotated[Path | None, typer.Option(
-        "-o", "--output", help="Output folder (default build/<design name>); replaced only when "
-        "the whole build succeeded.")] = None,
+        "-o", "--output", metavar="DIR", help="Output folder (default build/<design name>); replaced "
+        "only when the whole build succeeded.")] = None,
     no_fe: Annotated[bool, typer.Option("--no-fe", help="Skip the FE stage (quick look).")] = False,
-    fidelity: Annotated[str, typer.Option("--fidelity", "--mesh", help=FIDELITY_HELP)] = "default",
+    fidelity: FidelityOpt = "default",
 ) -> None:
     """Body (STEP/STL/3MF), casting molds, analytical and FE predictions, report.html."""
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn

@@ -7,19 +7,33 @@ from typing import Annotated
 
 import typer
 
-from sponge_fab.cli.app import DesignFile, OutputDir, app, console, user_errors
+from sponge_fab.choices import STRATEGY_NAMES
+from sponge_fab.cli.app import DesignFile, OutputDir, app, choice, console, example, user_errors
 from sponge_fab.design import load_design
+from sponge_fab.profiles import profile_names
 
 
-@app.command("molds")
+@app.command(
+    "molds", epilog=example("sponge-fab molds templates/gripper4x2.yaml -o build/molds --process resin")
+)
 @user_errors
 def molds_cmd(
     design_file: DesignFile,
     output: OutputDir,
-    process: Annotated[str | None, typer.Option("--process", help="Process profile (default: the "
-                                                "design's `process`).")] = None,
-    strategy: Annotated[str | None, typer.Option("--strategy", help="Casting strategy (default "
-                                                 "two-pour).")] = None,
+    process: Annotated[
+        str | None,
+        typer.Option(
+            "--process",
+            metavar=choice(profile_names()),
+            help="Process profile (default: the design's `process`).",
+        ),
+    ] = None,
+    strategy: Annotated[
+        str | None,
+        typer.Option(
+            "--strategy", metavar=choice(STRATEGY_NAMES), help="Casting strategy (default two-pour)."
+        ),
+    ] = None,
 ) -> None:
     """Write the body and its two-part casting molds (STL, 3MF, print-oriented), checked."""
     from sponge_fab.casting import DEFAULT_STRATEGY  # mesh kernel: imported only when needed
@@ -33,12 +47,22 @@ def molds_cmd(
             console.print(f"wrote {output / name}", highlight=False, soft_wrap=True)
     for pour in molds.pours:
         m = plan.mix(pour, design, molds.profile)
-        console.print(f"pour {pour.name}: mix {m['mix_g']:.1f} g ({m['mix_ml']:.1f} mL) of "
-                      f"{design.material.name}", highlight=False, soft_wrap=True)
+        console.print(
+            f"pour {pour.name}: mix {m['mix_g']:.1f} g ({m['mix_ml']:.1f} mL) of {design.material.name}",
+            highlight=False,
+            soft_wrap=True,
+        )
     counts = {s: sum(c.status == s for c in checks) for s in ("pass", "warn", "fail")}
-    console.print(f"checks: {counts['pass']} pass, {counts['warn']} warn, {counts['fail']} fail; steps: "
-                  f"{output / CASTING_TEXT}", highlight=False, soft_wrap=True)
+    console.print(
+        f"checks: {counts['pass']} pass, {counts['warn']} warn, {counts['fail']} fail; steps: "
+        f"{output / CASTING_TEXT}",
+        highlight=False,
+        soft_wrap=True,
+    )
     for c in checks:
         if c.status == "warn":
-            console.print(f"warning: {c.name} {c.subject}: {c.value:g} (limit {c.limit:g}) {c.detail}",
-                          highlight=False, soft_wrap=True)
+            console.print(
+                f"warning: {c.name} {c.subject}: {c.value:g} (limit {c.limit:g}) {c.detail}",
+                highlight=False,
+                soft_wrap=True,
+            )

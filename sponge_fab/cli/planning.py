@@ -3,10 +3,7 @@
 from __future__ import annotations
 
 import json
-import os
 import re
-import tempfile
-from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 from typing import Annotated
@@ -15,51 +12,55 @@ import typer
 import yaml
 
 from sponge_fab.cli.analytical import ModelOpt, _check_model
-from sponge_fab.cli.app import DesignFile, app, console, user_errors
+from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, example, user_errors, write_files
 from sponge_fab.design import load_design
 from sponge_fab.errors import DesignError, StageError
-from sponge_fab.planning.fe_check import fe_corrected, solve_fe_pcr
-from sponge_fab.planning.inverse import design_mapping, inverse_h, inverse_L, parse_targets
-from sponge_fab.planning.schedule import mixing_schedule, plot_program, write_program_csv
 
 NAME = re.compile(r"^[A-Za-z0-9_.\-]+$")
 
 
-def _atomic(*outputs: tuple[Path, Callable[[Path], None]]) -> None:
-    """Write each ``(path, writer)`` to a temporary file beside it, then move them all in place: a
-    failure in any writer leaves no half-written file and the earlier files untouched."""
-    temps = []
-    try:
-        for path, write in outputs:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-            os.close(fd)
-            temps.append(Path(tmp))
-            write(Path(tmp))
-        for (path, _), tmp in zip(outputs, temps, strict=True):
-            os.replace(tmp, path)
-    finally:
-        for tmp in temps:
-            tmp.unlink(missing_ok=True)
-
-
-@app.command("design")
+@app.command(
+    "design",
+    epilog=example(
+        "sponge-fab design templates/gripper4x2.yaml --target '{rows: [0.94, 3.71]}' -o build/g.yaml"
+    ),
+)
 @user_errors
 def design_cmd(
     base_file: DesignFile,
-    target: Annotated[str, typer.Option(
-        "--target", help="Target pcr in kPa, in the forms of h: 1.2 | '{rows: [0.94, 3.71]}' | "
-        "'{cols: [...]}' | '[[...], [...]]' (a unit such as '0.9 kPa' is allowed).")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="Design file (YAML) to write.")],
-    vary: Annotated[str, typer.Option("--vary", help="Solve for h (per group) or L (all cells).")] = "h",
+    target: Annotated[
+        str,
+        typer.Option(
+            "--target",
+            metavar="TEXT",
+            help="Target pcr in kPa, in the forms of h: 1.2 | "
+            "'{rows: [0.94, 3.71]}' | "
+            "'{cols: [...]}' | '[[...], [...]]' (a unit such as '0.9 kPa' is allowed).",
+        ),
+    ],
+    output: Annotated[
+        Path, typer.Option("-o", "--output", metavar="NEW.yaml", help="Design file (YAML) to write.")
+    ],
+    vary: Annotated[
+        str,
+        typer.Option("--vary", metavar=choice(("h", "L")), help="Solve for h (per group) or L (all cells)."),
+    ] = "h",
     model: ModelOpt = None,
-    check_fe: Annotated[bool, typer.Option("--check-fe", help="Check and correct h with the FE stage.")]
-    = False,
-    fe_tol: Annotated[float, typer.Option("--fe-tol", help="FE tolerance (fraction).", min=1e-4, max=0.5)]
-    = 0.02,
-    as_json: Annotated[bool, typer.Option("--json", help="Print JSON for scripts.")] = False,
+    check_fe: Annotated[
+        bool, typer.Option("--check-fe", help="Check and correct h with the FE stage.")
+    ] = False,
+    fe_tol: Annotated[
+        float,
+        typer.Option(
+            "--fe-tol", metavar="FLOAT", help="FE tolerance (fraction, 0.0001-0.5).", min=1e-4, max=0.5
+        ),
+    ] = 0.02,
+    as_json: JsonFlag = False,
 ) -> None:
     """Inverse design: solve the wall thickness of each group (or one L) for target pcr values."""
+    from sponge_fab.planning.fe_check import fe_corrected, solve_fe_pcr
+    from sponge_fab.planning.inverse import design_mapping, inverse_h, inverse_L, parse_targets
+
     _check_model(model)
     if vary not in ("h", "L"):
         raise DesignError(f"--vary = {vary!r}: must be h or L")
@@ -73,63 +74,98 @@ def design_cmd(
         check = fe_corrected(solve, targets, fe, tol=fe_tol)
         if not check.converged:
             last = check.steps[-1].fe_kpa
-            raise StageError(f"--check-fe: FE did not reach the targets within {100 * fe_tol:g} % after "
-                             f"{len(check.steps)} checks (last FE pcr: "
-                             + ", ".join(f"{k} {v:.3f} kPa" for k, v in last.items()) + "); nothing written")
+            raise StageError(
+                f"--check-fe: FE did not reach the targets within {100 * fe_tol:g} % after "
+                f"{len(check.steps)} checks (last FE pcr: "
+                + ", ".join(f"{k} {v:.3f} kPa" for k, v in last.items())
+                + "); nothing written"
+            )
         result = check.result
-    mapping = design_mapping(yaml.safe_load(base_file.read_text()), result,
-                             output.stem if NAME.fullmatch(output.stem) else None)
+    mapping = design_mapping(
+        yaml.safe_load(base_file.read_text()), result, output.stem if NAME.fullmatch(output.stem) else None
+    )
     if model:
         mapping["model"] = model
-    header = [f"# Written by `sponge-fab design` from {base_file.name} ({model or base.model} model, "
-              f"vary {vary}).", "# Targets and analytical pcr reached:"]
+    header = [
+        f"# Written by `sponge-fab design` from {base_file.name} ({model or base.model} model, vary {vary}).",
+        "# Targets and analytical pcr reached:",
+    ]
     header += [f"#   {g.label}: target {g.pcr_kpa:.4g} kPa" for g in targets.groups]
     if check is not None:
         header.append(f"# Corrected with the FE stage: FE pcr within {100 * fe_tol:g} % of each target.")
     if base.actuation is not None and base.actuation.grasp is not None:
         header.append("# actuation.grasp was dropped: it was measured on the base design's walls.")
     text = "\n".join(header) + "\n" + yaml.safe_dump(mapping, sort_keys=False)
-    _atomic((output, lambda p: p.write_text(text)))
-    record = {"design": mapping["name"], "output": str(output), "model": model or base.model,
-              **result.as_dict(), "targets_kpa": {g.label: g.pcr_kpa for g in targets.groups},
-              "fe_check": check.as_dict() if check else None}
+    write_files((output, lambda p: p.write_text(text)))
+    record = {
+        "design": mapping["name"],
+        "output": str(output),
+        "model": model or base.model,
+        **result.as_dict(),
+        "targets_kpa": {g.label: g.pcr_kpa for g in targets.groups},
+        "fe_check": check.as_dict() if check else None,
+    }
     if as_json:
         print(json.dumps(record, indent=2))
         return
     for g in result.as_dict()["groups"]:
-        console.print(f"{g['label']}: h = {g['h_mm']:.4g} mm, analytical pcr {g['pcr_kpa']:.3f} kPa",
-                      highlight=False)
+        console.print(
+            f"{g['label']}: h = {g['h_mm']:.4g} mm, analytical pcr {g['pcr_kpa']:.3f} kPa", highlight=False
+        )
     if vary == "L":
         console.print(f"L = {result.design.L:.4g} mm for all cells", highlight=False)
     if check is not None:
-        console.print(f"FE check: {len(check.steps)} FE runs, FE pcr " + ", ".join(
-            f"{k} {v:.3f} kPa" for k, v in check.steps[-1].fe_kpa.items()), highlight=False)
+        console.print(
+            f"FE check: {len(check.steps)} FE runs, FE pcr "
+            + ", ".join(f"{k} {v:.3f} kPa" for k, v in check.steps[-1].fe_kpa.items()),
+            highlight=False,
+        )
     console.print(f"wrote {output}")
 
 
-@app.command("schedule")
+@app.command(
+    "schedule",
+    epilog=example(
+        "sponge-fab schedule templates/fluidic2x1.yaml --ratio 20% --volume 100 -o build/program.csv"
+    ),
+)
 @user_errors
 def schedule_cmd(
     design_file: DesignFile,
-    ratio: Annotated[str, typer.Option("--ratio", help="Concentration of fluid 2: 0.2 or 20%.")],
-    volume: Annotated[float | None, typer.Option("--volume", help="Total volume to dispense (mL).")] = None,
-    total_time: Annotated[float | None, typer.Option("--time", help="Total flow time (s).")] = None,
-    output: Annotated[Path | None, typer.Option(
-        "-o", "--output", help="Program CSV (default NAME_schedule.csv); the PNG plot is written beside it.")]
-    = None,
+    ratio: Annotated[
+        str, typer.Option("--ratio", metavar="TEXT", help="Concentration of fluid 2: 0.2 or 20%.")
+    ],
+    volume: Annotated[
+        float | None, typer.Option("--volume", metavar="ML", help="Total volume to dispense (mL).")
+    ] = None,
+    total_time: Annotated[
+        float | None, typer.Option("--time", metavar="S", help="Total flow time (s).")
+    ] = None,
+    output: Annotated[
+        Path | None,
+        typer.Option(
+            "-o",
+            "--output",
+            metavar="CSV",
+            help="Program CSV (default build/NAME_schedule.csv); the PNG plot is written beside it.",
+        ),
+    ] = None,
     model: ModelOpt = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print JSON for scripts.")] = False,
+    as_json: JsonFlag = False,
 ) -> None:
     """Two-fluid mixing: time in each pressure state for a concentration, as a pressure program."""
+    from sponge_fab.planning.schedule import mixing_schedule, plot_program, write_program_csv
+
     _check_model(model)
     eta = _ratio(ratio)
     design = load_design(design_file)
     sched = mixing_schedule(design, eta, volume_ml=volume, total_time_s=total_time, model=model)
-    csv_path = output or Path(f"{design.name}_schedule.csv")
+    csv_path = output or Path("build") / f"{design.name}_schedule.csv"
     png_path = csv_path.with_suffix(".png")
     title = f"{design.name}: eta = {100 * eta:.3g} %, T = {sched.T:.3f}"
-    _atomic((csv_path, lambda p: write_program_csv(sched, p)),
-            (png_path, lambda p: plot_program(sched, p, title)))
+    write_files(
+        (csv_path, lambda p: write_program_csv(sched, p)), (png_path, lambda p: plot_program(sched, p, title))
+    )
     if as_json:
         print(json.dumps({**sched.as_dict(), "csv": str(csv_path), "png": str(png_path)}, indent=2))
         return
@@ -137,19 +173,27 @@ def schedule_cmd(
         console.print(f"[yellow]warning:[/] {w}", highlight=False)
     d = sched.as_dict()
     sp = d["setpoints_kpa"]
-    console.print(f"eta = {100 * eta:.4g} % of fluid 2 (cell ({sched.ch2.row},{sched.ch2.col}), "
-                  f"{sched.ch2.flow_ml_s:g} mL/s; max {100 * d['ratio_max']:.4g} %): T = {sched.T:.4f}",
-                  highlight=False)
-    for line in (f"  (ii) fluid 1 only at {sp['fluid_1_only']:.3f} kPa for t1 = {sched.t1_s:.2f} s",
-                 f"  (iii) both open at {sp['both_open']:.3f} kPa for t2 = {sched.t2_s:.2f} s",
-                 f"  (i) both closed at {sp['both_closed']:.3f} kPa before and after"):
+    console.print(
+        f"eta = {100 * eta:.4g} % of fluid 2 (cell ({sched.ch2.row},{sched.ch2.col}), "
+        f"{sched.ch2.flow_ml_s:g} mL/s; max {100 * d['ratio_max']:.4g} %): T = {sched.T:.4f}",
+        highlight=False,
+    )
+    for line in (
+        f"  (ii) fluid 1 only at {sp['fluid_1_only']:.3f} kPa for t1 = {sched.t1_s:.2f} s",
+        f"  (iii) both open at {sp['both_open']:.3f} kPa for t2 = {sched.t2_s:.2f} s",
+        f"  (i) both closed at {sp['both_closed']:.3f} kPa before and after",
+    ):
         console.print(line, highlight=False)
     v1, v2 = sched.volumes_ml
-    console.print(f"  dispenses {v1:.4g} mL of fluid 1 and {v2:.4g} mL of fluid 2 in "
-                  f"{sched.total_time_s:.2f} s", highlight=False)
-    console.print(f"Pinch pressures are {d['pinch_source']}, not predicted "
-                  f"({(design.actuation.source if design.actuation else '') or 'no source given'}).",
-                  highlight=False)
+    console.print(
+        f"  dispenses {v1:.4g} mL of fluid 1 and {v2:.4g} mL of fluid 2 in {sched.total_time_s:.2f} s",
+        highlight=False,
+    )
+    console.print(
+        f"Pinch pressures are {d['pinch_source']}, not predicted "
+        f"({(design.actuation.source if design.actuation else '') or 'no source given'}).",
+        highlight=False,
+    )
     console.print(f"wrote {csv_path} and {png_path}")
 
 
@@ -158,5 +202,6 @@ def _ratio(text: str) -> float:
     try:
         return float(raw[:-1]) / 100.0 if raw.endswith("%") else float(raw)
     except ValueError:
-        raise DesignError(f"--ratio = {text!r}: must be a fraction such as 0.2 or a percentage "
-                          "such as 20%") from None
+        raise DesignError(
+            f"--ratio = {text!r}: must be a fraction such as 0.2 or a percentage such as 20%"
+        ) from None

@@ -9,23 +9,25 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from sponge_fab.cli.app import DesignFile, app, console, user_errors
+from sponge_fab.cli.app import DesignFile, JsonFlag, app, console, example, user_errors
+from sponge_fab.cli.build import FidelityOpt
 from sponge_fab.design import load_design
-from sponge_fab.mesh import FIDELITIES
-from sponge_fab.solve import RATIO_FLAG, analyse, write_outputs
 
 
-@app.command("validate")
+@app.command("validate", epilog=example(
+    "sponge-fab validate templates/paper_L36.yaml -o build/fe --fidelity coarse"))
 @user_errors
 def validate_cmd(
     design_file: DesignFile,
-    output: Annotated[Path, typer.Option("-o", "--output", help="Directory for the FE files.")] = Path(
-        "fe_out"),
-    as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
-    fidelity: Annotated[str, typer.Option(help=f"Mesh level: {' | '.join(FIDELITIES)}.")] = "default",
+    output: Annotated[Path, typer.Option("-o", "--output", metavar="DIR",
+                                         help="Directory for the FE files.")] = Path("build/fe"),
+    as_json: JsonFlag = False,
+    fidelity: FidelityOpt = "default",
     periodic: Annotated[bool, typer.Option("--periodic", help="2x2 periodic supercell, no walls.")] = False,
 ) -> None:
     """Mesh the design, run a shell buckling analysis under cavity pressure, report per cell."""
+    from sponge_fab.solve import RATIO_FLAG, analyse, write_outputs  # NGSolve: only when needed
+
     design = load_design(design_file)
     result, run = analyse(design, fidelity=fidelity, periodic=periodic)
     paths = write_outputs(result, run, output)

@@ -27,6 +27,7 @@ def body_part(design: Design, with_solid: bool = True) -> Part:
         solid=solid,
         face_names=face_names(design, solid) if solid is not None else {},
         shells=1,  # the bore joins the cavity's surface to the outer one
+        label="body",
     )
 
 

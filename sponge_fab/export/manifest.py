@@ -1,9 +1,14 @@
 """``OUT/manifest.json``: what was written (parts, files, sha256), for which design, and the
 derived figures. Later stages add their parts and per-cell predictions before it is written.
+
+``files`` lists every file in the folder except the manifest itself (parts, ``casting.md``,
+``report.html``, ``report_files/*``, ``fe/*``), as ``{"path": relative POSIX path, "sha256"}``
+sorted by path: it is read from the folder when the manifest is written, so nothing can be missed.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,7 +61,8 @@ class Manifest:
 
     def add_section(self, name: str, data: Any) -> None:
         """Add a top-level section written by a later stage (e.g. ``casting``); names are unique."""
-        if name in self.sections or name in ("schema", "sponge_fab", "design", "parts", "derived", "cells"):
+        reserved = ("schema", "sponge_fab", "design", "parts", "derived", "cells", "files")
+        if name in self.sections or name in reserved:
             raise ValueError(f"manifest section {name!r} already exists")
         self.sections[name] = data
 
@@ -73,10 +79,20 @@ class Manifest:
         }
 
     def write(self, out_dir: Path) -> Path:
-        """Write ``out_dir/manifest.json`` (sorted keys, indented) and return its path."""
+        """Write ``out_dir/manifest.json`` (sorted keys, indented), with ``files`` listing every
+        other file in ``out_dir``, and return its path."""
         path = Path(out_dir) / MANIFEST_NAME
-        path.write_text(json.dumps(self.as_dict(), indent=2, sort_keys=True) + "\n")
+        data = {**self.as_dict(), "files": folder_files(Path(out_dir))}
+        path.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
         return path
+
+
+def folder_files(out_dir: Path) -> list[dict[str, str]]:
+    """Every file under ``out_dir`` but the manifest: ``{"path": relative POSIX path, "sha256"}``,
+    sorted by path."""
+    files = sorted(p for p in out_dir.rglob("*") if p.is_file() and p != out_dir / MANIFEST_NAME)
+    return [{"path": p.relative_to(out_dir).as_posix(),
+             "sha256": hashlib.sha256(p.read_bytes()).hexdigest()} for p in files]
 
 
 def read_manifest(out_dir: Path) -> dict[str, Any]:

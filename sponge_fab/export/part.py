@@ -24,7 +24,10 @@ class Part:
     ...), ``mesh`` its triangles (mm) for STL/3MF, ``solid`` its exact B-rep (mm) for STEP (None:
     no STEP), ``expected_volume_mm3`` the closed-form volume both must match within ``rel_tol``,
     ``shells`` the number of connected pieces the mesh must have (None: not checked),
-    ``face_names`` optional names for the solid's faces (written into STEP).
+    ``face_names`` optional names for the solid's faces (written into STEP), ``label`` the name
+    other tools show for the object (the 3MF object, the slicer's object list: ``tray_core``,
+    ``body``), ``print_settings`` the slicer settings a printed part needs (PrusaSlicer keys,
+    written into the 3MF's ``Metadata/Slic3r_PE.config``; empty: none written).
     """
 
     name: str
@@ -35,6 +38,8 @@ class Part:
     face_names: Mapping[str, list[cq.Face]] = field(default_factory=dict)
     shells: int | None = None
     rel_tol: float = VOLUME_REL_TOL
+    label: str = ""
+    print_settings: Mapping[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -18,9 +18,8 @@ import ngsolve as ngs
 import yaml
 from netgen.occ import OCCGeometry
 
+from sponge_fab.choices import FIDELITIES as FIDELITIES  # re-exported by sponge_fab.mesh
 from sponge_fab.mesh.surfaces import MidSurface
-
-FIDELITIES = ("coarse", "default", "fine")
 
 
 @cache

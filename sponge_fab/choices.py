@@ -1,0 +1,12 @@
+"""The closed sets of values the command line and the library accept, in one light module (the
+command line builds its help from these without importing the CAD kernel or the FE solver)."""
+
+from __future__ import annotations
+
+from typing import Literal, get_args
+
+Fidelity = Literal["coarse", "default", "fine"]
+FIDELITIES: tuple[str, ...] = get_args(Fidelity)
+
+Strategy = Literal["two-pour"]
+STRATEGY_NAMES: tuple[str, ...] = get_args(Strategy)
