@@ -5,7 +5,8 @@ Run: python examples/custom_design.py
 
 from __future__ import annotations
 
-from sponge_fab.analytical import actuation_groups, predict
+import sponge_fab
+from sponge_fab.analytical import actuation_groups
 from sponge_fab.design import design_from_dict
 
 
@@ -20,7 +21,7 @@ def checkerboard(rows: int = 3, cols: int = 3, thin: float = 1.2, thick: float =
 
 def main() -> None:
     design = checkerboard()
-    groups = actuation_groups(predict(design))
+    groups = actuation_groups(sponge_fab.predict(design))
     for k, g in enumerate(groups, 1):
         print(f"group {k}: {len(g.cells)} cells buckle at {g.pcr_min_kpa:.3f} kPa (n = {g.n})")
 

@@ -14,19 +14,18 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from sponge_fab.analytical import predict
-from sponge_fab.design import load_design
+import sponge_fab
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def sweep(h_values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """pcr (kPa) and n of the L = 36 sample for each uniform wall thickness (mm)."""
-    base = load_design(ROOT / "templates" / "paper_L36.yaml")
+    base = sponge_fab.load_design(ROOT / "templates" / "paper_L36.yaml")
     pcr, lobes = [], []
     for h in h_values:
         design = base.replace(h=float(h))
-        cell = predict(design)[0]
+        cell = sponge_fab.predict(design)[0]
         pcr.append(cell.pcr_kpa)
         lobes.append(cell.buckling.n)
     return np.array(pcr), np.array(lobes)
@@ -44,9 +43,10 @@ def main(out: Path) -> None:
     ax.set_title("paper_L36: analytical p_cr against h")
     ax.legend()
     fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out)
     print(f"h = {h[0]:.2f}..{h[-1]:.2f} mm: pcr = {pcr[0]:.3f}..{pcr[-1]:.3f} kPa; wrote {out}")
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path("sweep_wall_thickness.png"))
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path("build/sweep_wall_thickness.png"))

@@ -8,6 +8,7 @@ adds its own results. None reaches back.
 from __future__ import annotations
 
 import hashlib
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -18,7 +19,7 @@ from typing import Any
 from sponge_fab.analytical import CellPrediction, predict
 from sponge_fab.design import Design, load_design
 from sponge_fab.errors import DesignError, SpongeError, StageError
-from sponge_fab.export.atomic import atomic_output_dir, check_output_dir
+from sponge_fab.export.atomic import MANIFEST_NAME, atomic_output_dir, check_output_dir
 from sponge_fab.export.body import body_part
 from sponge_fab.export.manifest import Manifest
 from sponge_fab.export.writers import write_part
@@ -46,6 +47,31 @@ class BuildOptions:
 
     fe: bool = True
     fidelity: str = "default"
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    """What :func:`build` made: the output folder and its manifest and report, the design, the
+    analytical prediction of every cell, the FE result (None with ``fe=False``), the checks, the
+    warnings, and every file written (paths relative to ``out``, as in the manifest's ``files``).
+    ``manifest`` is the written ``manifest.json`` as data (the same numbers, serialised)."""
+
+    out: Path
+    design: Design
+    analytical: tuple[CellPrediction, ...]
+    fe: Any  # FEResult | None (sponge_fab.solve is imported only when FE runs)
+    checks: tuple[Check, ...]
+    warnings: tuple[str, ...]
+    files: tuple[str, ...]
+    manifest: dict[str, Any]
+
+    @property
+    def manifest_path(self) -> Path:
+        return self.out / MANIFEST_NAME
+
+    @property
+    def report_path(self) -> Path:
+        return self.out / REPORT_NAME
 
 
 @dataclass
@@ -221,18 +247,27 @@ def library_versions() -> dict[str, str]:
     return out
 
 
-def build(design_file: Path, out: Path, options: BuildOptions = BuildOptions(),
-          on_stage: Callable[[str], None] | None = None) -> dict:
-    """Run the pipeline for ``design_file`` into ``out`` and return the manifest as data.
+def build(design_file: Design | str | Path, out: str | Path, options: BuildOptions = BuildOptions(),
+          on_stage: Callable[[str], None] | None = None) -> BuildResult:
+    """Run the pipeline for a design (a :class:`Design` or the path of a design file) into ``out``
+    and return what was made (:class:`BuildResult`).
 
     Bad input raises :class:`~sponge_fab.errors.DesignError` before anything is written; a failing
-    stage raises :class:`StageError` naming the stage, and ``out`` is left as it was.
+    stage raises :class:`StageError` naming the stage, and ``out`` is left as it was. The
+    manifest's ``design_file_sha256`` is that of the file, or of the design's canonical JSON when a
+    :class:`Design` is given.
     """
     if options.fidelity not in FIDELITIES:
         raise DesignError(f"--fidelity = {options.fidelity!r}: must be one of {', '.join(FIDELITIES)}")
-    design = load_design(design_file)
+    out = Path(out)
+    if isinstance(design_file, Design):
+        design = design_file
+        canonical = json.dumps(design.model_dump(mode="json"), sort_keys=True).encode()
+        sha = hashlib.sha256(canonical).hexdigest()
+    else:
+        design = load_design(design_file)
+        sha = design_sha256(Path(design_file))
     check_output_dir(out)
-    sha = design_sha256(design_file)
     with atomic_output_dir(out) as tmp:
         ctx = BuildContext(design, sha, tmp, options, Manifest.for_design(design))
         for name, stage in STAGES:
@@ -246,12 +281,13 @@ def build(design_file: Path, out: Path, options: BuildOptions = BuildOptions(),
             except Exception as exc:  # noqa: BLE001 - any failure of a stage is reported as such
                 raise StageError(f"stage '{name}' failed: {type(exc).__name__}: {exc}") from exc
             ctx.timings[name] = time.perf_counter() - t0
-        result = _finish(ctx)
-    return result
+        manifest = _finish(ctx)
+    return BuildResult(out, design, tuple(ctx.analytical), ctx.fe, tuple(ctx.checks), tuple(ctx.warnings),
+                       tuple(f["path"] for f in manifest["files"]), manifest)
 
 
 def _finish(ctx: BuildContext) -> dict:
-    """Write the manifest (the last file) and return it as data."""
+    """Write the manifest (the last file) and return it as data, as written."""
     m = ctx.manifest
     m.add_section("build", {
         "design_file_sha256": ctx.design_sha256,
@@ -269,8 +305,7 @@ def _finish(ctx: BuildContext) -> dict:
                                                  "pattern", "modes", "convergence", "notes",
                                                  "flagged_cells", "ratio_flag_threshold")
                              if k in fe})
-    m.write(ctx.out)
-    return m.as_dict()
+    return json.loads(m.write(ctx.out).read_text())
 
 
 def report_data(ctx: BuildContext) -> ReportData:
@@ -331,4 +366,4 @@ def report_data(ctx: BuildContext) -> ReportData:
     )
 
 
-__all__ = ["BuildOptions", "FIDELITIES", "build"]
+__all__ = ["BuildOptions", "BuildResult", "FIDELITIES", "build"]

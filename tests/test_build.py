@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 import re
 import subprocess
@@ -13,12 +14,13 @@ import pytest
 import trimesh
 import yaml
 
-import sponge_fab.build as build_mod
 from sponge_fab.analytical import predict
 from sponge_fab.build import BuildOptions, build
 from sponge_fab.design import load_design
 from sponge_fab.errors import StageError
 from sponge_fab.geometry import body_volume_mm3
+
+build_mod = importlib.import_module("sponge_fab.build")  # the module (sponge_fab.build is the function)
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
@@ -111,8 +113,9 @@ def test_every_part_carries_the_predictions(fe_build):
         cells = json.loads(meta["sf:cells"])
         assert {c["row"] for c in cells} == {0}
         assert all("analytical" in c and "fe" in c for c in cells), part["name"]
-    for c in m["cells"]:
-        assert f"cell({c['row']},{c['col']})" in step
+    from sponge_fab.export.step import read_step_cells
+
+    assert read_step_cells(out / "fluidic2x1_body.step") == m["cells"]  # one JSON format everywhere
     assert "pcr_kpa" in step
 
 

@@ -247,7 +247,8 @@ def test_too_large_a_design_is_refused_naming_part_and_bed():
 def test_a_part_is_turned_on_the_bed_when_that_makes_it_fit(gripper):
     part = next(p for p in build_molds(gripper).parts if p.name == "tray_lid")
     x, y, z = part.print_size_mm()
-    turned = ck.place_on_bed(part, load_profile("fdm-0.4").model_copy(update={"bed_mm": (y + 1, x + 1, z + 1)}))
+    narrow = load_profile("fdm-0.4").model_copy(update={"bed_mm": (y + 1, x + 1, z + 1)})
+    turned = ck.place_on_bed(part, narrow)
     tx, ty, tz = turned.print_size_mm()
     assert (tx, ty, tz) == pytest.approx((y, x, z))
     assert turned.print_solid().bounding_box()[:3] == pytest.approx((0, 0, 0), abs=1e-9)

@@ -34,6 +34,19 @@ def test_custom_design(capsys):
     assert "group 1: 5 cells" in out and "group 2: 4 cells" in out
 
 
+def test_build_gripper(tmp_path, capsys):
+    """The README's Python API example: load, vary, predict, build (no FE) from a Design object."""
+    mod = runpy.run_path(str(EXAMPLES / "build_gripper.py"))
+    result = mod["main"](str(tmp_path / "g"))
+    out = capsys.readouterr().out
+    assert "row 0: h = 1.4 mm" in out and "row 1: h = 2.5 mm" in out
+    assert result.design.h[0][0] == 1.4 and result.fe is None
+    assert result.report_path.is_file() and result.manifest_path.is_file()
+    assert {c.h_mm for c in result.analytical} == {1.4, 2.5}
+    assert "report.html" in result.files and "casting.md" in result.files
+    assert result.manifest["design"]["h"][0][0] == 1.4
+
+
 @pytest.mark.parametrize("script", sorted(p.name for p in EXAMPLES.glob("*.py")))
 def test_every_example_has_a_test(script):
     assert script.removesuffix(".py") in Path(__file__).read_text()

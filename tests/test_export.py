@@ -32,6 +32,8 @@ from sponge_fab.export import (
     read_manifest,
     read_mesh,
     read_step,
+    read_step_cells,
+    read_step_face_names,
     sha256_file,
     write_body,
     write_part,
@@ -131,8 +133,28 @@ def test_step_names_and_metadata(out, gripper):
     assert "ADVANCED_FACE(''" not in text  # every face carries a name
     header = text.split("ENDSEC;")[0]
     assert "design gripper4x2" in header
-    assert "cell(0,0) h_mm=1.5 n=2 pcr_kpa=0.93" in header
-    assert "cell(1,1) h_mm=2.5" in header
+    cells = {(c["row"], c["col"]): c for c in read_step_cells(out / "gripper4x2_body.step")}
+    assert cells[(0, 0)] == {"row": 0, "col": 0, "h_mm": 1.5, "n": 2, "pcr_kpa": 0.93}
+    assert cells[(1, 1)]["h_mm"] == 2.5 and len(cells) == len(gripper.cells)
+    assert "None" not in header and "True" not in header  # JSON, not Python reprs
+
+
+def test_step_face_names_read_back(out, gripper):
+    names = read_step_face_names(out / "gripper4x2_body.step")
+    want = {f"{kind}_r{c.row}_c{c.col}" for c in gripper.cells for kind in ("pore", "shell")}
+    assert want | {"cavity", "outside", "inlet"} == set(names)
+    assert all(len(names[n]) == 1 for n in want)
+    total = sum(len(v) for v in names.values())
+    assert total == len(read_step(out / "gripper4x2_body.step").Faces())  # every face has one name
+
+
+def test_readme_step_face_name_snippet_runs(out, gripper):
+    """README "STEP face names" shows plain OCP code for a user's own script: it must work."""
+    text = (ROOT / "README.md").read_text()
+    snippet = text.split("<!-- step-face-names -->")[1].split("```python")[1].split("```")[0]
+    scope = {"STEP_FILE": str(out / "gripper4x2_body.step")}
+    exec(compile(snippet, "README.md", "exec"), scope)  # noqa: S102 - the README's own example
+    assert set(scope["names"]) >= {"cavity", "outside", "inlet", "pore_r0_c0", "shell_r1_c3"}
 
 
 def test_step_header_is_ascii_whatever_the_description(gripper, tmp_path):
@@ -184,7 +206,9 @@ def test_a_later_stage_adds_its_parts_and_predictions(gripper, tmp_path):
     assert man["parts"][1]["volume_mm3"]["step"] == pytest.approx(6000.0)
     assert man["derived"]["pcr_min_kpa"] == 0.93
     assert {(c["row"], c["col"]): c for c in man["cells"]}[(0, 1)]["pcr_kpa_fe"] == 1.01
-    assert "cell(0,1) h_mm=1.5 pcr_kpa_fe=1.01" in (tmp_path / "o" / "gripper4x2_block.step").read_text()
+    step_cells = {(c["row"], c["col"]): c
+                  for c in read_step_cells(tmp_path / "o" / "gripper4x2_block.step")}
+    assert step_cells[(0, 1)] == {"row": 0, "col": 1, "h_mm": 1.5, "pcr_kpa_fe": 1.01}
 
 
 def test_a_part_of_the_wrong_volume_is_never_written(tmp_path):

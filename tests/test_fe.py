@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import replace
 
 import meshio
@@ -174,7 +175,24 @@ def test_validate_cli_end_to_end(tmp_path, report):
     for name in ("fe_result.json", "fe_modes.vtu", "fe_mode1.png", "fe_convergence.png"):
         assert (out / name).stat().st_size > 0
     vtu = meshio.read(out / "fe_modes.vtu")
-    assert len(vtu.cells_dict["triangle"]) > 100 and any(k.startswith("mode_1") for k in vtu.point_data)
+    assert len(vtu.cells_dict["triangle"]) > 100
+    names = [k for k in vtu.point_data if k.startswith("mode_")]
+    assert names == sorted(names) and names[0].startswith("mode_01_") and len(names) == len(data["modes"])
+    for name in names:  # every mode scaled to max |u| = 1 (the vector's length)
+        assert np.linalg.norm(vtu.point_data[name], axis=1).max() == pytest.approx(1.0, abs=1e-12)
+    region_ids = set(np.unique(vtu.cell_data["region"][0]).tolist())
+    named = {k: int(v[0]) for k, v in vtu.field_data.items() if not k.startswith("mode_")}
+    assert {"cyl_0_0", "cyl_0_1"} <= set(named) and set(named.values()) == region_ids
+    for k, mode in enumerate(data["modes"]):
+        pcr_k = float(vtu.field_data[f"mode_{k + 1:02d}_pcr_kpa"][0])
+        assert pcr_k == pytest.approx(mode["pcr_kpa"], rel=1e-9)
+        assert int(vtu.field_data[f"mode_{k + 1:02d}_n"][0]) == mode["n"]
+        assert f"mode_{k + 1:02d}_pattern_{mode['pattern']}" in vtu.field_data
+    pvd = (out / "fe_modes.pvd").read_text()
+    steps = re.findall(r'timestep="(\d+)" part="0" file="([^"]+)"', pvd)
+    assert [int(t) for t, _ in steps] == list(range(1, len(data["modes"]) + 1))
+    first = meshio.read(out / steps[0][1])
+    assert np.linalg.norm(first.point_data["u"], axis=1).max() == pytest.approx(1.0, abs=1e-12)
     assert not list(out.glob(".*"))  # no temporary files left
     assert (out / "fe_result.json").stat().st_mode & 0o044  # readable by others, as usual files
     report(f"CI FE case: pcr {pcr:.3f} kPa (analytical {ana:.3f}), {data['dofs']} dofs, "

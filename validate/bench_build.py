@@ -18,9 +18,10 @@ from pathlib import Path
 from sponge_fab.build import BuildOptions, build
 t0 = time.perf_counter()
 res = build(Path(sys.argv[1]), Path(sys.argv[2]), BuildOptions(fe=True, fidelity=sys.argv[3]))
-print(json.dumps({"timings": res["build"]["timings_s"], "total": time.perf_counter() - t0,
+m = res.manifest
+print(json.dumps({"timings": m["build"]["timings_s"], "total": time.perf_counter() - t0,
                   "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-                  "dofs": res.get("fe", {}).get("dofs"), "pcr": res.get("fe", {}).get("pcr_kpa")}))
+                  "dofs": m.get("fe", {}).get("dofs"), "pcr": m.get("fe", {}).get("pcr_kpa")}))
 """
 
 

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
 
 from sponge_fab.choices import FIDELITIES
 from sponge_fab.cli.app import DesignFile, app, choice, console, example, user_errors
+
+if TYPE_CHECKING:
+    from sponge_fab.build import BuildResult
 
 FidelityOpt = Annotated[str, typer.Option(
     "--fidelity", "--mesh", metavar=choice(FIDELITIES),
@@ -57,23 +60,24 @@ def build_cmd(
     _summary(result, out)
 
 
-def _summary(result: dict, out: Path) -> None:
-    table = Table(title=f"{result['design']['name']}: predictions per cell")
+def _summary(result: BuildResult, out: Path) -> None:
+    table = Table(title=f"{result.design.name}: predictions per cell")
     for col in ("row", "col", "h (mm)", "analytical pcr (kPa)", "n", "FE pcr (kPa)", "FE n"):
         table.add_column(col, justify="right")
-    for c in result["cells"]:
-        a, fe = c["analytical"], c.get("fe")
-        fe_p = "-" if not fe or fe.get("pcr_kpa") is None else f"{fe['pcr_kpa']:.3f}"
-        table.add_row(str(c["row"]), str(c["col"]), f"{c['h_mm']:g}", f"{a['pcr_kpa']:.3f}",
-                      str(a["n"]), fe_p, "-" if not fe else str(fe["n"]))
+    fe_cells = {(c.row, c.col): c for c in result.fe.cells} if result.fe is not None else {}
+    for a in result.analytical:
+        fe = fe_cells.get((a.row, a.col))
+        fe_p = "-" if fe is None or fe.pcr_kpa is None else f"{fe.pcr_kpa:.3f}"
+        fe_n = "-" if fe is None else str(fe.n_at_pcr if fe.n_at_pcr is not None else fe.n)
+        table.add_row(str(a.row), str(a.col), f"{a.h_mm:g}", f"{a.pcr_kpa:.3f}", str(a.buckling.n), fe_p,
+                      fe_n)
     console.print(table)
-    b = result["build"]
-    if "fe" in result:
-        console.print(f"FE mode 1: {result['fe']['pcr_kpa']:.3f} kPa, pattern "
-                      f"{result['fe']['pattern']}", highlight=False)
-    fails = [c for c in b["checks"] if c["status"] == "fail"]
-    console.print(f"checks: {len(b['checks']) - len(fails)} of {len(b['checks'])} pass", highlight=False)
-    for w in b["warnings"]:
+    if result.fe is not None:
+        console.print(f"FE mode 1: {result.fe.pcr_kpa:.3f} kPa, pattern {result.fe.pattern}", highlight=False)
+    fails = [c for c in result.checks if c.status == "fail"]
+    console.print(f"checks: {len(result.checks) - len(fails)} of {len(result.checks)} pass", highlight=False)
+    for w in result.warnings:
         console.print(f"[yellow]warning:[/] {w}", highlight=False)
-    console.print(f"wrote {len(result['parts'])} parts, {out / 'manifest.json'} and "
-                  f"{out / b['report']}", highlight=False)
+    parts = len(result.manifest["parts"])
+    console.print(f"wrote {parts} parts and {len(result.files)} files, {out / 'manifest.json'} and "
+                  f"{out / result.report_path.name}", highlight=False)

@@ -15,7 +15,7 @@ from sponge_fab.export.checks import VOLUME_REL_TOL, VolumeCheck, check_mesh, ch
 from sponge_fab.export.manifest import Manifest, read_manifest
 from sponge_fab.export.mesh_formats import read_3mf_metadata, read_mesh
 from sponge_fab.export.part import CellData, Metadata, Part, predictions_cell_data
-from sponge_fab.export.step import read_step
+from sponge_fab.export.step import read_step, read_step_cells, read_step_face_names
 from sponge_fab.export.writers import DEFAULT_FORMATS, FORMATS, PartRecord, sha256_file, write_part
 
 __all__ = [
@@ -41,6 +41,8 @@ __all__ = [
     "read_manifest",
     "read_mesh",
     "read_step",
+    "read_step_cells",
+    "read_step_face_names",
     "sha256_file",
     "write_body",
     "write_part",

@@ -63,12 +63,10 @@ class Metadata:
         """The per-cell data as a list of records ``{"row", "col", ...}``, row by row."""
         return [{"row": r, "col": c, **dict(v)} for (r, c), v in sorted(self.cell_data.items())]
 
-    def cell_lines(self) -> list[str]:
-        """One line of text per cell, ``cell(0,1) h_mm=1.5 pcr_kpa=0.93``, for file headers."""
-        return [
-            f"cell({r},{c}) " + " ".join(f"{k}={_fmt(v)}" for k, v in sorted(values.items()))
-            for (r, c), values in sorted(self.cell_data.items())
-        ]
+    def cell_json_lines(self) -> list[str]:
+        """One compact JSON object per cell (sorted keys, the records of :meth:`cells`), for file
+        headers: ``{"col":1,"h_mm":1.5,"pcr_kpa_analytical":0.93,"row":0}``."""
+        return [json.dumps(c, sort_keys=True, separators=(",", ":")) for c in self.cells()]
 
     def cells_json(self) -> str:
         """The per-cell data as compact JSON (sorted keys, so the files are reproducible)."""
@@ -83,7 +81,3 @@ def predictions_cell_data(predictions: Iterable[Any], source: str) -> dict[CellK
         (p.row, p.col): {f"pcr_kpa_{source}": round(float(p.pcr_kpa), 6), f"n_{source}": int(p.buckling.n)}
         for p in predictions
     }
-
-
-def _fmt(value: Any) -> str:
-    return f"{value:.6g}" if isinstance(value, float) else str(value)

@@ -1,6 +1,14 @@
 """Files of the FE validation: mode shapes (VTU), a picture of mode 1 (PNG), the mesh-convergence
 figure (PNG) and the result (JSON). Files are written to a temporary name and renamed, so a failed
 run never leaves a half-written file nor destroys an earlier good one.
+
+Mode shapes for ParaView and meshio: ``fe_modes.vtu`` holds every mode as point data named
+``mode_01_0.9123kPa``, ``mode_02_...`` (zero-padded so they sort), each scaled to max |u| = 1 at
+the vertices; cell data ``region`` (integer id) and ``thickness_mm``; field data naming each region
+``{"cyl_0_0": [id, 2], "plate_top": [id, 2], ...}`` (meshio's convention for named groups, as in
+gmsh files) and per mode ``mode_01_pcr_kpa``, ``mode_01_n`` and ``mode_01_pattern_<pattern>`` (value
+1). ``fe_modes.pvd`` is a collection of ``fe_modes/mode_01.vtu``, ... (one mode each, point data
+``u``) with the mode number as time step, so ParaView's time slider steps through the modes.
 """
 
 from __future__ import annotations
@@ -10,6 +18,7 @@ import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
+from xml.sax.saxutils import quoteattr
 
 import matplotlib
 
@@ -25,16 +34,79 @@ from sponge_fab.solve.model import ModelRun  # noqa: E402
 from sponge_fab.solve.result import FEResult  # noqa: E402
 
 
-def to_meshio(run: ModelRun, n_modes: int | None = None) -> meshio.Mesh:
+def mode_name(k: int, pcr_kpa: float) -> str:
+    """Point-data name of mode ``k`` (0-based): ``mode_01_0.9123kPa`` (zero-padded, so they sort)."""
+    return f"mode_{k + 1:02d}_{pcr_kpa:.4f}kPa"
+
+
+def unit_mode(run: ModelRun, k: int) -> np.ndarray:
+    """Vertex displacement (nv, 3) of mode ``k`` scaled so that max |u| (the vector's length) is 1."""
+    disp = run.vertex_modes(k)
+    return disp / (float(np.linalg.norm(disp, axis=1).max()) or 1.0)
+
+
+def to_meshio(run: ModelRun, n_modes: int | None = None, result: FEResult | None = None) -> meshio.Mesh:
     """The surface mesh (linear triangles at the vertices) with region ids, thickness and the
-    first ``n_modes`` mode shapes (max |u| = 1) as point data."""
+    first ``n_modes`` mode shapes (max |u| = 1) as point data; region names and, with ``result``,
+    each mode's pcr, n and pattern as field data (module doc)."""
     tris, region, thick = _triangles(run)
     point_data = {}
+    field_data: dict[str, np.ndarray] = {
+        name: np.array([idx, 2]) for idx, name in enumerate(run.shell.mesh.GetBoundaries())
+        if idx in set(region.tolist())
+    }
     for k in range(min(n_modes or len(run.solution.modes), len(run.solution.modes))):
         pcr = run.solution.pcr_mpa[k] * 1000.0
-        point_data[f"mode_{k + 1}_{pcr:.4f}kPa"] = run.vertex_modes(k)
+        point_data[mode_name(k, pcr)] = unit_mode(run, k)
+        field_data[f"mode_{k + 1:02d}_pcr_kpa"] = np.array([pcr])
+        if result is not None and k < len(result.modes):
+            m = result.modes[k]
+            field_data[f"mode_{k + 1:02d}_n"] = np.array([m.n])
+            field_data[f"mode_{k + 1:02d}_pattern_{m.pattern}"] = np.array([1])
     return meshio.Mesh(run.points, [("triangle", tris)], point_data=point_data,
-                       cell_data={"region": [region], "thickness_mm": [thick]})
+                       cell_data={"region": [region], "thickness_mm": [thick]}, field_data=field_data)
+
+
+def write_vtu(path: Path, mesh: meshio.Mesh) -> None:
+    """``mesh`` as VTU with its field data: meshio (5.3) writes points, cells, point and cell data
+    but drops field data, so the ``<FieldData>`` block (ASCII arrays, read by ParaView and by
+    ``meshio.read``) is put in before the first ``<Piece>``."""
+    meshio.write(path, mesh, file_format="vtu")
+    if not mesh.field_data:
+        return
+    arrays = []
+    for name, values in mesh.field_data.items():
+        arr = np.asarray(values).ravel()
+        kind, fmt = ("Float64", "{:.17g}") if arr.dtype.kind == "f" else ("Int64", "{:d}")
+        text = " ".join(fmt.format(v.item()) for v in arr)
+        arrays.append(f'<DataArray type="{kind}" Name={quoteattr(name)} NumberOfTuples="{arr.size}" '
+                      f'format="ascii">{text}</DataArray>')
+    xml = path.read_text()
+    at = xml.index("<Piece")
+    path.write_text(xml[:at] + "<FieldData>\n" + "\n".join(arrays) + "\n</FieldData>\n" + xml[at:])
+
+
+def write_mode_series(run: ModelRun, result: FEResult, pvd: Path) -> list[Path]:
+    """``pvd`` (a ParaView collection) and one VTU per mode beside it in ``<pvd stem>/``, each with
+    point data ``u`` (max |u| = 1), the regions, and the mode's field data; time step = mode number.
+    Returns the paths written (the VTU files first)."""
+    tris, region, thick = _triangles(run)
+    folder = pvd.parent / pvd.stem
+    paths, entries = [], []
+    for k in range(len(run.solution.modes)):
+        one = to_meshio(run, n_modes=k + 1, result=result)
+        fields = {n: v for n, v in one.field_data.items() if not n.startswith("mode_") or
+                  n.startswith(f"mode_{k + 1:02d}_")}
+        mesh = meshio.Mesh(run.points, [("triangle", tris)], point_data={"u": unit_mode(run, k)},
+                           cell_data={"region": [region], "thickness_mm": [thick]}, field_data=fields)
+        path = folder / f"mode_{k + 1:02d}.vtu"
+        _atomic(path, lambda p, mesh=mesh: write_vtu(p, mesh))
+        paths.append(path)
+        entries.append(f'    <DataSet timestep="{k + 1}" part="0" file="{folder.name}/{path.name}"/>')
+    text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
+            + "\n".join(entries) + "\n  </Collection>\n</VTKFile>\n")
+    _atomic(pvd, lambda p: p.write_text(text))
+    return [*paths, pvd]
 
 
 def _triangles(run: ModelRun):
@@ -138,8 +210,9 @@ def plot_convergence(result: FEResult, path: Path) -> None:
 
 
 def write_outputs(result: FEResult, run: ModelRun, out_dir: Path) -> list[Path]:
-    """Write ``fe_result.json``, ``fe_modes.vtu``, ``fe_mode1.png`` and (if computed)
-    ``fe_convergence.png`` into ``out_dir``; returns the paths written."""
+    """Write ``fe_result.json``, ``fe_modes.vtu``, ``fe_modes.pvd`` with ``fe_modes/mode_NN.vtu``,
+    ``fe_mode1.png`` and (if computed) ``fe_convergence.png`` into ``out_dir``; returns the paths
+    written."""
     out_dir = Path(out_dir)
     try:
         return _write_all(result, run, out_dir)
@@ -150,8 +223,9 @@ def write_outputs(result: FEResult, run: ModelRun, out_dir: Path) -> list[Path]:
 def _write_all(result: FEResult, run: ModelRun, out_dir: Path) -> list[Path]:
     paths = [out_dir / "fe_result.json", out_dir / "fe_modes.vtu", out_dir / "fe_mode1.png"]
     _atomic(paths[0], lambda p: p.write_text(json.dumps(result.as_dict(), indent=2)))
-    _atomic(paths[1], lambda p: meshio.write(p, to_meshio(run), file_format="vtu"))
+    _atomic(paths[1], lambda p: write_vtu(p, to_meshio(run, result=result)))
     plot_mode(run, result, paths[2])
+    paths += write_mode_series(run, result, out_dir / "fe_modes.pvd")
     if result.convergence is not None:
         paths.append(out_dir / "fe_convergence.png")
         plot_convergence(result, paths[-1])
