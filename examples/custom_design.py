@@ -13,10 +13,20 @@ from sponge_fab.design import design_from_dict
 def checkerboard(rows: int = 3, cols: int = 3, thin: float = 1.2, thick: float = 2.0):
     """A design whose cells alternate between two wall thicknesses (mm)."""
     h = [[thin if (i + j) % 2 == 0 else thick for j in range(cols)] for i in range(rows)]
-    return design_from_dict({
-        "name": "checkerboard3x3", "material": "elite-double-8", "rows": rows, "cols": cols,
-        "d": 30, "R": 10, "L": 40, "t": 3, "a": 3, "h": h,
-    })
+    return design_from_dict(
+        {
+            "name": "checkerboard3x3",
+            "material": "elite-double-8",
+            "rows": rows,
+            "cols": cols,
+            "d": 30,
+            "R": 10,
+            "L": 40,
+            "t": 3,
+            "a": 3,
+            "h": h,
+        }
+    )
 
 
 def main() -> None:

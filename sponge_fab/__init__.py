@@ -19,8 +19,11 @@ __version__ = "0.1.0"  # the one version source (pyproject reads it)
 from sponge_fab.api import build, load_design, predict, validate  # noqa: E402
 from sponge_fab.design import Design  # noqa: E402
 
-_LAZY = {"BuildOptions": "sponge_fab.build", "BuildResult": "sponge_fab.build",
-         "FEResult": "sponge_fab.solve"}
+_LAZY = {
+    "BuildOptions": "sponge_fab.build",
+    "BuildResult": "sponge_fab.build",
+    "FEResult": "sponge_fab.solve",
+}
 
 
 def __getattr__(name: str) -> Any:
@@ -44,5 +47,14 @@ class _Package(types.ModuleType):
 
 sys.modules[__name__].__class__ = _Package
 
-__all__ = ["BuildOptions", "BuildResult", "Design", "FEResult", "__version__", "build", "load_design",
-           "predict", "validate"]
+__all__ = [
+    "BuildOptions",
+    "BuildResult",
+    "Design",
+    "FEResult",
+    "__version__",
+    "build",
+    "load_design",
+    "predict",
+    "validate",
+]

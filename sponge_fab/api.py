@@ -32,8 +32,9 @@ def predict(design: Design, model: str | None = None) -> list[CellPrediction]:
     return _predict(design, model)
 
 
-def validate(design: Design, fidelity: Fidelity = "default", periodic: bool = False,
-             out: str | Path | None = None) -> FEResult:
+def validate(
+    design: Design, fidelity: Fidelity = "default", periodic: bool = False, out: str | Path | None = None
+) -> FEResult:
     """FE buckling of the whole structure under cavity pressure (NGSolve shell model): modes with
     pcr (kPa), pattern and lobes, and per cell of mode 1. With ``out``, also writes
     ``fe_result.json``, the mode shapes (VTU, PVD) and the pictures there."""
@@ -45,8 +46,12 @@ def validate(design: Design, fidelity: Fidelity = "default", periodic: bool = Fa
     return result
 
 
-def build(design: Design | str | Path, out: str | Path, options: BuildOptions | None = None,
-          on_stage: Callable[[str], None] | None = None) -> BuildResult:
+def build(
+    design: Design | str | Path,
+    out: str | Path,
+    options: BuildOptions | None = None,
+    on_stage: Callable[[str], None] | None = None,
+) -> BuildResult:
     """The whole pipeline (body, molds, analytical, FE, report) into the folder ``out``, written
     atomically; ``design`` is a :class:`Design` or the path of a design file."""
     from sponge_fab.build import BuildOptions

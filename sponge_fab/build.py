@@ -37,7 +37,8 @@ CHECK_LABELS = {
     "registration": "registration keys locate the halves",
     "min_cast_wall": "cast walls not below the process's minimum (mm)",
 }
-LIBRARIES = ("sponge-fab", "numpy", "scipy", "cadquery", "manifold3d", "trimesh", "gmsh", "ngsolve",
+# The libraries whose results the outputs carry (only what the code imports; gmsh joins when it is used).
+LIBRARIES = ("sponge-fab", "numpy", "scipy", "cadquery", "manifold3d", "trimesh", "ngsolve", "meshio",
              "pydantic", "matplotlib")
 
 

@@ -14,8 +14,12 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 def test_sweep_wall_thickness(tmp_path):
     out = tmp_path / "sweep.png"
-    res = subprocess.run([sys.executable, str(EXAMPLES / "sweep_wall_thickness.py"), str(out)],
-                         capture_output=True, text=True, check=True)
+    res = subprocess.run(
+        [sys.executable, str(EXAMPLES / "sweep_wall_thickness.py"), str(out)],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert out.read_bytes()[:4] == b"\x89PNG" and "wrote" in res.stdout
     mod = runpy.run_path(str(EXAMPLES / "sweep_wall_thickness.py"))
     import numpy as np

@@ -185,7 +185,7 @@ def test_validate_cli_end_to_end(tmp_path, report):
     assert {"cyl_0_0", "cyl_0_1"} <= set(named) and set(named.values()) == region_ids
     for k, mode in enumerate(data["modes"]):
         pcr_k = float(vtu.field_data[f"mode_{k + 1:02d}_pcr_kpa"][0])
-        assert pcr_k == pytest.approx(mode["pcr_kpa"], rel=1e-9)
+        assert pcr_k == pytest.approx(mode["pcr_kpa"], rel=1e-4)  # the JSON is rounded
         assert int(vtu.field_data[f"mode_{k + 1:02d}_n"][0]) == mode["n"]
         assert f"mode_{k + 1:02d}_pattern_{mode['pattern']}" in vtu.field_data
     pvd = (out / "fe_modes.pvd").read_text()

@@ -130,15 +130,15 @@ def clearance(molds: MoldSet, tol: float = INTERFERENCE_TOL_MM3) -> list[Check]:
                             for w in _across(np.array(a.pull), np.array(b.pull)))
                 out.append(Check("clearance", f"{pour}: {a.name} / {b.name}", _status(worst < tol), worst,
                                  tol, f"{b.name} shifted {0.9 * c:.3f} mm across both pull directions"))
-    for pour in molds.pours:  # a cured piece set into another mold (the tray onto mold B's pins)
-        for name in pour.present:
+    for into in molds.pours:  # a cured piece set into another mold (the tray onto mold B's pins)
+        for name in into.present:
             earlier = molds.pour(name)
-            if earlier.mold_of == pour.mold_of or earlier.cast is None:
+            if earlier.mold_of == into.mold_of or earlier.cast is None:
                 continue
-            for part in molds.parts_of(pour.mold_of):
+            for part in molds.parts_of(into.mold_of):
                 worst = max((earlier.cast ^ part.solid.translate(tuple(0.9 * c * w))).volume()
                             for w in _across(np.array(part.pull), np.array(part.pull)))
-                out.append(Check("clearance", f"{pour.name}: {part.name} / cast {name}", _status(worst < tol),
+                out.append(Check("clearance", f"{into.name}: {part.name} / cast {name}", _status(worst < tol),
                                  worst, tol, f"{part.name} shifted {0.9 * c:.3f} mm across its pull"))
     names = {p.name: p for p in molds.parts}
     if "tray_lid" in names and "tray_core" in names:

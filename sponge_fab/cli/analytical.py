@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.table import Table
@@ -111,7 +111,7 @@ def _print_windows(plan: WindowPlan, design: Design) -> None:
     )
     console.print(f"Model margin +-{m:.1f} %: {plan.margin.source}.", highlight=False)
     if plan.grasp_source is not None:
-        src = design.actuation.source or "no source given in actuation.source"
+        src = (design.actuation.source if design.actuation else None) or "no source given in actuation.source"
         console.print(f"Grasp pressures are {plan.grasp_source} ({src}), not predicted.", highlight=False)
 
 
@@ -147,7 +147,7 @@ def map_cmd(
     if any(not 0 < v < 1 for v in hr):
         raise DesignError(f"--h-over-r = {list(hr)}: each value must lie in (0, 1)")
     chosen = model or (design.model if design else None)
-    kwargs = {"model": chosen} if chosen else {}
+    kwargs: dict[str, Any] = {"model": chosen} if chosen else {}
     if design is not None:
         kwargs.update(d_over_r=design.d / design.R, nu=design.material.nu)
     curves = design_space(hr, points=points, **kwargs)

@@ -91,21 +91,21 @@ def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
-def write_files(*outputs: tuple[Path, Callable[[Path], None]]) -> None:
+def write_files(*outputs: tuple[Path, Callable[[Path], object]]) -> None:
     """Write each ``(path, writer)`` to a temporary file beside it, then move them all in place: a
     failure in any writer leaves no half-written file and the earlier files untouched. The files
     get the usual mode 0644 less the umask (``mkstemp`` makes them 0600)."""
     umask = os.umask(0)
     os.umask(umask)
-    temps = []
+    temps: list[Path] = []
     try:
         for path, write in outputs:
             path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+            fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
             os.close(fd)
-            temps.append(Path(tmp))
-            write(Path(tmp))
-            os.chmod(tmp, 0o644 & ~umask)
+            temps.append(Path(name))
+            write(temps[-1])
+            os.chmod(temps[-1], 0o644 & ~umask)
         for (path, _), tmp in zip(outputs, temps, strict=True):
             os.replace(tmp, path)
     finally:

@@ -31,7 +31,7 @@ def build_cmd(
     fidelity: FidelityOpt = "default",
 ) -> None:
     """Body (STEP/STL/3MF), casting molds, analytical and FE predictions, report.html."""
-    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+    from rich.progress import Progress, SpinnerColumn, TaskID, TextColumn, TimeElapsedColumn
 
     from sponge_fab.build import BuildOptions, build
     from sponge_fab.design import load_design
@@ -43,7 +43,7 @@ def build_cmd(
               "export": "writing STEP / STL / 3MF", "report": "report"}
     with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
                   console=console, transient=False) as progress:
-        current: list[int] = []
+        current: list[TaskID] = []
 
         def on_stage(name: str) -> None:
             if current:

@@ -130,6 +130,7 @@ def _model_xml(part: Part, meta: Metadata) -> str:
 def read_mesh(path: Path) -> trimesh.Trimesh:
     """Load an STL or 3MF file back as one mesh (mm), all its objects concatenated (3MF with the
     standard library's XML parser: trimesh's 3MF reader would need lxml and networkx)."""
+    loaded: object
     if Path(path).suffix.lower() == ".3mf":
         loaded = _read_3mf(Path(path))
     else:
@@ -146,7 +147,8 @@ def _read_3mf(path: Path) -> trimesh.Trimesh:
         root = ET.fromstring(zf.read("3D/3dmodel.model"))
     if root.get("unit", "millimeter") != "millimeter":
         raise StageError(f"{path}: unit {root.get('unit')!r}, expected millimeter")
-    verts, faces = [], []
+    verts: list[np.ndarray] = []
+    faces: list[np.ndarray] = []
     for mesh in root.iter(f"{{{_CORE}}}mesh"):
         v = np.array([[float(e.get(k, "nan")) for k in "xyz"] for e in mesh.iter(f"{{{_CORE}}}vertex")])
         f = np.array([[int(e.get(k, "-1")) for k in ("v1", "v2", "v3")]
@@ -164,4 +166,4 @@ def read_3mf_metadata(path: Path) -> dict[str, str]:
 
     with zipfile.ZipFile(path) as zf:
         root = ET.fromstring(zf.read("3D/3dmodel.model"))
-    return {el.get("name"): el.text or "" for el in root.findall(f"{{{_CORE}}}metadata")}
+    return {el.get("name", ""): el.text or "" for el in root.findall(f"{{{_CORE}}}metadata")}

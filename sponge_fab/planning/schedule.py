@@ -136,12 +136,12 @@ def channels(design: Design, margin: Margin, model: str | None = None) -> tuple[
     if pinch is None:
         raise DesignError("actuation.grasp: a mixing schedule needs each tube's pinch pressure "
                           "(actuation.grasp, measured, or actuation.grasp_ratio)")
-    tubed = [c for c in cells if act.flow_ml_s(c.row, c.col) > 0]
+    tubed = [c for c in cells if (act.flow_ml_s(c.row, c.col) or 0.0) > 0]
     if len(tubed) != 2:
         raise DesignError(f"actuation.flow: a two-fluid schedule needs exactly two cells with a flow > 0; "
                           f"this design has {len(tubed)}")
-    ch = sorted((Channel(c.row, c.col, act.flow_ml_s(c.row, c.col), pinch[(c.row, c.col)]) for c in tubed),
-                key=lambda c: -c.pinch.kpa)
+    ch = sorted((Channel(c.row, c.col, act.flow_ml_s(c.row, c.col) or 0.0, pinch[(c.row, c.col)])
+                 for c in tubed), key=lambda c: -c.pinch.kpa)
     return ch[0], ch[1]
 
 
@@ -178,7 +178,7 @@ def mixing_schedule(
     ch1, ch2 = channels(design, margin, model)
     q1, q2 = ch1.flow_ml_s, ch2.flow_ml_s
     T = time_ratio(ratio, q1, q2)
-    total = total_time_s if total_time_s is not None else volume_ml / (q1 + q2 * T)
+    total = total_time_s if total_time_s is not None else float(volume_ml or 0.0) / (q1 + q2 * T)
     t2 = T * total
     sp = setpoints(ch1, ch2)
     warnings = []

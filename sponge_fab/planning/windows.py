@@ -129,6 +129,7 @@ def cell_grasp(
         if measured is not None:
             out[(c.row, c.col)] = Hold(measured, Band(measured, measured), MEASURED)
         else:
+            assert act.grasp_ratio is not None  # grasp or grasp_ratio is given (checked above)
             p = act.grasp_ratio * c.pcr_kpa
             out[(c.row, c.col)] = Hold(p, Band(p * (1 - margin.rel), p * (1 + margin.rel)), RATIO)
     return out

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -99,7 +100,7 @@ def body_cutaway(body, path: Path, title: str) -> Path:
     return _save_3d(ax, fig, [to_trimesh(body)], path, title, elev=22, azim=-60)
 
 
-def exploded(parts: Sequence[tuple[str, object]], path: Path, title: str, gap: float = 15.0) -> Path:
+def exploded(parts: Sequence[tuple[str, Any]], path: Path, title: str, gap: float = 15.0) -> Path:
     """Mold parts (name, mesh in cast pose) pulled apart along z in their stacking order."""
     palette = ["#4c78a8", "#f58518", "#54a24b", "#b279a2", "#e45756", "#72b7b2"]
     fig = plt.figure(figsize=(6.5, 5.5), dpi=110)

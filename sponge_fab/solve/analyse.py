@@ -64,7 +64,7 @@ def _mode(pcr_kpa: float, reading: list[CellMode]) -> FEMode:
     counts: dict[int, int] = {}
     for c in part:
         counts[c.n] = counts.get(c.n, 0) + 1
-    n = max(counts, key=counts.get)
+    n = max(counts, key=lambda k: counts[k])
     return FEMode(pcr_kpa, classify(reading), n, tuple((c.row, c.col) for c in part))
 
 

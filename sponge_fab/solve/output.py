@@ -17,6 +17,7 @@ import json
 import os
 import tempfile
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -92,7 +93,8 @@ def write_mode_series(run: ModelRun, result: FEResult, pvd: Path) -> list[Path]:
     Returns the paths written (the VTU files first)."""
     tris, region, thick = _triangles(run)
     folder = pvd.parent / pvd.stem
-    paths, entries = [], []
+    paths: list[Path] = []
+    entries: list[str] = []
     for k in range(len(run.solution.modes)):
         one = to_meshio(run, n_modes=k + 1, result=result)
         fields = {n: v for n, v in one.field_data.items() if not n.startswith("mode_") or
@@ -100,7 +102,7 @@ def write_mode_series(run: ModelRun, result: FEResult, pvd: Path) -> list[Path]:
         mesh = meshio.Mesh(run.points, [("triangle", tris)], point_data={"u": unit_mode(run, k)},
                            cell_data={"region": [region], "thickness_mm": [thick]}, field_data=fields)
         path = folder / f"mode_{k + 1:02d}.vtu"
-        _atomic(path, lambda p, mesh=mesh: write_vtu(p, mesh))
+        _atomic(path, partial(write_vtu, mesh=mesh))
         paths.append(path)
         entries.append(f'    <DataSet timestep="{k + 1}" part="0" file="{folder.name}/{path.name}"/>')
     text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
@@ -121,7 +123,7 @@ def _triangles(run: ModelRun):
     return np.array(tris), np.array(region), np.array(thick)
 
 
-def _atomic(path: Path, write: Callable[[Path], None]) -> None:
+def _atomic(path: Path, write: Callable[[Path], object]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
     os.close(fd)
@@ -193,6 +195,8 @@ def _radius(run: ModelRun) -> float:
 def plot_convergence(result: FEResult, path: Path) -> None:
     """pcr of mode 1 at the chosen mesh and at one refinement, against DOFs, with the difference."""
     c = result.convergence
+    if c is None:
+        raise ValueError("plot_convergence: the result has no convergence run")
     fig, ax = plt.subplots(figsize=(5.5, 4))
     ax.plot([c.dofs, c.refined_dofs], [c.pcr_kpa, c.refined_pcr_kpa], "o-")
     ax.annotate(f"{c.fidelity}\n{c.pcr_kpa:.4f} kPa", (c.dofs, c.pcr_kpa), textcoords="offset points",
