@@ -19,7 +19,7 @@ missing = [n for n in need if n not in names]
 links = [n for n, i in names.items() if stat.S_ISLNK(i.external_attr >> 16)]
 assert not missing, f"wheel lacks {missing}"
 assert not links, f"wheel holds symbolic links {links}"
-assert all(names[n].file_size > 0 for n in need)
+assert all(names[n].file_size > 0 for n in need if not n.endswith("py.typed"))
 print(f"wheel: {len(names)} files, package data present as real files")
 PY
 python3 -m venv "$tmp/venv"

@@ -227,6 +227,17 @@ def test_parts_lie_flat_on_the_bed_without_overhangs(molds, report):
         assert overhang < 0.001 * footprint
 
 
+def test_tray_core_needs_no_support_anywhere(molds, report):
+    """The core prints upside down: the inlet pin's horizontal socket would have a flat half-bore
+    roof (r = 1.25 mm) there; its teardrop point leaves no face steeper than 44 degrees."""
+    core = next(p for p in molds.parts if p.name == "tray_core")
+    mesh = to_trimesh(core.print_solid())
+    nz, cz = mesh.face_normals[:, 2], mesh.triangles_center[:, 2]
+    steep = (nz < -math.cos(math.radians(44))) & (cz > 1e-6)
+    report(f"tray_core: {mesh.area_faces[steep].sum():.4f} mm^2 of overhang steeper than 44 deg")
+    assert mesh.area_faces[steep].sum() == 0.0
+
+
 def test_cast_transform_is_the_inverse_rigid_print_pose(molds):
     for part in molds.parts:
         m = part.cast_transform

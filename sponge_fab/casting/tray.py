@@ -112,6 +112,28 @@ def inlet_channel(design: Design, lay: TrayLayout, clearance: float) -> mf.Manif
     return _on_axis(design, ft.revolve_x(prof))
 
 
+def socket_roof(design: Design, lay: TrayLayout, clearance: float) -> mf.Manifold:
+    """The teardrop point over the inlet pin's socket in the cavity core (mm, cast pose).
+
+    The core prints upside down, so its horizontal socket for the pin's tip would have a flat
+    half-bore roof (radius ``r + clearance``, about 1.2 mm) that a slicer supports with a column
+    inside the channel. Cut away with this 90-degree point (two 45-degree faces tangent to the
+    bore, pointing down in cast pose, i.e. up on the printer's bed) the roof supports itself. It
+    spans the socket only, from the pin's tip to the wall's inner face, so the bore through the
+    wall stays round."""
+    rho = passage_profile(design).points[0][1] + clearance
+    # Local frame of ft.axis_matrix: x = body +z, z = s along the inlet axis. The flanks run along
+    # the bore's 45-degree tangents, taken 1 % outside it so that no vertex of the bore's polygon
+    # lies on them; the ends run 0.05 mm past the socket's floor and 0.3 mm past the wall's
+    # inner face, so no face of the cut lies in a face of the core.
+    k = 1.01 * rho / math.sqrt(2.0)
+    d = 0.1 * k
+    tri = mf.CrossSection([np.array([(0.0, 0.0), (-(k - d), -(k + d)), (-2.0 * k, 0.0), (-(k - d), k + d)])],
+                          mf.FillRule.EvenOdd)
+    s0, s1 = -design.a - lay.seat - clearance - 0.05, -design.a + 0.3
+    return _on_axis(design, mf.Manifold.extrude(tri, s1 - s0).translate((0.0, 0.0, s0)))
+
+
 def tray_cast(design: Design, profile: ProcessProfile, lay: TrayLayout) -> mf.Manifold:
     """The tray as this mold casts it (mm): the envelope minus the drafted core, the pins and the
     inlet pin."""
@@ -150,7 +172,7 @@ def tray_parts(design: Design, profile: ProcessProfile, lay: TrayLayout) -> list
     core = ft.box((x0, y0, lay.z_part), (x1, y1, lay.z_top)) - env
     core = core + cavity_core(design, profile)
     core = core - pore_pins(design, profile, lay.z_open - 0.5, lay.z_open + lay.socket_depth + c, grow=c)
-    core = core - key_sockets - channel - bolts
+    core = core - key_sockets - channel - socket_roof(design, lay, c) - bolts
 
     pin = inlet_pin(design, lay)
     return [
