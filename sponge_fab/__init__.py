@@ -12,16 +12,21 @@ from __future__ import annotations
 
 import sys
 import types
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"  # the one version source (pyproject reads it)
 
 from sponge_fab.api import build, load_design, predict, validate  # noqa: E402
-from sponge_fab.design import Design  # noqa: E402
+
+if TYPE_CHECKING:
+    from sponge_fab.build import BuildOptions, BuildResult
+    from sponge_fab.design import Design
+    from sponge_fab.solve import FEResult
 
 _LAZY = {
     "BuildOptions": "sponge_fab.build",
     "BuildResult": "sponge_fab.build",
+    "Design": "sponge_fab.design",
     "FEResult": "sponge_fab.solve",
 }
 

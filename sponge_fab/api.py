@@ -13,15 +13,22 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sponge_fab.design import Design, load_design
-
 if TYPE_CHECKING:
     from collections.abc import Callable
 
     from sponge_fab.analytical import CellPrediction
     from sponge_fab.build import BuildOptions, BuildResult
     from sponge_fab.choices import Fidelity
+    from sponge_fab.design import Design
     from sponge_fab.solve import FEResult
+
+
+def load_design(path: str | Path) -> Design:
+    """The validated, immutable design of a YAML file (lengths mm, pressures kPa unless a unit is
+    written). Raises :class:`~sponge_fab.errors.DesignError` naming the key, value and rule."""
+    from sponge_fab.design import load_design as _load
+
+    return _load(path)
 
 
 def predict(design: Design, model: str | None = None) -> list[CellPrediction]:

@@ -8,5 +8,8 @@ from typing import Literal, get_args
 Fidelity = Literal["coarse", "default", "fine"]
 FIDELITIES: tuple[str, ...] = get_args(Fidelity)
 
+Model = Literal["donnell", "sanders"]
+MODELS: tuple[str, ...] = get_args(Model)
+
 Strategy = Literal["two-pour"]
 STRATEGY_NAMES: tuple[str, ...] = get_args(Strategy)

@@ -52,6 +52,21 @@ def test_build_writes_every_output(fe_build):
     assert "predictions per cell" in res.stdout and "FE mode 1" in res.stdout
 
 
+def test_manifest_lists_every_file_in_out_with_its_sha256(fe_build):
+    out, _ = fe_build
+    m = json.loads((out / "manifest.json").read_text())
+    listed = {f["path"]: f["sha256"] for f in m["files"]}
+    on_disk = {p.relative_to(out).as_posix(): p for p in out.rglob("*") if p.is_file()}
+    assert set(on_disk) - {"manifest.json"} == set(listed)  # nothing unlisted, nothing missing
+    for rel, digest in listed.items():
+        assert hashlib.sha256(on_disk[rel].read_bytes()).hexdigest() == digest, rel
+    assert [f["path"] for f in m["files"]] == sorted(listed)
+    for must in ("casting.md", "report.html", "fe/fe_result.json", "fe/fe_modes.vtu", "fe/fe_modes.pvd",
+                 "fe/fe_modes/mode_01.vtu"):
+        assert must in listed, must
+    assert any(k.startswith("report_files/") for k in listed)
+
+
 def test_manifest_numbers_match_the_library(fe_build, templates):
     out, _ = fe_build
     m = json.loads((out / "manifest.json").read_text())

@@ -57,7 +57,9 @@ from functools import lru_cache
 
 import numpy as np
 
-MODELS = ("donnell", "sanders")
+from sponge_fab.choices import MODELS as _MODELS
+
+MODELS = _MODELS  # the shell theories (names in sponge_fab.choices, read by the CLI without numpy)
 N_RANGE = (2, 16)  # circumferential wave numbers searched
 M_MAX = 6  # axial half-waves searched
 

@@ -4,16 +4,17 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from rich.table import Table
 
-from sponge_fab.analytical import MODELS, predict
+from sponge_fab.choices import MODELS
 from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, example, user_errors
-from sponge_fab.design import Design, load_design
 from sponge_fab.errors import DesignError
-from sponge_fab.planning import WindowPlan, pressure_windows
+
+if TYPE_CHECKING:
+    from sponge_fab.design import Design
+    from sponge_fab.planning import WindowPlan
 
 ModelOpt = Annotated[
     str | None,
@@ -34,6 +35,12 @@ def predict_cmd(
     as_json: JsonFlag = False,
 ) -> None:
     """Per-cell critical pressure (kPa) and lobe count, the actuation order and pressure windows."""
+    from rich.table import Table
+
+    from sponge_fab.analytical import predict
+    from sponge_fab.design import load_design
+    from sponge_fab.planning import pressure_windows
+
     _check_model(model)
     design = load_design(design_file)
     cells = predict(design, model)
@@ -140,6 +147,7 @@ def map_cmd(
 ) -> None:
     """Draw pcr/E against R/L with lobe regions (PNG) and write the data beside it (CSV)."""
     from sponge_fab.analytical.designspace import DEFAULT_H_OVER_R, design_space, plot_map, write_csv
+    from sponge_fab.design import load_design
 
     _check_model(model)
     design = load_design(design_file) if design_file else None

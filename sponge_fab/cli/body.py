@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-from sponge_fab.analytical import predict
 from sponge_fab.cli.app import DesignFile, OutputDir, app, console, example, user_errors
-from sponge_fab.design import load_design
 
 
 @app.command("body", epilog=example("sponge-fab body templates/gripper4x2.yaml -o build/body"))
@@ -16,6 +14,8 @@ def body_cmd(
     """Write the body (STEP, binary STL, 3MF) and manifest.json, all checked as volumes.
 
     Each cell's analytical pcr and lobe count go into the files' metadata and the manifest."""
+    from sponge_fab.analytical import predict
+    from sponge_fab.design import load_design
     from sponge_fab.export import export_body, predictions_cell_data  # CAD kernel: only when needed
 
     design = load_design(design_file)

@@ -6,7 +6,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
-from rich.table import Table
 
 from sponge_fab.choices import FIDELITIES
 from sponge_fab.cli.app import DesignFile, app, choice, console, example, user_errors
@@ -61,6 +60,8 @@ def build_cmd(
 
 
 def _summary(result: BuildResult, out: Path) -> None:
+    from rich.table import Table
+
     table = Table(title=f"{result.design.name}: predictions per cell")
     for col in ("row", "col", "h (mm)", "analytical pcr (kPa)", "n", "FE pcr (kPa)", "FE n"):
         table.add_column(col, justify="right")

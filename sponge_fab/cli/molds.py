@@ -9,7 +9,6 @@ import typer
 
 from sponge_fab.choices import STRATEGY_NAMES
 from sponge_fab.cli.app import DesignFile, OutputDir, app, choice, console, example, user_errors
-from sponge_fab.design import load_design
 from sponge_fab.profiles import profile_names
 
 
@@ -38,6 +37,7 @@ def molds_cmd(
     """Write the body and its two-part casting molds (STL, 3MF, print-oriented), checked."""
     from sponge_fab.casting import DEFAULT_STRATEGY  # mesh kernel: imported only when needed
     from sponge_fab.casting.export import CASTING_TEXT, export_molds, plan
+    from sponge_fab.design import load_design
 
     strategy = strategy or DEFAULT_STRATEGY
     design = load_design(design_file)

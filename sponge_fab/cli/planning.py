@@ -13,7 +13,6 @@ import yaml
 
 from sponge_fab.cli.analytical import ModelOpt, _check_model
 from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, example, user_errors, write_files
-from sponge_fab.design import load_design
 from sponge_fab.errors import DesignError, StageError
 
 NAME = re.compile(r"^[A-Za-z0-9_.\-]+$")
@@ -58,6 +57,7 @@ def design_cmd(
     as_json: JsonFlag = False,
 ) -> None:
     """Inverse design: solve the wall thickness of each group (or one L) for target pcr values."""
+    from sponge_fab.design import load_design
     from sponge_fab.planning.fe_check import fe_corrected, solve_fe_pcr
     from sponge_fab.planning.inverse import design_mapping, inverse_h, inverse_L, parse_targets
 
@@ -154,6 +154,7 @@ def schedule_cmd(
     as_json: JsonFlag = False,
 ) -> None:
     """Two-fluid mixing: time in each pressure state for a concentration, as a pressure program."""
+    from sponge_fab.design import load_design
     from sponge_fab.planning.schedule import mixing_schedule, plot_program, write_program_csv
 
     _check_model(model)

@@ -7,11 +7,9 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.table import Table
 
 from sponge_fab.cli.app import DesignFile, JsonFlag, app, console, example, user_errors
 from sponge_fab.cli.build import FidelityOpt
-from sponge_fab.design import load_design
 
 
 @app.command("validate", epilog=example(
@@ -26,6 +24,9 @@ def validate_cmd(
     periodic: Annotated[bool, typer.Option("--periodic", help="2x2 periodic supercell, no walls.")] = False,
 ) -> None:
     """Mesh the design, run a shell buckling analysis under cavity pressure, report per cell."""
+    from rich.table import Table
+
+    from sponge_fab.design import load_design
     from sponge_fab.solve import RATIO_FLAG, analyse, write_outputs  # NGSolve: only when needed
 
     design = load_design(design_file)
