@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from sponge_fab.analytical import CellPrediction, predict
 from sponge_fab.design import Design, load_design
@@ -26,6 +26,9 @@ from sponge_fab.export.writers import write_part
 from sponge_fab.mesh import FIDELITIES
 from sponge_fab.planning import pressure_windows
 from sponge_fab.report import Check, ReportData, render_report
+
+if TYPE_CHECKING:
+    from sponge_fab.solve import FEResult
 
 REPORT_NAME = "report.html"
 CHECK_LABELS = {
@@ -60,7 +63,7 @@ class BuildResult:
     out: Path
     design: Design
     analytical: tuple[CellPrediction, ...]
-    fe: Any  # FEResult | None (sponge_fab.solve is imported only when FE runs)
+    fe: FEResult | None  # sponge_fab.solve is imported only when the FE stage runs
     checks: tuple[Check, ...]
     warnings: tuple[str, ...]
     files: tuple[str, ...]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import runpy
 import subprocess
 import sys
@@ -14,11 +15,13 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 def test_sweep_wall_thickness(tmp_path):
     out = tmp_path / "sweep.png"
+    env = {**os.environ, "PYTHONPATH": str(EXAMPLES.parent)}  # this checkout's sponge_fab
     res = subprocess.run(
         [sys.executable, str(EXAMPLES / "sweep_wall_thickness.py"), str(out)],
         capture_output=True,
         text=True,
         check=True,
+        env=env,
     )
     assert out.read_bytes()[:4] == b"\x89PNG" and "wrote" in res.stdout
     mod = runpy.run_path(str(EXAMPLES / "sweep_wall_thickness.py"))

@@ -316,8 +316,7 @@ def test_body_command(tmp_path, templates):
         pred = expected[(cell["row"], cell["col"])]
         assert cell["pcr_kpa_analytical"] == pytest.approx(pred.pcr_kpa, rel=1e-6)
         assert cell["n_analytical"] == pred.buckling.n
-    header = (tmp_path / "b" / "fluidic2x1_body.step").read_text().split("ENDSEC;")[0]
-    assert "n_analytical=" in header and "pcr_kpa_analytical=" in header
+    assert read_step_cells(tmp_path / "b" / "fluidic2x1_body.step") == man["cells"]
 
 
 def test_body_command_refuses_bad_input_with_one_line(tmp_path, templates, monkeypatch):

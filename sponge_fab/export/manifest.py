@@ -90,9 +90,10 @@ class Manifest:
 def folder_files(out_dir: Path) -> list[dict[str, str]]:
     """Every file under ``out_dir`` but the manifest: ``{"path": relative POSIX path, "sha256"}``,
     sorted by path."""
-    files = sorted(p for p in out_dir.rglob("*") if p.is_file() and p != out_dir / MANIFEST_NAME)
-    return [{"path": p.relative_to(out_dir).as_posix(),
-             "sha256": hashlib.sha256(p.read_bytes()).hexdigest()} for p in files]
+    files = {p.relative_to(out_dir).as_posix(): p for p in out_dir.rglob("*")
+             if p.is_file() and p != out_dir / MANIFEST_NAME}
+    return [{"path": rel, "sha256": hashlib.sha256(files[rel].read_bytes()).hexdigest()}
+            for rel in sorted(files)]
 
 
 def read_manifest(out_dir: Path) -> dict[str, Any]:
