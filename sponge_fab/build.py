@@ -8,25 +8,28 @@ adds its own results. None reaches back.
 from __future__ import annotations
 
 import hashlib
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from sponge_fab import progress
 from sponge_fab.analytical import CellPrediction, predict
 from sponge_fab.design import Design, load_design
 from sponge_fab.errors import DesignError, SpongeError, StageError
-from sponge_fab.export.atomic import atomic_output_dir, check_output_dir
+from sponge_fab.export.atomic import MANIFEST_NAME, atomic_output_dir, check_output_dir
 from sponge_fab.export.body import body_part
 from sponge_fab.export.manifest import Manifest
 from sponge_fab.export.writers import write_part
 from sponge_fab.mesh import FIDELITIES
 from sponge_fab.planning import pressure_windows
-from sponge_fab.profiles import load_profile
 from sponge_fab.report import Check, ReportData, render_report
+
+if TYPE_CHECKING:
+    from sponge_fab.solve import FEResult
 
 REPORT_NAME = "report.html"
 CHECK_LABELS = {
@@ -41,7 +44,8 @@ CHECK_LABELS = {
 STAGE_LABELS = {"body": "body geometry", "molds": "casting molds and their checks",
                 "analytical": "analytical model", "fe": "meshing and FE buckling analysis",
                 "export": "writing STEP / STL / 3MF", "report": "report"}
-LIBRARIES = ("sponge-fab", "numpy", "scipy", "cadquery", "manifold3d", "trimesh", "gmsh", "ngsolve",
+# The libraries whose results the outputs carry (only what the code imports).
+LIBRARIES = ("sponge-fab", "numpy", "scipy", "cadquery", "manifold3d", "trimesh", "ngsolve", "meshio",
              "pydantic", "matplotlib", "vtk", "plotly")
 
 
@@ -51,6 +55,31 @@ class BuildOptions:
 
     fe: bool = True
     fidelity: str = "default"
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    """What :func:`build` made: the output folder and its manifest and report, the design, the
+    analytical prediction of every cell, the FE result (None with ``fe=False``), the checks, the
+    warnings, and every file written (paths relative to ``out``, as in the manifest's ``files``).
+    ``manifest`` is the written ``manifest.json`` as data (the same numbers, serialised)."""
+
+    out: Path
+    design: Design
+    analytical: tuple[CellPrediction, ...]
+    fe: FEResult | None  # sponge_fab.solve is imported only when the FE stage runs
+    checks: tuple[Check, ...]
+    warnings: tuple[str, ...]
+    files: tuple[str, ...]
+    manifest: dict[str, Any]
+
+    @property
+    def manifest_path(self) -> Path:
+        return self.out / MANIFEST_NAME
+
+    @property
+    def report_path(self) -> Path:
+        return self.out / REPORT_NAME
 
 
 @dataclass
@@ -98,7 +127,7 @@ def _molds(ctx: BuildContext) -> None:
                                 f"{len(mine)} checked — {detail}" + (" …" if len(mine) > 3 else "")))
         ctx.warnings.extend(f"mold check {c.name} ({c.subject}): {c.detail}"
                             for c in mine if c.status == "warn")
-    bed = molds.profile["bed_mm"]
+    bed = molds.profile.bed_mm
     sizes = {p.name: p.print_size_mm() for p in molds.parts}
     largest = max(sizes, key=lambda k: max(sizes[k]))
     ctx.checks.append(Check("molds: every part fits the printer bed", "pass",
@@ -111,11 +140,7 @@ def _analytical(ctx: BuildContext) -> None:
     ctx.windows = pressure_windows(ctx.design, cells=ctx.analytical)
     ctx.warnings.extend(ctx.design.warnings())
     ctx.warnings.extend(ctx.windows.warnings)
-    min_wall = load_profile(ctx.design.process).get("min_cast_wall_mm", 0.0)
-    thin = [(c.row, c.col) for c in ctx.design.cells if c.h < min_wall]
-    if thin:
-        ctx.warnings.append(f"{len(thin)} cell walls are thinner than the {ctx.design.process} "
-                            f"process's minimum of {min_wall:g} mm: {thin[:6]}")
+    # Walls thinner than the process casts: the molds stage's min_cast_wall check warns (one rule).
     ctx.manifest.add_cell_data({
         (c.row, c.col): {"analytical": {"pcr_kpa": round(c.pcr_kpa, 6), "n": c.buckling.n,
                                         "m": c.buckling.m}}
@@ -241,21 +266,32 @@ def library_versions() -> dict[str, str]:
     return out
 
 
-def build(design_file: Path, out: Path, options: BuildOptions = BuildOptions(),
-          on_stage: Callable[[str], None] | None = None) -> dict:
-    """Run the pipeline for ``design_file`` into ``out`` and return the manifest as data.
+def build(design_file: Design | str | Path, out: str | Path, options: BuildOptions = BuildOptions(),
+          on_stage: Callable[[str], None] | None = None) -> BuildResult:
+    """Run the pipeline for a design (a :class:`Design` or the path of a design file) into ``out``
+    and return what was made (:class:`BuildResult`).
 
     Bad input raises :class:`~sponge_fab.errors.DesignError` before anything is written; a failing
-    stage raises :class:`StageError` naming the stage, and ``out`` is left as it was. Each stage
-    (and the FE stage's sub-steps) is a :func:`sponge_fab.progress.step`, shown when the caller
-    opened :func:`sponge_fab.progress.reporting`; ``on_stage`` is called with each stage's name.
+    stage raises :class:`StageError` naming the stage, and ``out`` is left as it was. The
+    manifest's ``design_file_sha256`` is that of the file, or of the design's canonical JSON when a
+    :class:`Design` is given. Each stage (and the FE stage's sub-steps) is a
+    :func:`sponge_fab.progress.step`, shown when the caller opened
+    :func:`sponge_fab.progress.reporting`; ``on_stage`` is called with each stage's name.
     """
     if options.fidelity not in FIDELITIES:
         raise DesignError(f"--fidelity = {options.fidelity!r}: must be one of {', '.join(FIDELITIES)}")
-    design = load_design(design_file)
-    check_output_dir(out, protect=(design_file,))
-    sha = design_sha256(design_file)
-    with atomic_output_dir(out, protect=(design_file,)) as tmp:
+    out = Path(out)
+    protect: tuple[Path, ...] = ()
+    if isinstance(design_file, Design):
+        design = design_file
+        canonical = json.dumps(design.model_dump(mode="json"), sort_keys=True).encode()
+        sha = hashlib.sha256(canonical).hexdigest()
+    else:
+        design = load_design(design_file)
+        sha = design_sha256(Path(design_file))
+        protect = (Path(design_file),)
+    check_output_dir(out, protect=protect)
+    with atomic_output_dir(out, protect=protect) as tmp:
         ctx = BuildContext(design, sha, tmp, options, Manifest.for_design(design))
         for name, stage in STAGES:
             if on_stage:
@@ -271,12 +307,13 @@ def build(design_file: Path, out: Path, options: BuildOptions = BuildOptions(),
             except Exception as exc:  # noqa: BLE001 - any failure of a stage is reported as such
                 raise StageError(f"stage '{name}' failed: {type(exc).__name__}: {exc}") from exc
             ctx.timings[name] = time.perf_counter() - t0
-        result = _finish(ctx)
-    return result
+        manifest = _finish(ctx)
+    return BuildResult(out, design, tuple(ctx.analytical), ctx.fe, tuple(ctx.checks), tuple(ctx.warnings),
+                       tuple(f["path"] for f in manifest["files"]), manifest)
 
 
 def _finish(ctx: BuildContext) -> dict:
-    """Write the manifest (the last file) and return it as data."""
+    """Write the manifest (the last file) and return it as data, as written."""
     m = ctx.manifest
     m.add_section("build", {
         "design_file_sha256": ctx.design_sha256,
@@ -295,8 +332,7 @@ def _finish(ctx: BuildContext) -> dict:
                                                  "convergence", "notes", "flagged_cells",
                                                  "unreached_cells", "ratio_flag_threshold")
                              if k in fe})
-    m.write(ctx.out)
-    return m.as_dict()
+    return json.loads(m.write(ctx.out).read_text())
 
 
 def report_data(ctx: BuildContext, views: dict[str, str] | None = None) -> ReportData:
@@ -341,7 +377,7 @@ def report_data(ctx: BuildContext, views: dict[str, str] | None = None) -> Repor
         molds = ctx.molds[0]
         pours = pour_entries(ctx.design, molds)
         casting = {
-            "profile": molds.profile["name"], "strategy": molds.strategy,
+            "profile": molds.profile.name, "strategy": molds.strategy,
             "parts": [{"name": p.name, "pour": p.pour} for p in molds.parts],
             "pours": [{"pour": p["name"], "region": p["region"], "volume_ml": p["fill_ml"],
                        "mix_ml": p["mix_ml"], "mix_g": p["mix_g"]} for p in pours],
@@ -357,4 +393,4 @@ def report_data(ctx: BuildContext, views: dict[str, str] | None = None) -> Repor
     )
 
 
-__all__ = ["BuildOptions", "FIDELITIES", "build"]
+__all__ = ["BuildOptions", "BuildResult", "FIDELITIES", "build"]

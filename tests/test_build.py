@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 import re
 import subprocess
@@ -13,12 +14,13 @@ import pytest
 import trimesh
 import yaml
 
-import sponge_fab.build as build_mod
 from sponge_fab.analytical import predict
 from sponge_fab.build import BuildOptions, build
 from sponge_fab.design import load_design
 from sponge_fab.errors import StageError
 from sponge_fab.geometry import body_volume_mm3
+
+build_mod = importlib.import_module("sponge_fab.build")  # the module (sponge_fab.build is the function)
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
@@ -48,6 +50,21 @@ def test_build_writes_every_output(fe_build):
         assert (out / name).is_file(), name
     assert not list(out.parent.glob(".*partial"))  # no temporary folder left behind
     assert "predictions per cell" in res.stdout and "FE mode 1" in res.stdout
+
+
+def test_manifest_lists_every_file_in_out_with_its_sha256(fe_build):
+    out, _ = fe_build
+    m = json.loads((out / "manifest.json").read_text())
+    listed = {f["path"]: f["sha256"] for f in m["files"]}
+    on_disk = {p.relative_to(out).as_posix(): p for p in out.rglob("*") if p.is_file()}
+    assert set(on_disk) - {"manifest.json"} == set(listed)  # nothing unlisted, nothing missing
+    for rel, digest in listed.items():
+        assert hashlib.sha256(on_disk[rel].read_bytes()).hexdigest() == digest, rel
+    assert [f["path"] for f in m["files"]] == sorted(listed)
+    for must in ("casting.md", "report.html", "fe/fe_result.json", "fe/fe_modes.vtu", "fe/fe_modes.pvd",
+                 "fe/fe_modes/mode_01.vtu"):
+        assert must in listed, must
+    assert any(k.startswith("report_files/") for k in listed)
 
 
 def test_manifest_numbers_match_the_library(fe_build, templates):
@@ -111,8 +128,9 @@ def test_every_part_carries_the_predictions(fe_build):
         cells = json.loads(meta["sf:cells"])
         assert {c["row"] for c in cells} == {0}
         assert all("analytical" in c and "fe" in c for c in cells), part["name"]
-    for c in m["cells"]:
-        assert f"cell({c['row']},{c['col']})" in step
+    from sponge_fab.export.step import read_step_cells
+
+    assert read_step_cells(out / "fluidic2x1_body.step") == m["cells"]  # one JSON format everywhere
     assert "pcr_kpa" in step
 
 

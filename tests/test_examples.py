@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import runpy
 import subprocess
 import sys
@@ -14,8 +15,14 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 def test_sweep_wall_thickness(tmp_path):
     out = tmp_path / "sweep.png"
-    res = subprocess.run([sys.executable, str(EXAMPLES / "sweep_wall_thickness.py"), str(out)],
-                         capture_output=True, text=True, check=True)
+    env = {**os.environ, "PYTHONPATH": str(EXAMPLES.parent)}  # this checkout's sponge_fab
+    res = subprocess.run(
+        [sys.executable, str(EXAMPLES / "sweep_wall_thickness.py"), str(out)],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=env,
+    )
     assert out.read_bytes()[:4] == b"\x89PNG" and "wrote" in res.stdout
     mod = runpy.run_path(str(EXAMPLES / "sweep_wall_thickness.py"))
     import numpy as np
@@ -32,6 +39,19 @@ def test_custom_design(capsys):
     mod["main"]()
     out = capsys.readouterr().out
     assert "group 1: 5 cells" in out and "group 2: 4 cells" in out
+
+
+def test_build_gripper(tmp_path, capsys):
+    """The README's Python API example: load, vary, predict, build (no FE) from a Design object."""
+    mod = runpy.run_path(str(EXAMPLES / "build_gripper.py"))
+    result = mod["main"](str(tmp_path / "g"))
+    out = capsys.readouterr().out
+    assert "row 0: h = 1.4 mm" in out and "row 1: h = 2.5 mm" in out
+    assert result.design.h[0][0] == 1.4 and result.fe is None
+    assert result.report_path.is_file() and result.manifest_path.is_file()
+    assert {c.h_mm for c in result.analytical} == {1.4, 2.5}
+    assert "report.html" in result.files and "casting.md" in result.files
+    assert result.manifest["design"]["h"][0][0] == 1.4
 
 
 @pytest.mark.parametrize("script", sorted(p.name for p in EXAMPLES.glob("*.py")))

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-from sponge_fab.analytical import predict
-from sponge_fab.cli.app import DesignFile, OutputDir, app, console, user_errors
-from sponge_fab.design import load_design
+from sponge_fab.cli.app import DesignFile, OutputDir, app, console, example, user_errors
 
 
-@app.command("body")
+@app.command("body", epilog=example("sponge-fab body templates/gripper4x2.yaml -o build/body"))
 @user_errors
 def body_cmd(
     design_file: DesignFile,
@@ -16,6 +14,8 @@ def body_cmd(
     """Write the body (STEP, binary STL, 3MF) and manifest.json, all checked as volumes.
 
     Each cell's analytical pcr and lobe count go into the files' metadata and the manifest."""
+    from sponge_fab.analytical import predict
+    from sponge_fab.design import load_design
     from sponge_fab.export import check_output_dir, export_body, predictions_cell_data  # CAD kernel
 
     design = load_design(design_file)

@@ -3,25 +3,31 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
-from rich.table import Table
 
-from sponge_fab.cli.app import DesignFile, app, console, user_errors
+from sponge_fab.choices import FIDELITIES
+from sponge_fab.cli.app import DesignFile, app, choice, console, example, user_errors
 
-FIDELITY_HELP = "FE mesh: coarse | default | fine."
+if TYPE_CHECKING:
+    from sponge_fab.build import BuildResult
+
+FidelityOpt = Annotated[str, typer.Option(
+    "--fidelity", "--mesh", metavar=choice(FIDELITIES),
+    help="FE mesh (the next finer level is run once more for the convergence figure).")]
 
 
-@app.command("build")
+@app.command("build", epilog=example("sponge-fab build templates/gripper4x2.yaml -o build/gripper4x2",
+                                     "sponge-fab build my.yaml --no-fe   # about 10 s, no FE"))
 @user_errors
 def build_cmd(
     design_file: DesignFile,
     output: Annotated[Path | None, typer.Option(
-        "-o", "--output", help="Output folder (default build/<design name>); replaced only when "
-        "the whole build succeeded.")] = None,
+        "-o", "--output", metavar="DIR", help="Output folder (default build/<design name>); replaced "
+        "only when the whole build succeeded.")] = None,
     no_fe: Annotated[bool, typer.Option("--no-fe", help="Skip the FE stage (quick look).")] = False,
-    fidelity: Annotated[str, typer.Option("--fidelity", "--mesh", help=FIDELITY_HELP)] = "default",
+    fidelity: FidelityOpt = "default",
 ) -> None:
     """Body (STEP/STL/3MF), casting molds, analytical and FE predictions, report.html."""
     from sponge_fab import progress
@@ -36,33 +42,36 @@ def build_cmd(
         raise typer.Exit(1)
 
 
-def _val(record: dict, key: str, fmt: str) -> str:
-    return "-" if record.get(key) is None else fmt.format(record[key])
+def _val(value: float | int | None, fmt: str) -> str:
+    return "-" if value is None else format(value, fmt)
 
 
-def _summary(result: dict, out: Path) -> bool:
+def _summary(result: BuildResult, out: Path) -> bool:
     """Print the cell table, checks and warnings; True if a check failed."""
-    table = Table(title=f"{result['design']['name']}: predictions per cell (FE columns: the lowest "
-                        "FE mode that moves the cell)")
+    from rich.table import Table
+
+    table = Table(title=f"{result.design.name}: predictions per cell (FE columns: the lowest FE mode "
+                        "that moves the cell)")
     for col in ("row", "col", "h (mm)", "analytical pcr (kPa)", "analytical n", "FE mode", "FE pcr (kPa)",
                 "FE n", "FE share", "FE mode 1: n"):
         table.add_column(col, justify="right")
-    for c in result["cells"]:
-        a, fe = c["analytical"], c.get("fe") or {}
-        table.add_row(str(c["row"]), str(c["col"]), f"{c['h_mm']:g}", f"{a['pcr_kpa']:.3f}", str(a["n"]),
-                      *(_val(fe, k, f) for k, f in (("mode", "{}"), ("pcr_kpa", "{:.3f}"), ("n", "{}"),
-                                                    ("share", "{:.2f}"), ("n_mode1", "{}"))))
+    fe_cells = {(c.row, c.col): c for c in result.fe.cells} if result.fe is not None else {}
+    for a in result.analytical:
+        fe = fe_cells.get((a.row, a.col))
+        values = ("-",) * 5 if fe is None else (
+            _val(fe.mode, "d"), _val(fe.pcr_kpa, ".3f"), _val(fe.n, "d"), _val(fe.share, ".2f"),
+            _val(fe.n_mode1, "d"))
+        table.add_row(str(a.row), str(a.col), f"{a.h_mm:g}", f"{a.pcr_kpa:.3f}", str(a.buckling.n), *values)
     console.print(table)
-    b = result["build"]
-    if "fe" in result:
-        console.print(f"FE mode 1: {result['fe']['pcr_kpa']:.3f} kPa, pattern "
-                      f"{result['fe']['pattern']}", highlight=False)
-    fails = [c for c in b["checks"] if c["status"] == "fail"]
-    console.print(f"checks: {len(b['checks']) - len(fails)} of {len(b['checks'])} pass", highlight=False)
+    if result.fe is not None:
+        console.print(f"FE mode 1: {result.fe.pcr_kpa:.3f} kPa, pattern {result.fe.pattern}", highlight=False)
+    fails = [c for c in result.checks if c.status == "fail"]
+    console.print(f"checks: {len(result.checks) - len(fails)} of {len(result.checks)} pass", highlight=False)
     for c in fails:
-        console.print(f"[bold red]FAILED:[/] {c['name']}: {c['detail']}", highlight=False)
-    for w in b["warnings"]:
+        console.print(f"[bold red]FAILED:[/] {c.name}: {c.detail}", highlight=False)
+    for w in result.warnings:
         console.print(f"[yellow]warning:[/] {w}", highlight=False)
-    console.print(f"wrote {len(result['parts'])} parts, {out / 'manifest.json'} and "
-                  f"{out / b['report']}", highlight=False)
+    parts = len(result.manifest["parts"])
+    console.print(f"wrote {parts} parts and {len(result.files)} files, {out / 'manifest.json'} and "
+                  f"{out / result.report_path.name}", highlight=False)
     return bool(fails)

@@ -7,28 +7,24 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.table import Table
 
-from sponge_fab import progress
-from sponge_fab.cli.app import DesignFile, app, console, err_console, user_errors
-from sponge_fab.design import load_design
-from sponge_fab.mesh import FIDELITIES
-from sponge_fab.solve import RATIO_FLAG, analyse, write_outputs
-from sponge_fab.solve.advice import fe_warnings
-from sponge_fab.solve.analyse import LOADS
+from sponge_fab.choices import LOADS
+from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, err_console, example, user_errors
+from sponge_fab.cli.build import FidelityOpt
 
 
-@app.command("validate")
+@app.command("validate", epilog=example(
+    "sponge-fab validate templates/paper_L36.yaml -o build/fe --fidelity coarse"))
 @user_errors
 def validate_cmd(
     design_file: DesignFile,
-    output: Annotated[Path, typer.Option("-o", "--output", help="Directory for the FE files.")] = Path(
-        "fe_out"),
-    as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
-    fidelity: Annotated[str, typer.Option(help=f"Mesh level: {' | '.join(FIDELITIES)}.")] = "default",
+    output: Annotated[Path, typer.Option("-o", "--output", metavar="DIR",
+                                         help="Directory for the FE files.")] = Path("build/fe"),
+    as_json: JsonFlag = False,
+    fidelity: FidelityOpt = "default",
     periodic: Annotated[bool, typer.Option("--periodic", help="2x2 periodic supercell, no walls.")] = False,
     load: Annotated[str, typer.Option(
-        "--load", help=f"Cavity pressure: {' | '.join(LOADS)} (follower: the pressure follows the "
+        "--load", metavar=choice(LOADS), help="Cavity pressure (follower: the pressure follows the "
         "wall; dead: it keeps its direction, as CalculiX *BUCKLE).")] = "follower",
     max_pcr_kpa: Annotated[float | None, typer.Option(
         "--max-pcr-kpa", help="Search limit: groups of cells whose analytical pcr lies above it get "
@@ -37,6 +33,10 @@ def validate_cmd(
     """Mesh the design, run a shell buckling analysis under cavity pressure, report per cell.
 
     Exits 1 when a cell gets no FE buckling pressure (the coverage check failed)."""
+    from sponge_fab import progress
+    from sponge_fab.design import load_design
+    from sponge_fab.solve import analyse, write_outputs  # NGSolve: only when needed
+
     design = load_design(design_file)
     with progress.reporting():
         result, run = analyse(design, fidelity=fidelity, periodic=periodic, load=load,
@@ -55,6 +55,11 @@ def validate_cmd(
 
 
 def _print(name: str, result, paths) -> None:
+    from rich.table import Table
+
+    from sponge_fab.solve import RATIO_FLAG
+    from sponge_fab.solve.advice import fe_warnings
+
     console.print(f"{name}: FE {result.model} model, {result.supports}, {result.load} load, "
                   f"{result.dofs} dofs, {result.timings_s['total']:.1f} s", highlight=False)
     console.print(f"array: pcr {result.pcr_kpa:.3f} kPa; first buckling group: {result.group_modes} modes "

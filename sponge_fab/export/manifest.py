@@ -1,5 +1,9 @@
 """``OUT/manifest.json``: what was written (parts, files, sha256), for which design, and the
 derived figures. Later stages add their parts and per-cell predictions before it is written.
+
+``files`` lists every file in the folder except the manifest itself (parts, ``casting.md``,
+``report.html``, ``report_files/*``, ``fe/*``), as ``{"path": relative POSIX path, "sha256"}``
+sorted by path: it is read from the folder when the manifest is written, so nothing can be missed.
 """
 
 from __future__ import annotations
@@ -57,15 +61,8 @@ class Manifest:
 
     def add_section(self, name: str, data: Any) -> None:
         """Add a top-level section written by a later stage (e.g. ``casting``); names are unique."""
-        if name in self.sections or name in (
-            "schema",
-            "sponge_fab",
-            "design",
-            "parts",
-            "derived",
-            "cells",
-            "files",
-        ):
+        reserved = ("schema", "sponge_fab", "design", "parts", "derived", "cells", "files")
+        if name in self.sections or name in reserved:
             raise ValueError(f"manifest section {name!r} already exists")
         self.sections[name] = data
 

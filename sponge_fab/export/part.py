@@ -24,7 +24,10 @@ class Part:
     ...), ``mesh`` its triangles (mm) for STL/3MF, ``solid`` its exact B-rep (mm) for STEP (None:
     no STEP), ``expected_volume_mm3`` the closed-form volume both must match within ``rel_tol``,
     ``shells`` the number of connected pieces the mesh must have (None: not checked),
-    ``face_names`` optional names for the solid's faces (written into STEP).
+    ``face_names`` optional names for the solid's faces (written into STEP), ``label`` the name
+    other tools show for the object (the 3MF object, the slicer's object list: ``tray_core``,
+    ``body``), ``print_settings`` the slicer settings a printed part needs (PrusaSlicer keys,
+    written into the 3MF's ``Metadata/Slic3r_PE.config``; empty: none written).
     """
 
     name: str
@@ -35,6 +38,8 @@ class Part:
     face_names: Mapping[str, list[cq.Face]] = field(default_factory=dict)
     shells: int | None = None
     rel_tol: float = VOLUME_REL_TOL
+    label: str = ""
+    print_settings: Mapping[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -58,12 +63,10 @@ class Metadata:
         """The per-cell data as a list of records ``{"row", "col", ...}``, row by row."""
         return [{"row": r, "col": c, **dict(v)} for (r, c), v in sorted(self.cell_data.items())]
 
-    def cell_lines(self) -> list[str]:
-        """One line of text per cell, ``cell(0,1) h_mm=1.5 pcr_kpa=0.93``, for file headers."""
-        return [
-            f"cell({r},{c}) " + " ".join(f"{k}={_fmt(v)}" for k, v in sorted(values.items()))
-            for (r, c), values in sorted(self.cell_data.items())
-        ]
+    def cell_json_lines(self) -> list[str]:
+        """One compact JSON object per cell (sorted keys, the records of :meth:`cells`), for file
+        headers: ``{"col":1,"h_mm":1.5,"pcr_kpa_analytical":0.93,"row":0}``."""
+        return [json.dumps(c, sort_keys=True, separators=(",", ":")) for c in self.cells()]
 
     def cells_json(self) -> str:
         """The per-cell data as compact JSON (sorted keys, so the files are reproducible)."""
@@ -78,7 +81,3 @@ def predictions_cell_data(predictions: Iterable[Any], source: str) -> dict[CellK
         (p.row, p.col): {f"pcr_kpa_{source}": round(float(p.pcr_kpa), 6), f"n_{source}": int(p.buckling.n)}
         for p in predictions
     }
-
-
-def _fmt(value: Any) -> str:
-    return f"{value:.6g}" if isinstance(value, float) else str(value)

@@ -1,0 +1,18 @@
+"""The closed sets of values the command line and the library accept, in one light module (the
+command line builds its help from these without importing the CAD kernel or the FE solver)."""
+
+from __future__ import annotations
+
+from typing import Literal, get_args
+
+Fidelity = Literal["coarse", "default", "fine"]
+FIDELITIES: tuple[str, ...] = get_args(Fidelity)
+
+Model = Literal["donnell", "sanders"]
+MODELS: tuple[str, ...] = get_args(Model)
+
+Strategy = Literal["two-pour"]
+STRATEGY_NAMES: tuple[str, ...] = get_args(Strategy)
+
+Load = Literal["follower", "dead"]
+LOADS: tuple[str, ...] = get_args(Load)
