@@ -27,7 +27,7 @@ def validate_cmd(
         "--load", metavar=choice(LOADS), help="Cavity pressure (follower: the pressure follows the "
         "wall; dead: it keeps its direction, as CalculiX *BUCKLE).")] = "follower",
     max_pcr_kpa: Annotated[float | None, typer.Option(
-        "--max-pcr-kpa", help="Search limit: groups of cells whose analytical pcr lies above it get "
+        "--max-pcr-kpa", metavar="KPA", help="Search limit: groups of cells whose analytical pcr lies above it get "
         "no spectral window (their cells fail the coverage check).")] = None,
 ) -> None:
     """Mesh the design, run a shell buckling analysis under cavity pressure, report per cell.
