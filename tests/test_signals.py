@@ -137,7 +137,7 @@ def test_an_interrupt_before_the_swap_is(templates, tmp_path, monkeypatch):
     assert res.exit_code == 130 and res.stderr == "interrupted\n"
 
 
-@pytest.mark.parametrize("delay", [0.05, 0.2, 0.5])
+@pytest.mark.parametrize("delay", [0.05, 0.5, 1.5])
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_during_start_up_gives_no_traceback(delay, sig, templates):
     proc = subprocess.Popen(
@@ -160,3 +160,20 @@ def test_a_signal_during_start_up_gives_no_traceback(delay, sig, templates):
             proc.returncode,
             err,
         )
+
+
+def test_an_interrupt_that_surfaces_as_another_error_is_reported_as_interrupted(
+    templates, tmp_path, monkeypatch
+):
+    """Ctrl-C while a C extension (OCP) loads comes out as ImportError: still 'interrupted'."""
+    import sponge_fab.export as export
+
+    def import_interrupted(*args, **kwargs):
+        signals._received.append(signal.SIGINT)
+        raise ImportError("initialization failed")
+
+    monkeypatch.setattr(export, "export_body", import_interrupted)
+    monkeypatch.setattr(signals, "_received", [])
+    res = CliRunner().invoke(app, ["body", str(templates / "fluidic2x1.yaml"), "-o", str(tmp_path / "o")])
+    assert res.exit_code == 130 and res.stderr == "interrupted\n"
+    assert list(tmp_path.iterdir()) == []

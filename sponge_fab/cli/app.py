@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import functools
+import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, NoReturn
 
 import typer
 from rich.console import Console
 
+from sponge_fab.cli import signals
 from sponge_fab.errors import SpongeError
 
 app = typer.Typer(
@@ -34,6 +36,15 @@ def _committed() -> tuple[Path, ...]:
     return atomic.committed_outputs() if atomic is not None else ()
 
 
+def _interrupted(before: int, signum: int) -> NoReturn:
+    done = _committed()[before:]
+    if done:  # the signal came after the output was swapped in: it is complete
+        sys.stderr.write(f"stopped after writing {done[-1]} (the output is complete)\n")
+        raise typer.Exit(0) from None
+    sys.stderr.write("interrupted\n")
+    raise typer.Exit(128 + signum) from None
+
+
 def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     """Show a :class:`SpongeError` as ``error: ...`` on stderr and exit with its code."""
 
@@ -42,15 +53,14 @@ def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
         before = len(_committed())
         try:
             return fn(*args, **kwargs)
-        except SpongeError as exc:
+        except KeyboardInterrupt as exc:
+            _interrupted(before, getattr(exc, "signum", signal.SIGINT))
+        except Exception as exc:
+            if signals.received():  # e.g. Ctrl-C inside a C extension's import: an ImportError
+                _interrupted(before, signals.received()[-1])
+            if not isinstance(exc, SpongeError):
+                raise
             err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
             raise typer.Exit(exc.exit_code) from None
-        except KeyboardInterrupt as exc:
-            done = _committed()[before:]
-            if done:  # the signal came after the output was swapped in: it is complete
-                sys.stderr.write(f"stopped after writing {done[-1]} (the output is complete)\n")
-                raise typer.Exit(0) from None
-            sys.stderr.write("interrupted\n")
-            raise typer.Exit(128 + getattr(exc, "signum", 2)) from None
 
     return wrapper

@@ -28,7 +28,17 @@ def _quit_now(signum: int, frame: FrameType | None) -> None:
     os._exit(128 + signum)  # nothing has been written yet: there is nothing to clean up
 
 
+_received: list[int] = []
+
+
+def received() -> list[int]:
+    """The signals that arrived since :func:`ready` (an interrupt may surface as another error,
+    e.g. an ImportError from a C extension interrupted while it loads)."""
+    return list(_received)
+
+
 def _raise(signum: int, frame: FrameType | None) -> None:
+    _received.append(signum)
     if signum == signal.SIGTERM:
         raise Terminated()
     raise KeyboardInterrupt()
