@@ -63,10 +63,11 @@ def test_manifest_numbers_match_the_library(fe_build, templates):
         assert cell["h_mm"] == lib[key].h_mm
         assert cell["analytical"]["pcr_kpa"] == pytest.approx(lib[key].pcr_kpa, rel=1e-6)
         assert cell["analytical"]["n"] == lib[key].buckling.n
-        assert cell["fe"]["n"] == fe_cells[key]["n_at_pcr"]
-        assert cell["fe"]["n_mode1"] == fe_cells[key]["n"]
-        if fe_cells[key]["pcr_kpa"] is not None:
-            assert cell["fe"]["pcr_kpa"] == pytest.approx(fe_cells[key]["pcr_kpa"], rel=1e-6)
+        # one mode per cell: pcr, n and the mode number are the FE result's, n_mode1 its mode-1 n
+        for k in ("mode", "n", "n_mode1"):
+            assert cell["fe"][k] == fe_cells[key][k]
+        assert cell["fe"]["pcr_kpa"] == pytest.approx(fe_cells[key]["pcr_kpa"], rel=1e-6)
+        assert cell["fe"]["pcr_kpa"] == pytest.approx(fe["modes"][cell["fe"]["mode"] - 1]["pcr_kpa"])
     assert m["fe"]["pcr_kpa"] == pytest.approx(fe["pcr_kpa"])
     assert m["fe"]["pattern"] == fe["pattern"] and len(m["fe"]["modes"]) >= 3
     b = m["build"]
@@ -86,18 +87,17 @@ def test_manifest_numbers_match_the_library(fe_build, templates):
 def test_fe_numbers_are_the_library_s_and_reproducible(fe_build, templates):
     """The manifest's FE numbers equal a fresh in-process run of the library (same design,
     same numbers: meshing and the eigen-solver's start vector are deterministic)."""
-    from sponge_fab.solve.coverage import analyse_every_cell
+    from sponge_fab.solve import analyse
 
     out, _ = fe_build
     m = json.loads((out / "manifest.json").read_text())
-    result, _ = analyse_every_cell(load_design(templates / "fluidic2x1.yaml"), fidelity="coarse",
-                                   convergence=False)
+    result, _ = analyse(load_design(templates / "fluidic2x1.yaml"), fidelity="coarse", convergence=False)
     assert m["fe"]["dofs"] == result.dofs
     assert [md["pcr_kpa"] for md in m["fe"]["modes"]] == pytest.approx(
         [md.pcr_kpa for md in result.modes], rel=1e-6)
     for cell, lib in zip(m["cells"], result.cells, strict=True):
-        assert cell["fe"]["n"] == lib.n_at_pcr and cell["fe"]["n_mode1"] == lib.n
-        assert cell["fe"]["share_mode1"] == pytest.approx(lib.share, abs=1e-3)
+        assert cell["fe"]["n"] == lib.n and cell["fe"]["n_mode1"] == lib.n_mode1
+        assert cell["fe"]["share_mode1"] == pytest.approx(lib.share_mode1, abs=1e-3)
 
 
 def test_every_part_carries_the_predictions(fe_build):

@@ -154,6 +154,61 @@ def test_uniform_design_buckles_over_the_array(report):
     assert all(c.pcr_kpa is not None and c.pcr_kpa <= 1.03 * res.pcr_kpa for c in res.cells)
 
 
+def _one_mode_per_cell(res, run) -> None:
+    """Each cell's n, share and orientation are its reading in the mode that gives its pcr, that
+    mode moves it, and no lower computed mode does."""
+    for pos, c in enumerate(res.cells):
+        assert c.pcr_kpa == pytest.approx(res.modes[c.mode - 1].pcr_kpa)
+        reading = run.readings[c.mode - 1][pos]
+        assert (reading.row, reading.col) == (c.row, c.col)
+        assert (reading.n, reading.share, reading.orientation_deg) == (c.n, c.share, c.orientation_deg)
+        assert reading in participating(run.readings[c.mode - 1])
+        assert all(run.readings[k][pos] not in participating(run.readings[k]) for k in range(c.mode - 1))
+
+
+@pytest.mark.slow
+def test_gripper_every_cell_reached_at_coarse(templates, report):
+    """The gripper's thick row lies above many modes of the thin row: its own spectral window
+    reaches it, within 20 % of its analytical pcr; every cell's n is that of its pcr's mode."""
+    design = load_design(templates / "gripper4x2.yaml")
+    res, run = analyse(design, fidelity="coarse", convergence=False)
+    thick = [c for c in res.cells if design.h[c.row][c.col] >= 2.0]
+    report(f"gripper coarse: windows {[(round(w.shift_kpa, 3), w.modes) for w in res.windows]}; thick row "
+           f"FE {[round(c.pcr_kpa, 3) for c in thick]} vs analytical {thick[0].analytical_kpa:.3f} kPa")
+    assert not res.unreached and all(c.pcr_kpa is not None for c in res.cells)
+    assert all(abs(c.ratio - 1) < 0.20 for c in thick)
+    _one_mode_per_cell(res, run)
+
+
+@pytest.mark.slow
+def test_checkerboard_of_three_thicknesses_every_cell_reached(report):
+    """3 x 3, walls 1.5 / 2.0 / 2.5 mm in a Latin square (three groups, each spread over the
+    array): every cell gets an FE pcr from one mode."""
+    h = [[1.5, 2.0, 2.5], [2.0, 2.5, 1.5], [2.5, 1.5, 2.0]]
+    design = design_from_dict({**SMALL, "name": "checker3x3", "rows": 3, "cols": 3, "h": h})
+    res, run = analyse(design, fidelity="coarse", convergence=False)
+    by_h: dict[float, list[float]] = {}
+    for c in res.cells:
+        by_h.setdefault(h[c.row][c.col], []).append(round(c.pcr_kpa, 3) if c.pcr_kpa else None)
+    report(f"checkerboard 3x3: FE pcr by h {by_h}; {len(res.windows)} windows")
+    assert not res.unreached
+    _one_mode_per_cell(res, run)
+
+
+@pytest.mark.slow
+def test_unreachable_cell_fails_validate(tmp_path, templates):
+    """A search limit below the thick row's pressure leaves it unreached: validate names the cells
+    and exits 1; the JSON lists them and gives each a reason."""
+    res = CliRunner().invoke(app, ["validate", str(templates / "gripper4x2.yaml"), "-o", str(tmp_path / "g"),
+                                   "--fidelity", "coarse", "--max-pcr-kpa", "2", "--json"])
+    assert res.exit_code == 1, res.output
+    data = json.loads(res.stdout)
+    assert sorted(map(tuple, data["unreached_cells"])) == [(1, j) for j in range(4)]
+    thick = [c for c in data["cells"] if c["row"] == 1]
+    assert all(c["pcr_kpa"] is None and "search limit" in c["unreached"] for c in thick)
+    assert "FAILED: cell (1,0)" in res.stderr
+
+
 # ---------------------------------------------------------------- the CLI (one real FE case in CI)
 def test_validate_cli_end_to_end(tmp_path, report):
     """Real FE run at coarse fidelity on a 1 x 2 design: JSON on stdout, the files on disk."""

@@ -1,80 +1,117 @@
-"""Benchmark of the FE validation: the published 4x4 samples (side walls fixed) and the periodic
-2x2 supercell, with DOFs and wall times on this machine. Not a test: prints a table.
+"""Benchmark of the FE stage against a baseline: each case is the whole CLI command, run in a fresh
+interpreter (wall time and peak memory are that run's own) once with the baseline checkout and
+once with this code, in the same run, so the ratio holds on a shared machine. Not a test: prints a
+table.
 
-    python3 validate/bench_fe.py [--fidelity coarse|default|fine] [--only L36] [--no-periodic]
+    git -C /work/main worktree add /tmp/fe-baseline 7d79742    # the baseline (main before issue 10)
+    python3 validate/bench_fe.py [--baseline /tmp/fe-baseline] [--cases periodic,L36,...] [--dead-load]
+
+Cases: ``periodic`` (validate --periodic paper_L36, default fidelity, refinement included),
+``L46`` / ``L36`` / ``L25`` (validate of the published 4 x 4 sample, default, refinement included),
+``gripper-coarse`` / ``gripper`` (build templates/gripper4x2.yaml at coarse / default).
 """
 
 from __future__ import annotations
 
 import argparse
-import time
+import tempfile
 from pathlib import Path
 
-import yaml
+from _bench import ROOT, run_child
 
-from sponge_fab.design import load_design
-from sponge_fab.solve import analyse
-from sponge_fab.solve.model import run_model
+CASES = {
+    "periodic": ("validate", "paper_L36.yaml", ["--periodic"]),
+    "L46": ("validate", "paper_L46.yaml", []),
+    "L36": ("validate", "paper_L36.yaml", []),
+    "L25": ("validate", "paper_L25.yaml", []),
+    "gripper-coarse": ("build", "gripper4x2.yaml", ["--fidelity", "coarse"]),
+    "gripper": ("build", "gripper4x2.yaml", []),
+}
 
-ROOT = Path(__file__).resolve().parents[1]
+# Runs one CLI command in this interpreter (sys.path[0] is the checkout's root, so its sponge_fab
+# is imported) and prints one JSON line: wall time, peak memory, exit code, FE figures.
+CHILD = r"""
+import contextlib, io, json, resource, runpy, sys, time
+from pathlib import Path
+out, command, *argv = sys.argv[1:]
+args = [command, *argv, "-o", out] + (["--json"] if command == "validate" else [])
+buf = io.StringIO()
+t0 = time.perf_counter()
+code = 0
+with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
+    sys.argv = ["sponge-fab", *args]
+    try:
+        runpy.run_module("sponge_fab", run_name="__main__")
+    except SystemExit as exc:
+        code = exc.code or 0
+wall = time.perf_counter() - t0
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+if command == "validate":
+    fe = json.loads(buf.getvalue())
+    cells = fe["cells"]
+else:
+    man = json.loads((Path(out) / "manifest.json").read_text())
+    fe = man.get("fe", {})
+    cells = [c.get("fe", {}) for c in man["cells"]]
+conv = fe.get("convergence") or {}
+print(json.dumps({"wall_s": wall, "peak_mb": peak, "exit": code, "pcr_kpa": fe.get("pcr_kpa"),
+                  "dofs": fe.get("dofs"), "refined_kpa": conv.get("refined_pcr_kpa"),
+                  "cells": len(cells), "covered": sum(c.get("pcr_kpa") is not None for c in cells)}))
+"""
+
+
+def run_case(name: str, root: Path) -> dict:
+    command, template, extra = CASES[name]
+    with tempfile.TemporaryDirectory() as tmp:
+        return run_child(CHILD, Path(tmp) / "out", command, str(ROOT / "templates" / template), *extra,
+                         root=root)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--fidelity", default="default")
-    ap.add_argument("--only", default=None)
-    ap.add_argument("--no-periodic", action="store_true")
-    ap.add_argument("--no-convergence", action="store_true")
-    ap.add_argument("--dead-load", action="store_true", help="also compare with a dead pressure")
+    ap.add_argument("--baseline", default="/tmp/fe-baseline", help="checkout of the baseline version")
+    ap.add_argument("--cases", default="periodic,L36,gripper-coarse,gripper",
+                    help=f"comma-separated, of {', '.join(CASES)}")
+    ap.add_argument("--dead-load", action="store_true", help="also: follower vs dead load, new code")
     args = ap.parse_args()
-    pub = yaml.safe_load((ROOT / "validate" / "published.yaml").read_text())
+    base = Path(args.baseline)
     rows = []
-    for s in pub["samples"]:
-        if args.only and s["id"] != args.only:
-            continue
-        design = load_design(ROOT / "templates" / s["template"])
-        t0 = time.perf_counter()
-        res, _ = analyse(design, fidelity=args.fidelity, convergence=not args.no_convergence)
-        wall = time.perf_counter() - t0
-        rows.append((s, res, wall))
-        m1 = res.modes[0]
-        print(f"{s['id']}: pcr FE {m1.pcr_kpa:.3f} kPa (published FE {s['pcr_fe']}, measured "
-              f"{s['pcr_experiment']}), n = {m1.n} (published {s['n']}), pattern {m1.pattern} "
-              f"(published {s['pattern']}), array pattern {res.array_pattern} ({res.group_modes} modes "
-              f"within 2 %), dofs {res.dofs}, wall {wall:.1f} s, timings "
-              f"{ {k: round(v, 1) for k, v in res.timings_s.items()} }", flush=True)
-        for k, m in enumerate(res.modes):
-            print(f"    mode {k + 1}: {m.pcr_kpa:.4f} kPa n = {m.n} {m.pattern} cells {len(m.cells)}")
-        for note in res.notes:
-            print("    note:", note)
-        if res.convergence:
-            c = res.convergence
-            print(f"    convergence: {c.pcr_kpa:.4f} ({c.dofs}) -> {c.refined_pcr_kpa:.4f} "
-                  f"({c.refined_dofs}) {100 * c.rel_diff:+.2f} %")
+    for name in args.cases.split(","):
+        b = run_case(name, base) if (base / "sponge_fab").is_dir() else None
+        n = run_case(name, ROOT)
+        rows.append((name, b, n))
+        print(name, "baseline", b, "\n", name, "new", n, flush=True)
+    print("\n| case | baseline wall (s) | new wall (s) | speed-up | baseline peak (MB) | new peak (MB) "
+          "| baseline pcr (kPa) | new pcr (kPa) | drift | cells with FE pcr (baseline / new) | dofs |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, b, n in rows:
+        if b is None:
+            b = {"wall_s": float("nan"), "peak_mb": float("nan"), "pcr_kpa": None, "covered": "-"}
+        drift = (f"{100 * (n['pcr_kpa'] / b['pcr_kpa'] - 1):+.2f} %" if b["pcr_kpa"] and n["pcr_kpa"]
+                 else "-")
+        bp = f"{b['pcr_kpa']:.4f}" if b["pcr_kpa"] else "-"
+        print(f"| {name} | {b['wall_s']:.1f} | {n['wall_s']:.1f} | {b['wall_s'] / n['wall_s']:.1f}x "
+              f"| {b['peak_mb']:.0f} | {n['peak_mb']:.0f} | {bp} | {n['pcr_kpa']:.4f} | {drift} "
+              f"| {b['covered']} / {n['covered']} of {n['cells']} | {n['dofs']} |")
     if args.dead_load:
-        for s in pub["samples"]:
-            if args.only and s["id"] != args.only:
-                continue
-            design = load_design(ROOT / "templates" / s["template"])
-            fol, dead = (run_model(design, args.fidelity, n_modes=2, follower=f) for f in (True, False))
-            p_f, p_d = fol.solution.pcr_mpa[0] * 1e3, dead.solution.pcr_mpa[0] * 1e3
-            print(f"{s['id']}: follower {p_f:.4f} kPa, dead load {p_d:.4f} kPa: load-stiffness term "
-                  f"changes pcr by {100 * (p_d / p_f - 1):+.1f} %", flush=True)
-    if not args.no_periodic:
-        design = load_design(ROOT / "templates" / "paper_L36.yaml")
-        t0 = time.perf_counter()
-        res, _ = analyse(design, fidelity=args.fidelity, periodic=True, convergence=False)
-        print(f"periodic 2x2 (L36): pcr {res.pcr_kpa:.3f} kPa, n = {res.modes[0].n}, "
-              f"{res.pattern}, dofs {res.dofs}, wall {time.perf_counter() - t0:.1f} s")
-        for k, m in enumerate(res.modes):
-            print(f"    mode {k + 1}: {m.pcr_kpa:.4f} kPa n = {m.n} {m.pattern} cells {len(m.cells)}")
-    print("\n| sample | pcr FE (kPa) | published FE | measured | n (pub.) | mode-1 pattern "
-          "| group pattern (pub.) | dofs | wall (s) |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for s, res, wall in rows:
-        m1 = res.modes[0]
-        print(f"| {s['id']} | {m1.pcr_kpa:.3f} | {s['pcr_fe']} | {s['pcr_experiment']} | {m1.n} ({s['n']}) "
-              f"| {m1.pattern} | {res.array_pattern} ({s['pattern']}) | {res.dofs} | {wall:.0f} |")
+        for name in ("L46", "L36", "L25"):
+            _, template, _ = CASES[name]
+            loads = {}
+            for load in ("follower", "dead"):
+                r = run_child(DEAD, str(ROOT / "templates" / template), load)
+                loads[load] = r["pcr_kpa"]
+            change = 100 * (loads["dead"] / loads["follower"] - 1)
+            print(f"{name}: follower {loads['follower']:.4f} kPa, dead load {loads['dead']:.4f} kPa: the "
+                  f"load-stiffness term changes pcr by {change:+.1f} %")
+
+
+DEAD = r"""
+import json, sys
+from sponge_fab.design import load_design
+from sponge_fab.solve import analyse
+res, _ = analyse(load_design(sys.argv[1]), load=sys.argv[2], convergence=False)
+print(json.dumps({"pcr_kpa": res.pcr_kpa}))
+"""
 
 
 if __name__ == "__main__":

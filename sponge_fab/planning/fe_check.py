@@ -18,8 +18,8 @@ from sponge_fab.planning.inverse import Inverse, Targets
 
 FePcr = Callable[[Design], dict[tuple[int, int], float]]
 
-# The FE stage's entry point this planner calls: module and function name (coarse mesh, as many
-# modes as it takes to reach every cell).
+# The FE stage's entry point this planner calls: module and function name (coarse mesh, one
+# spectral window per group of cells, so every cell is reached).
 FE_MODULE = "sponge_fab.solve.coverage"
 FE_FUNCTION = "cell_pcr_kpa"
 
@@ -91,7 +91,7 @@ def _fe_text(fe_g: dict[str, float]) -> str:
 
 def solve_fe_pcr() -> FePcr:
     """The FE stage's ``cell_pcr_kpa(design) -> {(row, col): pcr_kpa}`` (each cell's lowest
-    buckling pressure among the computed modes that move it; absent when none does).
+    buckling pressure among the computed modes that move it; absent when no window reaches it).
 
     Raises :class:`StageError` (exit 1) when the FE stage is not part of this build or lacks it.
     """

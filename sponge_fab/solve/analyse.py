@@ -41,9 +41,12 @@ WINDOW_MODES = 8
 # below it), a group window sits a little below its group so that its lowest modes are inside.
 FIRST_SHIFT = 0.75
 GROUP_SHIFT = 0.9
-# A window that reaches no cell of its group is tried once more, lower and wider.
+# A window that reaches no cell of its group is tried once more, lower and wider; while some cells
+# of a group are still unmoved, further windows continue upwards from the last one's top, up to
+# GROUP_WINDOWS windows per group.
 RETRY_SHIFT = 0.7
 RETRY_MODES = 16
+GROUP_WINDOWS = 4
 # The refinement solves mode 1 only, from a shift just below the chosen mesh's mode 1.
 REFINE_SHIFT = 0.97
 REFINE_MODES = 2
@@ -135,11 +138,20 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
             shift = GROUP_SHIFT * pcr_kpa / 1000.0
             found = run.solve_window(shift, WINDOW_MODES, f" for group {g + 1}")
             if not set(cells) & _moved(run):
+                windows.append(_pending(run, shift, found, cells))
                 shift = RETRY_SHIFT * pcr_kpa / 1000.0
-                found = run.solve_window(shift, RETRY_MODES, f" for group {g + 1}, wider")
-        # mode numbers change as later windows merge in: keep pressures, number them at the end
-        windows.append(Window(1000.0 * shift, 0.0, 0.0, tuple(float(run.pcr_mpa[k]) for k in found),
-                              tuple(cells)))
+                found = run.solve_window(shift, RETRY_MODES, f" for group {g + 1}, lower and wider")
+            for extra in range(GROUP_WINDOWS - 1):
+                if set(cells) <= _moved(run) or not found:
+                    break
+                # some cells of the group still unmoved: continue upwards from this window's top
+                lo, hi = run.pcr_mpa[min(found)], run.pcr_mpa[max(found)]
+                if max_pcr_kpa is not None and 1000.0 * hi > max_pcr_kpa:
+                    break
+                windows.append(_pending(run, shift, found, cells))
+                shift = hi + 0.5 * (hi - lo)
+                found = run.solve_window(shift, WINDOW_MODES, f" for group {g + 1}, above ({extra + 2})")
+        windows.append(_pending(run, shift, found, cells))
     moved = _moved(run)
     for pcr_kpa, cells in groups:
         for key in cells:
@@ -153,6 +165,12 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
         ps = [run.pcr_mpa[n - 1] * 1000.0 for n in nums]
         numbered.append(Window(w.shift_kpa, min(ps, default=0.0), max(ps, default=0.0), nums, w.group))
     return tuple(numbered), unreached
+
+
+def _pending(run: ModelRun, shift: float, found: list[int], cells) -> Window:
+    """A window whose modes are held as pressures (MPa): mode numbers change as later windows
+    merge in, so they are numbered at the end."""
+    return Window(1000.0 * shift, 0.0, 0.0, tuple(float(run.pcr_mpa[k]) for k in found), tuple(cells))
 
 
 def _index(run: ModelRun, p: float) -> int:

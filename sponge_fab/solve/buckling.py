@@ -164,7 +164,7 @@ def window(forms: Forms, shift_mpa: float, k: int, tol: float = EIG_TOL,
 
 # Lanczos steps of the check below: a pressure under the shift is a well separated negative end
 # of the spectrum of (K0 + s A)^-1 K0, found in a few steps.
-CHECK_STEPS = 24
+CHECK_STEPS = 16
 
 
 def modes_below(forms: Forms, shift_mpa: float, steps: int = CHECK_STEPS) -> float | None:
