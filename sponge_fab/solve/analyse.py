@@ -42,11 +42,10 @@ WINDOW_MODES = 8
 FIRST_SHIFT = 0.75
 GROUP_SHIFT = 0.9
 # A window that reaches no cell of its group is tried once more, lower and wider; while some cells
-# of a group are still unmoved, further windows continue upwards from the last one's top, up to
-# GROUP_WINDOWS windows per group.
+# of a group are still unmoved, further windows follow at these fractions of its analytical pcr.
 RETRY_SHIFT = 0.7
 RETRY_MODES = 16
-GROUP_WINDOWS = 4
+UPPER_SHIFTS = (1.05, 1.2, 1.4)
 # The refinement solves mode 1 only, from a shift just below the chosen mesh's mode 1.
 REFINE_SHIFT = 0.97
 REFINE_MODES = 2
@@ -141,16 +140,16 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
                 windows.append(_pending(run, shift, found, cells))
                 shift = RETRY_SHIFT * pcr_kpa / 1000.0
                 found = run.solve_window(shift, RETRY_MODES, f" for group {g + 1}, lower and wider")
-            for extra in range(GROUP_WINDOWS - 1):
-                if set(cells) <= _moved(run) or not found:
+            for step, fraction in enumerate(UPPER_SHIFTS):
+                if set(cells) <= _moved(run):
                     break
-                # some cells of the group still unmoved: continue upwards from this window's top
-                lo, hi = run.pcr_mpa[min(found)], run.pcr_mpa[max(found)]
-                if max_pcr_kpa is not None and 1000.0 * hi > max_pcr_kpa:
+                # some cells of the group still unmoved (their own modes lie higher, e.g. a cell
+                # surrounded by others): further windows above the group's analytical pcr
+                if max_pcr_kpa is not None and fraction * pcr_kpa > max_pcr_kpa:
                     break
                 windows.append(_pending(run, shift, found, cells))
-                shift = hi + 0.5 * (hi - lo)
-                found = run.solve_window(shift, WINDOW_MODES, f" for group {g + 1}, above ({extra + 2})")
+                shift = fraction * pcr_kpa / 1000.0
+                found = run.solve_window(shift, RETRY_MODES, f" for group {g + 1}, above ({step + 2})")
         windows.append(_pending(run, shift, found, cells))
     moved = _moved(run)
     for pcr_kpa, cells in groups:

@@ -20,6 +20,7 @@ import ngsolve as ngs
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
+from threadpoolctl import threadpool_limits
 
 from sponge_fab.errors import StageError
 from sponge_fab.solve.shell import ShellSpace, load_stiffness, pressure_load, stiffness
@@ -53,7 +54,8 @@ class Forms:
         """The factorised ``K0 + shift A`` (kept, so windows with the same shift share it)."""
         if shift_mpa not in self._factors:
             t0 = time.perf_counter()
-            self._factors[shift_mpa] = Factor(self, shift_mpa)
+            with threadpool_limits(1):
+                self._factors[shift_mpa] = Factor(self, shift_mpa)
             self.seconds["factorise"] = self.seconds.get("factorise", 0.0) + time.perf_counter() - t0
         return self._factors[shift_mpa]
 
@@ -113,7 +115,7 @@ def assemble_forms(
         t0 = time.perf_counter()
         a = stiffness(space, spring)
         times["assemble_K0"] = time.perf_counter() - t0
-    with progress.step("pre-buckling state (factorise K0, solve)"), ngs.TaskManager():
+    with progress.step("pre-buckling state (factorise K0, solve)"), threadpool_limits(1):
         t0 = time.perf_counter()
         inv = a.mat.Inverse(free, inverse="sparsecholesky")
         f = pressure_load(space, sign)
@@ -151,11 +153,12 @@ def window(forms: Forms, shift_mpa: float, k: int, tol: float = EIG_TOL,
     nf = forms.ndof
     k = min(k, nf - 2)
     try:
-        lam, vecs = sla.eigsh(
-            forms.K, k=k, M=-forms.A, sigma=shift_mpa, mode="buckling", OPinv=fac.operator(),
-            which="LM", tol=tol, ncv=min(max(2 * k + 1, 20), nf - 1),
-            v0=np.random.default_rng(0).standard_normal(nf),  # same design, same modes
-        )
+        with threadpool_limits(1):
+            lam, vecs = sla.eigsh(
+                forms.K, k=k, M=-forms.A, sigma=shift_mpa, mode="buckling", OPinv=fac.operator(),
+                which="LM", tol=tol, ncv=min(max(2 * k + 1, 20), nf - 1),
+                v0=np.random.default_rng(0).standard_normal(nf),  # same design, same modes
+            )
     except sla.ArpackNoConvergence as exc:
         raise StageError(f"FE eigen-solver did not converge ({exc})") from None
     order = np.argsort(lam)
@@ -178,8 +181,11 @@ def modes_below(forms: Forms, shift_mpa: float, steps: int = CHECK_STEPS) -> flo
     highest pressure under the shift). No negative Ritz value after ``steps`` steps: none found.
     """
     fac = forms.factor(shift_mpa)
-    K = forms.K
-    nf = forms.ndof
+    with threadpool_limits(1):
+        return _negative_ritz(fac, forms.K, forms.ndof, shift_mpa, steps)
+
+
+def _negative_ritz(fac: Factor, K: sp.csr_matrix, nf: int, shift_mpa: float, steps: int) -> float | None:
     q = np.random.default_rng(1).standard_normal(nf)
     kq = K @ q
     q, kq = q / np.sqrt(q @ kq), kq / np.sqrt(q @ kq)
