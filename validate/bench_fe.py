@@ -6,6 +6,9 @@ table.
     git -C /work/main worktree add /tmp/fe-baseline 7d79742    # the baseline (main before issue 10)
     python3 validate/bench_fe.py [--baseline /tmp/fe-baseline] [--cases periodic,L36,...] [--dead-load]
 
+Wall time counts on a quiet machine; on a shared one the CPU time (user + system, all threads) of
+each run is printed too, as the steadier measure of the work done.
+
 Cases: ``periodic`` (validate --periodic paper_L36, default fidelity, refinement included),
 ``L46`` / ``L36`` / ``L25`` (validate of the published 4 x 4 sample, default, refinement included),
 ``gripper-coarse`` / ``gripper`` (build templates/gripper4x2.yaml at coarse / default).
@@ -45,7 +48,8 @@ with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
     except SystemExit as exc:
         code = exc.code or 0
 wall = time.perf_counter() - t0
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+usage = resource.getrusage(resource.RUSAGE_SELF)
+peak, cpu = usage.ru_maxrss / 1024, usage.ru_utime + usage.ru_stime
 if command == "validate":
     fe = json.loads(buf.getvalue())
     cells = fe["cells"]
@@ -54,7 +58,7 @@ else:
     fe = man.get("fe", {})
     cells = [c.get("fe", {}) for c in man["cells"]]
 conv = fe.get("convergence") or {}
-print(json.dumps({"wall_s": wall, "peak_mb": peak, "exit": code, "pcr_kpa": fe.get("pcr_kpa"),
+print(json.dumps({"wall_s": wall, "cpu_s": cpu, "peak_mb": peak, "exit": code, "pcr_kpa": fe.get("pcr_kpa"),
                   "dofs": fe.get("dofs"), "refined_kpa": conv.get("refined_pcr_kpa"),
                   "cells": len(cells), "covered": sum(c.get("pcr_kpa") is not None for c in cells)}))
 """
@@ -81,17 +85,20 @@ def main() -> None:
         n = run_case(name, ROOT)
         rows.append((name, b, n))
         print(name, "baseline", b, "\n", name, "new", n, flush=True)
-    print("\n| case | baseline wall (s) | new wall (s) | speed-up | baseline peak (MB) | new peak (MB) "
-          "| baseline pcr (kPa) | new pcr (kPa) | drift | cells with FE pcr (baseline / new) | dofs |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("\n| case | baseline wall (s) | new wall (s) | speed-up | baseline CPU (s) | new CPU (s) "
+          "| CPU ratio | baseline peak (MB) | new peak (MB) | baseline pcr (kPa) | new pcr (kPa) | drift "
+          "| cells with FE pcr (baseline / new) | dofs |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name, b, n in rows:
         if b is None:
-            b = {"wall_s": float("nan"), "peak_mb": float("nan"), "pcr_kpa": None, "covered": "-"}
+            b = {"wall_s": float("nan"), "cpu_s": float("nan"), "peak_mb": float("nan"), "pcr_kpa": None,
+                 "covered": "-"}
         drift = (f"{100 * (n['pcr_kpa'] / b['pcr_kpa'] - 1):+.2f} %" if b["pcr_kpa"] and n["pcr_kpa"]
                  else "-")
         bp = f"{b['pcr_kpa']:.4f}" if b["pcr_kpa"] else "-"
         print(f"| {name} | {b['wall_s']:.1f} | {n['wall_s']:.1f} | {b['wall_s'] / n['wall_s']:.1f}x "
-              f"| {b['peak_mb']:.0f} | {n['peak_mb']:.0f} | {bp} | {n['pcr_kpa']:.4f} | {drift} "
+              f"| {b['cpu_s']:.1f} | {n['cpu_s']:.1f} | {b['cpu_s'] / n['cpu_s']:.1f}x | {b['peak_mb']:.0f} "
+              f"| {n['peak_mb']:.0f} | {bp} | {n['pcr_kpa']:.4f} | {drift} "
               f"| {b['covered']} / {n['covered']} of {n['cells']} | {n['dofs']} |")
     if args.dead_load:
         for name in ("L46", "L36", "L25"):

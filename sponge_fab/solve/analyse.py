@@ -76,6 +76,7 @@ def analyse(
                           f"({groups[0][0]:.3f} kPa); nothing would be searched")
     run = build_model(design, fidelity, periodic, follower)
     windows, unreached = _solve_windows(run, groups, max_pcr_kpa)
+    run.forms.release()  # before the refined model is built: the peak memory is one model's
     pcr_kpa = [float(p) * 1000.0 for p in run.pcr_mpa]
     modes = tuple(_mode(p, r) for p, r in zip(pcr_kpa, run.readings, strict=True))
     cells = _cells(predictions, run.readings, pcr_kpa, periodic, unreached)
@@ -127,7 +128,7 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
             continue
         if max_pcr_kpa is not None and pcr_kpa > max_pcr_kpa:
             for key in cells:
-                unreached[key] = (f"its group's analytical pcr {pcr_kpa:.3f} kPa lies above the FE "
+                unreached[key] = (f"the analytical pcr of its group, {pcr_kpa:.3f} kPa, lies above the FE "
                                   f"search limit of {max_pcr_kpa:g} kPa; no window was solved")
             continue
         if not run.windows:

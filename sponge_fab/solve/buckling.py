@@ -59,6 +59,10 @@ class Forms:
             self.seconds["factorise"] = self.seconds.get("factorise", 0.0) + time.perf_counter() - t0
         return self._factors[shift_mpa]
 
+    def release(self) -> None:
+        """Drop the kept factorisations (their memory) once no further window will be solved."""
+        self._factors.clear()
+
     def full(self, vec: np.ndarray) -> np.ndarray:
         """A free-dof vector as a full coefficient vector of the compound space."""
         out = np.zeros(self.space.fes.ndof)
