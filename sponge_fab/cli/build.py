@@ -52,7 +52,8 @@ def _summary(result: dict, out: Path) -> bool:
         table.add_row(str(c["row"]), str(c["col"]), f"{c['h_mm']:g}", f"{a['pcr_kpa']:.3f}", str(a["n"]),
                       *(_val(fe, k, f) for k, f in (("mode", "{}"), ("pcr_kpa", "{:.3f}"), ("n", "{}"),
                                                     ("share", "{:.2f}"), ("n_mode1", "{}"))))
-    console.print(table)
+    # piped output has no width limit: keep every number whole (a terminal wraps as usual)
+    console.print(table, width=None if console.is_terminal else 170)
     b = result["build"]
     if "fe" in result:
         console.print(f"FE mode 1: {result['fe']['pcr_kpa']:.3f} kPa, pattern "

@@ -82,7 +82,8 @@ def _print(name: str, result, paths) -> None:
                       fmt(c.share, ".2f"), fmt(c.orientation_deg, ".0f"), f"{c.analytical_kpa:.3f}",
                       str(c.analytical_n), fmt(c.ratio, ".2f"), flag, str(c.n_mode1),
                       f"{c.share_mode1:.2f}")
-    console.print(table)
+    # piped output has no width limit: keep every number whole (a terminal wraps as usual)
+    console.print(table, width=None if console.is_terminal else 170)
     if result.convergence is not None:
         cv = result.convergence
         console.print(f"mesh convergence: {cv.pcr_kpa:.4f} kPa ({cv.dofs} dofs) vs {cv.refined_pcr_kpa:.4f}"
