@@ -62,7 +62,8 @@ def _summary(result: BuildResult, out: Path) -> bool:
             _val(fe.mode, "d"), _val(fe.pcr_kpa, ".3f"), _val(fe.n, "d"), _val(fe.share, ".2f"),
             _val(fe.n_mode1, "d"))
         table.add_row(str(a.row), str(a.col), f"{a.h_mm:g}", f"{a.pcr_kpa:.3f}", str(a.buckling.n), *values)
-    console.print(table)
+    # piped output has no width limit: keep every number whole (a terminal wraps as usual)
+    console.print(table, width=None if console.is_terminal else 170)
     if result.fe is not None:
         console.print(f"FE mode 1: {result.fe.pcr_kpa:.3f} kPa, pattern {result.fe.pattern}", highlight=False)
     fails = [c for c in result.checks if c.status == "fail"]

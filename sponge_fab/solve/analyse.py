@@ -41,9 +41,11 @@ WINDOW_MODES = 8
 # below it), a group window sits a little below its group so that its lowest modes are inside.
 FIRST_SHIFT = 0.75
 GROUP_SHIFT = 0.9
-# A window that reaches no cell of its group is tried once more, lower and wider.
+# A window that reaches no cell of its group is tried once more, lower and wider; while some cells
+# of a group are still unmoved, further windows follow at these fractions of its analytical pcr.
 RETRY_SHIFT = 0.7
 RETRY_MODES = 16
+UPPER_SHIFTS = (1.05, 1.2, 1.4)
 # The refinement solves mode 1 only, from a shift just below the chosen mesh's mode 1.
 REFINE_SHIFT = 0.97
 REFINE_MODES = 2
@@ -74,6 +76,7 @@ def analyse(
                           f"({groups[0][0]:.3f} kPa); nothing would be searched")
     run = build_model(design, fidelity, periodic, follower)
     windows, unreached = _solve_windows(run, groups, max_pcr_kpa)
+    run.forms.release()  # before the refined model is built: the peak memory is one model's
     pcr_kpa = [float(p) * 1000.0 for p in run.pcr_mpa]
     modes = tuple(_mode(p, r) for p, r in zip(pcr_kpa, run.readings, strict=True))
     cells = _cells(predictions, run.readings, pcr_kpa, periodic, unreached)
@@ -125,7 +128,7 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
             continue
         if max_pcr_kpa is not None and pcr_kpa > max_pcr_kpa:
             for key in cells:
-                unreached[key] = (f"its group's analytical pcr {pcr_kpa:.3f} kPa lies above the FE "
+                unreached[key] = (f"the analytical pcr of its group, {pcr_kpa:.3f} kPa, lies above the FE "
                                   f"search limit of {max_pcr_kpa:g} kPa; no window was solved")
             continue
         if not run.windows:
@@ -135,11 +138,20 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
             shift = GROUP_SHIFT * pcr_kpa / 1000.0
             found = run.solve_window(shift, WINDOW_MODES, f" for group {g + 1}")
             if not set(cells) & _moved(run):
+                windows.append(_pending(run, shift, found, cells))
                 shift = RETRY_SHIFT * pcr_kpa / 1000.0
-                found = run.solve_window(shift, RETRY_MODES, f" for group {g + 1}, wider")
-        # mode numbers change as later windows merge in: keep pressures, number them at the end
-        windows.append(Window(1000.0 * shift, 0.0, 0.0, tuple(float(run.pcr_mpa[k]) for k in found),
-                              tuple(cells)))
+                found = run.solve_window(shift, RETRY_MODES, f" for group {g + 1}, lower and wider")
+            for step, fraction in enumerate(UPPER_SHIFTS):
+                if set(cells) <= _moved(run):
+                    break
+                # some cells of the group still unmoved (their own modes lie higher, e.g. a cell
+                # surrounded by others): further windows above the group's analytical pcr
+                if max_pcr_kpa is not None and fraction * pcr_kpa > max_pcr_kpa:
+                    break
+                windows.append(_pending(run, shift, found, cells))
+                shift = fraction * pcr_kpa / 1000.0
+                found = run.solve_window(shift, RETRY_MODES, f" for group {g + 1}, above ({step + 2})")
+        windows.append(_pending(run, shift, found, cells))
     moved = _moved(run)
     for pcr_kpa, cells in groups:
         for key in cells:
@@ -153,6 +165,12 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
         ps = [run.pcr_mpa[n - 1] * 1000.0 for n in nums]
         numbered.append(Window(w.shift_kpa, min(ps, default=0.0), max(ps, default=0.0), nums, w.group))
     return tuple(numbered), unreached
+
+
+def _pending(run: ModelRun, shift: float, found: list[int], cells) -> Window:
+    """A window whose modes are held as pressures (MPa): mode numbers change as later windows
+    merge in, so they are numbered at the end."""
+    return Window(1000.0 * shift, 0.0, 0.0, tuple(float(run.pcr_mpa[k]) for k in found), tuple(cells))
 
 
 def _index(run: ModelRun, p: float) -> int:
