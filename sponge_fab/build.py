@@ -187,7 +187,7 @@ def _report(ctx: BuildContext) -> None:
     key = {(c.row, c.col): c for c in ctx.analytical}
     ctx.images["lattice"] = figures.lattice_map(
         d, {k: c.pcr_kpa for k, c in key.items()}, {k: c.buckling.n for k, c in key.items()},
-        pics / "cells.png", "analytical p_cr per cell")
+        pics / "cells.png", "analytical $p_{cr}$ per cell")
     curves = design_space(points=150, d_over_r=d.d / d.R, nu=d.material.nu, model=d.model)
     plot_map(curves, pics / "map.png", d, model=d.model)
     ctx.images["map"] = pics / "map.png"

@@ -133,8 +133,11 @@ def test_report_holds_table_and_pictures(fe_build):
     assert len(pictures) == 6 and all(len(p) > 2000 for p in pictures)
     for alt in ("body cut-away", "cell map", "FE mode 1", "mesh convergence", "design-space map",
                 "mold parts, exploded"):
-        assert f"<img alt='{alt}' src='data:image/png;base64," in html, alt
-    assert "http://" not in html and "https://" not in html  # opens offline
+        assert re.search(f"<img alt='{alt}' width='\\d+' height='\\d+' src='data:image/png;base64,", html), alt
+    # opens offline: plotly.js is inlined, no script or stylesheet is fetched
+    assert not re.search(r"<(script|link)[^>]+(src|href)=['\"]?https?:", html)
+    for view in ("view-body", "view-molds", "view-modes"):
+        assert f"id='{view}'" in html, view
     for heading in ("Cells", "Actuation sequence", "Finite-element check", "Design space",
                     "Casting plan", "Checks", "Warnings"):
         assert f"<h2>{heading}</h2>" in html
@@ -142,6 +145,7 @@ def test_report_holds_table_and_pictures(fe_build):
     for c in m["cells"]:
         assert f"<td>{c['analytical']['pcr_kpa']:.3f}</td>" in html
     assert "mix (g)" in html and "Mesh convergence" in html
+    assert "an observed rate of convergence; that needs three" in html  # the FE stage gives 2 meshes
 
 
 def test_no_fe_build_is_deterministic(tmp_path, templates):

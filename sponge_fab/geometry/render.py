@@ -47,7 +47,7 @@ def _polydata(mesh: trimesh.Trimesh) -> vtkPolyData:
     faces = np.asarray(mesh.faces, dtype=np.int64)
     conn = np.hstack([np.full((len(faces), 1), 3, dtype=np.int64), faces]).ravel()
     cells = vtkCellArray()
-    cells.SetCells(len(faces), numpy_to_vtkIdTypeArray(conn, deep=True))
+    cells.ImportLegacyFormat(numpy_to_vtkIdTypeArray(conn, deep=True))
     poly = vtkPolyData()
     poly.SetPoints(pts)
     poly.SetPolys(cells)

@@ -46,7 +46,11 @@ def lattice_map(design: Design, values_kpa: dict[tuple[int, int], float],
     ax.add_patch(Rectangle((-design.a, -design.a), w + 2 * design.a, hgt + 2 * design.a,
                            fc="#dddddd", ec="k"))
     ax.add_patch(Rectangle((0, 0), w, hgt, fc="#f4f4f4", ec="none"))
-    fontsize = float(np.clip(design.d / 3.6 * 6.6 / max(design.cols, 1) * 0.9, 6.5, 9.0))
+    # labels fit inside the thinnest-walled pore: its inner diameter in points over the longest line
+    pt_per_mm = 0.8 * width * 72 / span_w
+    inner_pt = 2 * (design.R - max(max(r) for r in design.h) / 2) * pt_per_mm
+    lines = [f"n={lobes[(c.row, c.col)]}  h={c.h:g}" for c in design.cells] + ["0.00 kPa"]
+    fontsize = float(np.clip(0.7 * inner_pt / (0.6 * max(map(len, lines))), 5.0, 10.0))
     for cell in design.cells:
         key = (cell.row, cell.col)
         ax.add_patch(Circle((cell.x, cell.y), design.R + cell.h / 2,

@@ -213,7 +213,7 @@ h1{margin-bottom:0}.muted{color:#666}
 table{border-collapse:collapse;margin:.6em 0;max-width:100%}
 td,th{border:1px solid #ccc;padding:3px 8px;text-align:right;overflow-wrap:anywhere}
 th{background:#f0f0f0}td:last-child{text-align:left}td.status{white-space:nowrap}code{overflow-wrap:anywhere}
-figure.pic{margin:.8em 0;width:100%}figure.pic img{display:block;width:100%;height:auto;
+figure.pic{margin:.8em 0;width:100%}figure.pic img{display:block;box-sizing:border-box;width:100%;height:auto;
 border:1px solid #eee}figcaption{font-size:.9em;color:#555}
 .figrow{display:grid;grid-template-columns:repeat(auto-fit,minmax(min(100%,440px),1fr));
 gap:1em;align-items:start}
