@@ -18,10 +18,21 @@ from pathlib import Path
 
 import websocket
 
-FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--enable-unsafe-swiftshader", "--use-angle=swiftshader", "--hide-scrollbars",
-         "--mute-audio", "--no-default-browser-check")
+FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--enable-unsafe-swiftshader",
+    "--use-angle=swiftshader",
+    "--hide-scrollbars",
+    "--mute-audio",
+    "--no-default-browser-check",
+)
 
 
 def chromium_binary() -> str | None:
@@ -47,8 +58,16 @@ class Browser:
     def __enter__(self) -> Browser:
         self._profile = tempfile.mkdtemp(prefix="sponge-chromium-")
         self._proc = subprocess.Popen(
-            [self.binary, *FLAGS, f"--user-data-dir={self._profile}", "--remote-debugging-port=0",
-             "about:blank"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            [
+                self.binary,
+                *FLAGS,
+                f"--user-data-dir={self._profile}",
+                "--remote-debugging-port=0",
+                "about:blank",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         port_file = Path(self._profile) / "DevToolsActivePort"
         deadline = time.monotonic() + self.timeout_s
         while not (port_file.is_file() and len(port_file.read_text().splitlines()) >= 2):
@@ -110,8 +129,13 @@ class Browser:
             self.console.append(p["entry"].get("text", ""))
 
     def set_width(self, width: int, height: int = 900) -> None:
-        self.send("Emulation.setDeviceMetricsOverride", width=width, height=height,
-                  deviceScaleFactor=1, mobile=False)
+        self.send(
+            "Emulation.setDeviceMetricsOverride",
+            width=width,
+            height=height,
+            deviceScaleFactor=1,
+            mobile=False,
+        )
 
     def open(self, path: Path, wait_for: str = "document.readyState === 'complete'") -> float:
         """Open a local file and wait until ``wait_for`` holds; returns the seconds it took."""
@@ -134,8 +158,7 @@ class Browser:
             raise RuntimeError(f"JS error in {expression[:80]}: {res['exceptionDetails']}")
         return res["result"].get("value")
 
-    def screenshot(self, path: Path | None = None, full_page: bool = True,
-                   clip: dict | None = None) -> bytes:
+    def screenshot(self, path: Path | None = None, full_page: bool = True, clip: dict | None = None) -> bytes:
         """PNG of the page (whole length by default) or of ``clip`` (x, y, width, height in CSS px)."""
         params: dict = {"format": "png", "captureBeyondViewport": full_page or clip is not None}
         if clip is not None:
@@ -150,8 +173,16 @@ class Browser:
 
     def pdf(self, path: Path) -> bytes:
         """Print the page to PDF (A4, backgrounds on), as ``chromium --print-to-pdf`` would."""
-        res = self.send("Page.printToPDF", printBackground=True, paperWidth=8.27, paperHeight=11.69,
-                        marginTop=0.5, marginBottom=0.5, marginLeft=0.5, marginRight=0.5)
+        res = self.send(
+            "Page.printToPDF",
+            printBackground=True,
+            paperWidth=8.27,
+            paperHeight=11.69,
+            marginTop=0.5,
+            marginBottom=0.5,
+            marginLeft=0.5,
+            marginRight=0.5,
+        )
         data = base64.b64decode(res["data"])
         Path(path).write_bytes(data)
         return data

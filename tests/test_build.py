@@ -133,7 +133,8 @@ def test_report_holds_table_and_pictures(fe_build):
     assert len(pictures) == 6 and all(len(p) > 2000 for p in pictures)
     for alt in ("body cut-away", "cell map", "FE mode 1", "mesh convergence", "design-space map",
                 "mold parts, exploded"):
-        assert re.search(f"<img alt='{alt}' width='\\d+' height='\\d+' src='data:image/png;base64,", html), alt
+        img = f"<img alt='{alt}' width='\\d+' height='\\d+' src='data:image/png;base64,"
+        assert re.search(img, html), alt
     # opens offline: plotly.js is inlined, no script or stylesheet is fetched
     assert not re.search(r"<(script|link)[^>]+(src|href)=['\"]?https?:", html)
     for view in ("view-body", "view-molds", "view-modes"):

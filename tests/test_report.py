@@ -23,7 +23,7 @@ def test_flat_faces_render_flat():
     box = trimesh.creation.box((40, 30, 20)).subdivide().subdivide().subdivide()
     image, project = render([Shape(box, (0.8, 0.5, 0.2))], elev=30, azim=-60, size=(600, 500))
     top = project(np.array([[0.0, 0.0, 10.0]]))[0].round().astype(int)
-    patch = image[top[1] - 15:top[1] + 15, top[0] - 15:top[0] + 15].astype(float)
+    patch = image[top[1] - 15 : top[1] + 15, top[0] - 15 : top[0] + 15].astype(float)
     assert patch.std(axis=(0, 1)).max() < 1.5  # one flat shade, no streaks
     assert (image < 250).any(axis=2).mean() > 0.2  # the box fills the picture
 
@@ -41,7 +41,7 @@ def test_exploded_parts_are_apart_and_moved_along_their_pull(templates):
         for j in range(i + 1, len(boxes)):
             apart = (boxes[i][1] < boxes[j][0]) | (boxes[j][1] < boxes[i][0])
             assert apart.any(), (laid[i][0], laid[j][0])
-    for (name, pour, pull, mesh), (_, moved) in zip(parts, laid, strict=True):
+    for (name, _, pull, mesh), (_, moved) in zip(parts, laid, strict=True):
         shift = moved.bounds[0] - mesh.bounds[0]
         along = shift - np.array([0.0, shift[1], 0.0]) if abs(pull[1]) < 0.5 else shift
         # apart from the sideways placement of a pour's set (+y), a part moves only along its pull
@@ -68,20 +68,28 @@ def test_convergence_plot_says_whether_a_rate_was_observed(tmp_path):
 def test_every_stage_warning_gets_plain_advice(templates):
     """The stages' own sentences (FE notes, window and wall warnings) each match a rule, so none
     reaches the reader as bare jargon."""
-    modes = (FEMode(0.922, "localized", 3, ((0, 0),)), FEMode(0.923, "localized", 3, ((0, 3),)),
-             FEMode(1.007, "alternating-ellipses", 2, tuple((r, c) for r in range(2) for c in range(4))))
+    modes = (
+        FEMode(0.922, "localized", 3, ((0, 0),)),
+        FEMode(0.923, "localized", 3, ((0, 3),)),
+        FEMode(1.007, "alternating-ellipses", 2, tuple((r, c) for r in range(2) for c in range(4))),
+    )
     texts = list(_notes(modes, 8))
-    texts += ["window 1-2 is too narrow for selective actuation: 1.00-1.10 kPa after the +-15.0 % "
-              "model margin (needs upper >= 1.1 x lower)",
-              "cell (0,1): FE and analytical pcr differ by more than 15 % (FE 0.700 kPa vs 0.927 kPa); "
-              "believe the FE value",
-              "3 cell walls are thinner than the fdm-0.4 process's minimum of 1.2 mm: [(0, 0)]",
-              "h/R = 0.30 exceeds 0.25: thin-shell predictions are less reliable (trust the FE result)"]
+    texts += [
+        "window 1-2 is too narrow for selective actuation: 1.00-1.10 kPa after the +-15.0 % "
+        "model margin (needs upper >= 1.1 x lower)",
+        "cell (0,1): FE and analytical pcr differ by more than 15 % (FE 0.700 kPa vs 0.927 kPa); "
+        "believe the FE value",
+        "3 cell walls are thinner than the fdm-0.4 process's minimum of 1.2 mm: [(0, 0)]",
+        "h/R = 0.30 exceeds 0.25: thin-shell predictions are less reliable (trust the FE result)",
+    ]
     assert len(texts) == 7
     for text in texts:
         a = advise(text)
         assert any(p.search(text) for p, _ in RULES), text
         assert a.detail == text and a.why and a.todo and "Read the technical detail" not in a.todo
-    assert advise("window 1-2 is too narrow for selective actuation: x").title == "Groups 1 and 2 may buckle together"
+    assert (
+        advise("window 1-2 is too narrow for selective actuation: x").title
+        == "Groups 1 and 2 may buckle together"
+    )
     odd = advise("something new: 3 things")
     assert odd.title == "Something new" and odd.detail == "something new: 3 things"

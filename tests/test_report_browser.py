@@ -40,8 +40,21 @@ def gripper_report(tmp_path_factory, templates):
     if os.environ.get("SPONGE_REPORT"):
         return Path(os.environ["SPONGE_REPORT"])
     out = tmp_path_factory.mktemp("browser") / "gripper4x2"
-    res = subprocess.run([sys.executable, "-m", "sponge_fab", "build", templates / "gripper4x2.yaml",
-                          "-o", out, "--fidelity", "coarse"], capture_output=True, text=True)
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sponge_fab",
+            "build",
+            templates / "gripper4x2.yaml",
+            "-o",
+            out,
+            "--fidelity",
+            "coarse",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 0, res.stderr
     return out / "report.html"
 
@@ -66,15 +79,19 @@ OVERFLOWS = """(function () {
     }
   });
   const page = document.documentElement;
-  if (page.scrollWidth > page.clientWidth + 1) bad.push('page: ' + page.scrollWidth + ' > ' + page.clientWidth);
+  if (page.scrollWidth > page.clientWidth + 1) {
+    bad.push('page: ' + page.scrollWidth + ' > ' + page.clientWidth);
+  }
   return bad;
 })()"""
 
 
 def _clip(b: Browser, selector: str) -> dict:
     b.eval(f"document.querySelector('{selector}').scrollIntoView({{block: 'center'}})")
-    r = b.eval(f"(function () {{ const r = document.querySelector('{selector}').getBoundingClientRect();"
-               " return {x: r.x + window.scrollX, y: r.y + window.scrollY, width: r.width, height: r.height}; })()")
+    r = b.eval(
+        f"(function () {{ const r = document.querySelector('{selector}').getBoundingClientRect();"
+        " return {x: r.x + window.scrollX, y: r.y + window.scrollY, width: r.width, height: r.height}; })()"
+    )
     return r
 
 
@@ -103,8 +120,10 @@ def test_gripper_report_in_chromium(browser, gripper_report, report):
         clip = _clip(b, "#view-modes")
         before = _pixels(b.screenshot(clip=clip))
         assert before.std() > 5, "the FE mode view is blank"
-        b.eval("(function () { const s = document.getElementById('view-modes-select');"
-               " s.value = '1'; s.dispatchEvent(new Event('change')); })()")
+        b.eval(
+            "(function () { const s = document.getElementById('view-modes-select');"
+            " s.value = '1'; s.dispatchEvent(new Event('change')); })()"
+        )
         b.eval("new Promise(r => setTimeout(r, 1500))")
         after = _pixels(b.screenshot(clip=clip))
         changed = np.mean(np.any(np.abs(after - before) > 30, axis=2))
@@ -118,5 +137,7 @@ def test_gripper_report_in_chromium(browser, gripper_report, report):
     pdf = b.pdf(out / "report.pdf")
     assert pdf.startswith(b"%PDF") and len(pdf) > 50_000
     pages = pdf.count(b"/Type /Page") - pdf.count(b"/Type /Pages")
-    report(f"gripper4x2 report printed to PDF: {pages} pages, {len(pdf) / 1e6:.2f} MB; "
-           f"HTML {gripper_report.stat().st_size / 1e6:.2f} MB")
+    report(
+        f"gripper4x2 report printed to PDF: {pages} pages, {len(pdf) / 1e6:.2f} MB; "
+        f"HTML {gripper_report.stat().st_size / 1e6:.2f} MB"
+    )

@@ -13,9 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import trimesh
+import vtkmodules.vtkRenderingOpenGL2  # noqa: F401 - registers the OpenGL back end
 from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray, vtk_to_numpy
-
-import vtkmodules.vtkRenderingOpenGL2  # noqa: F401, I001 - registers the OpenGL back end
 from vtkmodules.vtkCommonCore import vtkObject, vtkPoints
 from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData
 from vtkmodules.vtkFiltersCore import vtkPolyDataNormals
@@ -107,8 +106,12 @@ def _actor(shape: Shape) -> vtkActor:
     return actor
 
 
-def render(shapes: Sequence[Shape], elev: float, azim: float, size: tuple[int, int] = (1400, 1000),
-           ) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]:
+def render(
+    shapes: Sequence[Shape],
+    elev: float,
+    azim: float,
+    size: tuple[int, int] = (1400, 1000),
+) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]:
     """Render ``shapes`` seen from elevation ``elev`` and azimuth ``azim`` (degrees, the
     matplotlib convention: azimuth about +z from +x, z up), orthographic, fitted to the image.
 

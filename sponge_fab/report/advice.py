@@ -35,7 +35,8 @@ def _near_modes(m: re.Match, text: str) -> Advice:
         "pattern. The pattern shown here is only one of several equally likely ones.",
         "If the part must buckle in a set order, make the wall thicknesses of the groups differ "
         "more; otherwise expect the first cells to buckle to vary from print to print.",
-        text)
+        text,
+    )
 
 
 def _lobes(m: re.Match, text: str) -> Advice:
@@ -44,7 +45,9 @@ def _lobes(m: re.Match, text: str) -> Advice:
         "The FE found buckling shapes with different numbers of lobes (the bumps around a "
         "cylinder) at nearby pressures. The lowest one is what the part should show.",
         "Nothing to do before printing. When you test the part, count the lobes and compare.",
-        text, level="note")
+        text,
+        level="note",
+    )
 
 
 def _collective(m: re.Match, text: str) -> Advice:
@@ -52,7 +55,9 @@ def _collective(m: re.Match, text: str) -> Advice:
         f"For information: most cells buckle together at {m['p']} kPa",
         "Above this pressure the whole array collapses, not just the weakest cells.",
         "Keep the working pressure below it if only some cells should buckle.",
-        text, level="note")
+        text,
+        level="note",
+    )
 
 
 def _fe_vs_formula(m: re.Match, text: str) -> Advice:
@@ -61,7 +66,8 @@ def _fe_vs_formula(m: re.Match, text: str) -> Advice:
         f"The formula predicts {m['ana']} kPa, the FE {m['fe']} kPa. The actuation windows above "
         "are planned with the formula, so their pressures may be off for this cell.",
         "Plan the pressures with the FE value; if it matters, test-inflate a print of this cell.",
-        text)
+        text,
+    )
 
 
 def _narrow_window(m: re.Match, text: str) -> Advice:
@@ -72,7 +78,8 @@ def _narrow_window(m: re.Match, text: str) -> Advice:
         "uncertainty of the model, so in the printed part both groups may respond at once.",
         "Make the wall-thickness difference between the two groups larger, or treat them as "
         "one group when you drive the part.",
-        text)
+        text,
+    )
 
 
 def _grasp_low(m: re.Match, text: str) -> Advice:
@@ -80,7 +87,8 @@ def _grasp_low(m: re.Match, text: str) -> Advice:
         f"Cell ({m['cell']}): the measured grasp pressure is below its buckling pressure",
         "A cell cannot grasp before it buckles, so the measurement and the prediction do not fit.",
         "Check the measured value in the design file (units are kPa).",
-        text)
+        text,
+    )
 
 
 def _thin_walls(m: re.Match, text: str) -> Advice:
@@ -89,7 +97,8 @@ def _thin_walls(m: re.Match, text: str) -> Advice:
         f"The {m['process']} process needs walls of at least {m['min']} mm; thinner walls may not "
         "fill with elastomer or may tear on demolding.",
         "Make those walls thicker, or choose a finer process profile (e.g. resin molds).",
-        text)
+        text,
+    )
 
 
 def _thick_shell(m: re.Match, text: str) -> Advice:
@@ -97,7 +106,8 @@ def _thick_shell(m: re.Match, text: str) -> Advice:
         "The walls are thick for the simple buckling formula",
         f"With h/R = {m['hr']} the thin-shell formula is less accurate.",
         "Run the FE check (do not pass --no-fe) and plan the pressures with its values.",
-        text)
+        text,
+    )
 
 
 def _mold_check(m: re.Match, text: str) -> Advice:
@@ -106,19 +116,30 @@ def _mold_check(m: re.Match, text: str) -> Advice:
         "The molds were built, but this check is close to its limit: the part may print or "
         "demold less cleanly than planned.",
         "Read the detail; check that part in your slicer before printing.",
-        text)
+        text,
+    )
 
 
 RULES: tuple[Rule, ...] = (
     (re.compile(r"^(?P<k>\d+) modes lie within 2 %"), _near_modes),
     (re.compile(r"^lowest mode per lobe count"), _lobes),
     (re.compile(r"^first collective mode .*?: (?P<p>[\d.]+) kPa"), _collective),
-    (re.compile(r"^cell \((?P<cell>\d+,\d+)\): FE and analytical pcr differ.*?FE (?P<fe>[\d.]+) kPa vs "
-                r"(?P<ana>[\d.]+) kPa"), _fe_vs_formula),
+    (
+        re.compile(
+            r"^cell \((?P<cell>\d+,\d+)\): FE and analytical pcr differ.*?FE (?P<fe>[\d.]+) kPa vs "
+            r"(?P<ana>[\d.]+) kPa"
+        ),
+        _fe_vs_formula,
+    ),
     (re.compile(r"^(?P<grasp>grasp )?window (?P<a>\d+)-(?P<b>\d+) is too narrow"), _narrow_window),
     (re.compile(r"^actuation\.grasp of cell \((?P<cell>\d+,\d+)\)"), _grasp_low),
-    (re.compile(r"^(?P<k>\d+) cell walls are thinner than the (?P<process>\S+) process's minimum of "
-                r"(?P<min>[\d.]+) mm"), _thin_walls),
+    (
+        re.compile(
+            r"^(?P<k>\d+) cell walls are thinner than the (?P<process>\S+) process's minimum of "
+            r"(?P<min>[\d.]+) mm"
+        ),
+        _thin_walls,
+    ),
     (re.compile(r"^h/R = (?P<hr>[\d.]+) exceeds"), _thick_shell),
     (re.compile(r"^mold check (?P<check>\S+) \((?P<subject>[^)]*)\)"), _mold_check),
 )
@@ -131,5 +152,9 @@ def advise(text: str) -> Advice:
         if m:
             return make(m, text)
     head = text.split(":")[0].strip()
-    return Advice(head[:1].upper() + head[1:], "The build flagged this; it may affect the print.",
-                  "Read the technical detail below before printing.", text)
+    return Advice(
+        head[:1].upper() + head[1:],
+        "The build flagged this; it may affect the print.",
+        "Read the technical detail below before printing.",
+        text,
+    )

@@ -32,8 +32,13 @@ def _rgb(hex_colour: str) -> tuple[float, float, float]:
     return tuple(float(v) for v in matplotlib.colors.to_rgb(hex_colour))
 
 
-def lattice_map(design: Design, values_kpa: dict[tuple[int, int], float],
-                lobes: dict[tuple[int, int], int], path: Path, title: str) -> Path:
+def lattice_map(
+    design: Design,
+    values_kpa: dict[tuple[int, int], float],
+    lobes: dict[tuple[int, int], int],
+    path: Path,
+    title: str,
+) -> Path:
     """Top view of the lattice, each pore coloured by its pcr (kPa) and labelled with n and h."""
     w, hgt = design.cols * design.d, design.rows * design.d
     span_w, span_h = w + 2 * design.a + 4, hgt + 2 * design.a + 4
@@ -43,8 +48,9 @@ def lattice_map(design: Design, values_kpa: dict[tuple[int, int], float],
     lo, hi = vals.min(), vals.max()
     norm = plt.Normalize(lo * 0.95, hi * 1.05 if hi > lo else lo * 1.05 + 1e-9)
     cmap = plt.get_cmap("viridis")
-    ax.add_patch(Rectangle((-design.a, -design.a), w + 2 * design.a, hgt + 2 * design.a,
-                           fc="#dddddd", ec="k"))
+    ax.add_patch(
+        Rectangle((-design.a, -design.a), w + 2 * design.a, hgt + 2 * design.a, fc="#dddddd", ec="k")
+    )
     ax.add_patch(Rectangle((0, 0), w, hgt, fc="#f4f4f4", ec="none"))
     # labels fit inside the thinnest-walled pore: its inner diameter in points over the longest line
     pt_per_mm = 0.8 * width * 72 / span_w
@@ -53,19 +59,27 @@ def lattice_map(design: Design, values_kpa: dict[tuple[int, int], float],
     fontsize = float(np.clip(0.7 * inner_pt / (0.6 * max(map(len, lines))), 5.0, 10.0))
     for cell in design.cells:
         key = (cell.row, cell.col)
-        ax.add_patch(Circle((cell.x, cell.y), design.R + cell.h / 2,
-                            fc=cmap(norm(values_kpa[key])), ec="k", lw=0.8))
+        ax.add_patch(
+            Circle((cell.x, cell.y), design.R + cell.h / 2, fc=cmap(norm(values_kpa[key])), ec="k", lw=0.8)
+        )
         ax.add_patch(Circle((cell.x, cell.y), design.R - cell.h / 2, fc="white", ec="k", lw=0.5))
-        ax.text(cell.x, cell.y, f"({cell.row},{cell.col})\n{values_kpa[key]:.2f} kPa\n"
-                f"n={lobes[key]}  h={cell.h:g}", ha="center", va="center", fontsize=fontsize)
+        ax.text(
+            cell.x,
+            cell.y,
+            f"({cell.row},{cell.col})\n{values_kpa[key]:.2f} kPa\nn={lobes[key]}  h={cell.h:g}",
+            ha="center",
+            va="center",
+            fontsize=fontsize,
+        )
     ax.set_xlim(-design.a - 2, w + design.a + 2)
     ax.set_ylim(-design.a - 2, hgt + design.a + 2)
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.set_title(title, fontsize=10)
-    fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="$p_{cr}$ (kPa)",
-                 shrink=0.85, pad=0.02)
+    fig.colorbar(
+        plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="$p_{cr}$ (kPa)", shrink=0.85, pad=0.02
+    )
     fig.savefig(path, bbox_inches="tight", dpi=DPI)
     plt.close(fig)
     return path
@@ -80,9 +94,16 @@ class Label:
     colour: str = "#222222"
 
 
-def picture_3d(shapes: Sequence[Shape], path: Path, title: str, elev: float, azim: float,
-               labels: Sequence[Label] = (), width_in: float = FIGURE_WIDTH_IN,
-               note: str = "") -> Path:
+def picture_3d(
+    shapes: Sequence[Shape],
+    path: Path,
+    title: str,
+    elev: float,
+    azim: float,
+    labels: Sequence[Label] = (),
+    width_in: float = FIGURE_WIDTH_IN,
+    note: str = "",
+) -> Path:
     """A depth-buffered picture of ``shapes`` with ``labels`` in a column on the right, each joined
     to its part by a leader line (labels sorted top to bottom so the lines do not cross)."""
     px_w = int(width_in * DPI * (0.7 if labels else 1.0))
@@ -111,11 +132,19 @@ def picture_3d(shapes: Sequence[Shape], path: Path, title: str, elev: float, azi
         for slot, k in enumerate(order):
             lb = labels[k]
             xy = (pts[k, 0] / w_px, 1 - pts[k, 1] / h_px)
-            ax.annotate(lb.text, xy=xy, xycoords="axes fraction", xytext=(side, 1 - ys[slot]),
-                        textcoords="axes fraction", fontsize=9, va="center",
-                        ha="left" if side > 0 else "right", color=lb.colour, annotation_clip=False,
-                        arrowprops={"arrowstyle": "-", "color": "#444444", "lw": 0.8,
-                                    "shrinkA": 2, "shrinkB": 0})
+            ax.annotate(
+                lb.text,
+                xy=xy,
+                xycoords="axes fraction",
+                xytext=(side, 1 - ys[slot]),
+                textcoords="axes fraction",
+                fontsize=9,
+                va="center",
+                ha="left" if side > 0 else "right",
+                color=lb.colour,
+                annotation_clip=False,
+                arrowprops={"arrowstyle": "-", "color": "#444444", "lw": 0.8, "shrinkA": 2, "shrinkB": 0},
+            )
             ax.plot([xy[0]], [xy[1]], "o", ms=3, color="#222222", transform=ax.transAxes)
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
@@ -132,8 +161,9 @@ def body_cutaway(body, path: Path, title: str) -> Path:
     return picture_3d([Shape(cut, _rgb("#e08a3c"))], path, title, elev=22, azim=-60)
 
 
-def exploded_layout(parts: Sequence[tuple[str, str, tuple[float, float, float], trimesh.Trimesh]],
-                    gap: float = 15.0) -> list[tuple[str, trimesh.Trimesh]]:
+def exploded_layout(
+    parts: Sequence[tuple[str, str, tuple[float, float, float], trimesh.Trimesh]], gap: float = 15.0
+) -> list[tuple[str, trimesh.Trimesh]]:
     """Mold parts (name, pour, pull direction, mesh in cast pose) moved apart for an exploded
     view. In each pour the largest part stays; every other part slides along its own pull
     direction until its box clears the largest part's box by ``gap`` mm. Each pour's set is then
@@ -167,19 +197,27 @@ def exploded_layout(parts: Sequence[tuple[str, str, tuple[float, float, float], 
     return [moved[k] for k in range(len(parts))]
 
 
-def exploded(parts: Sequence[tuple[str, str, tuple[float, float, float], trimesh.Trimesh]],
-             path: Path, title: str) -> Path:
+def exploded(
+    parts: Sequence[tuple[str, str, tuple[float, float, float], trimesh.Trimesh]], path: Path, title: str
+) -> Path:
     """The exploded mold view (see :func:`exploded_layout`), every part named beside it."""
     laid = exploded_layout(parts)
     shapes = [Shape(m, _rgb(PALETTE[k % len(PALETTE)]), opacity=1.0) for k, (_, m) in enumerate(laid)]
     labels = [Label(name, label_anchor(m), PALETTE[k % len(PALETTE)]) for k, (name, m) in enumerate(laid)]
-    return picture_3d(shapes, path, title, elev=24, azim=-58, labels=labels,
-                      note="each part moved along its pull direction; pours side by side")
+    return picture_3d(
+        shapes,
+        path,
+        title,
+        elev=24,
+        azim=-58,
+        labels=labels,
+        note="each part moved along its pull direction; pours side by side",
+    )
 
 
 def label_anchor(mesh: trimesh.Trimesh) -> np.ndarray:
     """A point on the part's surface near the top of the side facing the viewer (-y, +z)."""
     v = mesh.vertices
     score = v[:, 2] - 0.5 * v[:, 1] + 0.2 * v[:, 0]
-    best = v[np.argsort(score)[-max(len(v) // 50, 1):]]
+    best = v[np.argsort(score)[-max(len(v) // 50, 1) :]]
     return best.mean(axis=0)

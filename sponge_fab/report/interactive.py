@@ -57,25 +57,39 @@ def _b64(a: np.ndarray, dtype: str) -> str:
 
 
 def _mesh_payload(part: MeshPart) -> dict:
-    return {"name": part.name, "colour": part.colour, "visible": part.visible,
-            "v": _b64(part.mesh.vertices, "<f4"), "f": _b64(part.mesh.faces, "<u4")}
+    return {
+        "name": part.name,
+        "colour": part.colour,
+        "visible": part.visible,
+        "v": _b64(part.mesh.vertices, "<f4"),
+        "f": _b64(part.mesh.faces, "<u4"),
+    }
 
 
 def _block(view_id: str, kind: str, payload: dict, title: str, controls: str = "") -> str:
     data = json.dumps({"kind": kind, "title": title, **payload}, separators=(",", ":"))
-    return (f"<div class='view3d'><div class='view-controls'>{controls}</div>"
-            f"<div id='{view_id}' class='sf-view' data-kind='{kind}'></div>"
-            f"<script type='application/json' id='{view_id}-data'>{data}</script></div>")
+    return (
+        f"<div class='view3d'><div class='view-controls'>{controls}</div>"
+        f"<div id='{view_id}' class='sf-view' data-kind='{kind}'></div>"
+        f"<script type='application/json' id='{view_id}-data'>{data}</script></div>"
+    )
 
 
-def parts_view(view_id: str, title: str, parts: Sequence[MeshPart],
-               toggles: Sequence[tuple[str, Sequence[bool]]] = ()) -> str:
+def parts_view(
+    view_id: str, title: str, parts: Sequence[MeshPart], toggles: Sequence[tuple[str, Sequence[bool]]] = ()
+) -> str:
     """A view of coloured meshes; parts with an ``anchor`` get a 3-D label; ``toggles`` are
     buttons (label, visibility per part)."""
-    labels = [{"text": p.name, "at": [float(v) for v in p.anchor], "colour": p.colour}
-              for p in parts if p.anchor is not None]
-    payload = {"parts": [_mesh_payload(p) for p in parts], "labels": labels,
-               "toggles": [{"label": t, "visible": list(map(bool, vis))} for t, vis in toggles]}
+    labels = [
+        {"text": p.name, "at": [float(v) for v in p.anchor], "colour": p.colour}
+        for p in parts
+        if p.anchor is not None
+    ]
+    payload = {
+        "parts": [_mesh_payload(p) for p in parts],
+        "labels": labels,
+        "toggles": [{"label": t, "visible": list(map(bool, vis))} for t, vis in toggles],
+    }
     return _block(view_id, "parts", payload, title)
 
 
@@ -84,19 +98,23 @@ def shapes_view(view_id: str, title: str, shapes: ShapeSet, what: str = "mode") 
     disp = np.stack([d for _, d in shapes.shapes])
     peak = float(np.abs(disp).max()) or 1.0
     payload = {
-        "v": _b64(shapes.points, "<f4"), "f": _b64(shapes.triangles, "<u4"),
+        "v": _b64(shapes.points, "<f4"),
+        "f": _b64(shapes.triangles, "<u4"),
         # each field quantised to int16 (relative error below 2e-5 of its largest component)
-        "u": [_b64(np.round(d / peak * 32767), "<i2") for d in disp], "peak": peak,
+        "u": [_b64(np.round(d / peak * 32767), "<i2") for d in disp],
+        "peak": peak,
         "scale": shapes.scale_mm,
     }
-    options = "".join(f"<option value='{k}'>{html.escape(label)}</option>"
-                      for k, (label, _) in enumerate(shapes.shapes))
+    options = "".join(
+        f"<option value='{k}'>{html.escape(label)}</option>" for k, (label, _) in enumerate(shapes.shapes)
+    )
     step = shapes.max_scale_mm / 100
     controls = (
         f"<label>{html.escape(what)} <select id='{view_id}-select'>{options}</select></label> "
         f"<label>deformation drawn as <input type='range' id='{view_id}-scale' min='0' "
         f"max='{shapes.max_scale_mm:.4g}' step='{step:.4g}' value='{shapes.scale_mm:.4g}'> "
-        f"<output id='{view_id}-scale-out'>{shapes.scale_mm:.1f}</output> mm</label>")
+        f"<output id='{view_id}-scale-out'>{shapes.scale_mm:.1f}</output> mm</label>"
+    )
     return _block(view_id, "shapes", payload, title, controls)
 
 

@@ -19,18 +19,27 @@ def body_view(design: Design, body) -> str:
 
     lo_y, hi_y = body.bounding_box()[1], body.bounding_box()[4]
     cut = to_trimesh(body.trim_by_plane((0.0, 1.0, 0.0), 0.5 * (lo_y + hi_y)))
-    parts = [MeshPart("body, cut at mid-depth", cut, "#e08a3c"),
-             MeshPart("body", to_trimesh(body), "#e08a3c", visible=False)]
-    return parts_view("view-body", f"{design.name}: body (drag to turn, scroll the page as usual)",
-                      parts, toggles=[("cut-away", [True, False]), ("whole body", [False, True])])
+    parts = [
+        MeshPart("body, cut at mid-depth", cut, "#e08a3c"),
+        MeshPart("body", to_trimesh(body), "#e08a3c", visible=False),
+    ]
+    return parts_view(
+        "view-body",
+        f"{design.name}: body (drag to turn, scroll the page as usual)",
+        parts,
+        toggles=[("cut-away", [True, False]), ("whole body", [False, True])],
+    )
 
 
-def molds_view(design: Design, parts: Sequence[tuple[str, str, tuple[float, float, float],
-                                                      trimesh.Trimesh]]) -> str:
+def molds_view(
+    design: Design, parts: Sequence[tuple[str, str, tuple[float, float, float], trimesh.Trimesh]]
+) -> str:
     """The mold parts exploded as in the static picture, each one labelled."""
     laid = exploded_layout(parts)
-    shown = [MeshPart(name, m, PALETTE[k % len(PALETTE)], anchor=label_anchor(m))
-             for k, (name, m) in enumerate(laid)]
+    shown = [
+        MeshPart(name, m, PALETTE[k % len(PALETTE)], anchor=label_anchor(m))
+        for k, (name, m) in enumerate(laid)
+    ]
     return parts_view("view-molds", f"{design.name}: mold parts, exploded", shown)
 
 
@@ -49,7 +58,7 @@ def modes_view(result, run) -> str:
         disp = disp / (np.linalg.norm(disp, axis=1).max() or 1.0)
         shapes.append((f"{k + 1}: {m.pcr_kpa:.3f} kPa, {m.pattern}, n = {m.n}", disp))
     r = radius(run)
-    shape_set = ShapeSet(points[used], remap[tris], tuple(shapes), scale_mm=0.25 * r,
-                         max_scale_mm=1.0 * r)
-    return shapes_view("view-modes", f"{result.design}: FE mode shapes (cylinder walls; colour |u|)",
-                       shape_set, what="mode")
+    shape_set = ShapeSet(points[used], remap[tris], tuple(shapes), scale_mm=0.25 * r, max_scale_mm=1.0 * r)
+    return shapes_view(
+        "view-modes", f"{result.design}: FE mode shapes (cylinder walls; colour |u|)", shape_set, what="mode"
+    )
