@@ -186,7 +186,7 @@ def _casting(data: ReportData) -> str:
 def _checks(checks: list[Check]) -> str:
     rows = "".join(
         f"<tr><td>{_e(c.name)}</td><td class='status' style='color:{STATUS_COLOURS.get(c.status, '#000')}'>"
-        f"<b>{_e(c.status)}</b></td><td>{_e(c.detail)}</td></tr>" for c in checks
+        f"<b>{_e(c.status)}</b></td><td class='text'>{_e(c.detail)}</td></tr>" for c in checks
     )
     return f"<table><tr><th>check</th><th>result</th><th>detail</th></tr>{rows}</table>"
 
@@ -211,12 +211,11 @@ body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0
 line-height:1.4}
 h1{margin-bottom:0}.muted{color:#666}
 table{border-collapse:collapse;margin:.6em 0;max-width:100%}
-td,th{border:1px solid #ccc;padding:3px 8px;text-align:right;overflow-wrap:anywhere}
-th{background:#f0f0f0}td:last-child{text-align:left}td.status{white-space:nowrap}code{overflow-wrap:anywhere}
+td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}td{overflow-wrap:anywhere}
+th{background:#f0f0f0}td.text{text-align:left}td.status{white-space:nowrap}code{overflow-wrap:anywhere}
 figure.pic{margin:.8em 0;width:100%}figure.pic img{display:block;box-sizing:border-box;width:100%;height:auto;
 border:1px solid #eee}figcaption{font-size:.9em;color:#555}
-.figrow{display:grid;grid-template-columns:repeat(auto-fit,minmax(min(100%,440px),1fr));
-gap:1em;align-items:start}
+.figrow{display:flex;flex-wrap:wrap;gap:0 1.5em;align-items:flex-start}
 .advice{border-left:4px solid #b26a00;background:#fff7e8;padding:.3em 1em;margin:.6em 0}
 .advice.note{border-left-color:#4c78a8;background:#eef4fb}.advice p{margin:.3em 0}
 details summary{cursor:pointer;color:#555}
@@ -226,7 +225,7 @@ li.fail{color:#c62828}td.disagree{background:#ffe0e0}td.agree{background:#e6f4e6
 @media print{
  body{max-width:none;margin:0;padding:0;font-size:10pt}.view3d{display:none}
  h2{break-after:avoid}h3{break-after:avoid}figure.pic,.advice,tr,.figrow{break-inside:avoid}
- table{break-inside:auto}thead{display:table-header-group}
+ table{break-inside:avoid}thead{display:table-header-group}
  .figrow{display:block}figure.pic{max-height:none}
 }
 """

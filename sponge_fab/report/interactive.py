@@ -134,7 +134,7 @@ SCRIPT = r"""
   }
   const lighting = {ambient: 0.45, diffuse: 0.7, specular: 0.15, roughness: 0.6, fresnel: 0.1};
   const scene = {aspectmode: 'data', xaxis: {title: {text: 'x (mm)'}}, yaxis: {title: {text: 'y (mm)'}},
-                 zaxis: {title: {text: 'z (mm)'}}, camera: {eye: {x: -0.9, y: -1.6, z: 0.9}}};
+                 zaxis: {title: {text: 'z (mm)'}}, camera: {eye: {x: -1.1, y: -2.1, z: 1.3}}};
   const config = {displaylogo: false, responsive: true, scrollZoom: false};
   function layout(d, extra) {
     return Object.assign({title: {text: d.title, font: {size: 14}}, margin: {l: 0, r: 0, t: 40, b: 0},
