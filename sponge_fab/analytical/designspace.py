@@ -62,9 +62,11 @@ def write_csv(curves: list[MapCurve], path: Path) -> None:
 
 
 def plot_map(curves: list[MapCurve], path: Path, design: Design | None = None,
-             model: str = DEFAULT_MODEL) -> None:
+             model: str = DEFAULT_MODEL, points: tuple[np.ndarray, np.ndarray] | None = None,
+             points_label: str = "swept points") -> None:
     """Draw the map to ``path`` (PNG). Lobe regions are shaded for the middle h/R curve; a
-    design's cells are marked with their own (R/L, pcr/E)."""
+    design's cells are marked with their own (R/L, pcr/E); ``points`` adds further (R/L, pcr/E)
+    points (a sweep's cells)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -85,6 +87,8 @@ def plot_map(curves: list[MapCurve], path: Path, design: Design | None = None,
                 ha="center", va="top", fontsize=8)
     for c in curves:
         ax.plot(c.rbar, c.pbar, lw=1.6, label=f"h/R = {c.h_over_r:g}")
+    if points is not None:
+        ax.plot(points[0], points[1], ".", color="0.25", ms=3, alpha=0.6, label=points_label)
     if design is not None:
         for cell in predict(design, model):
             rb = design.R / design.L

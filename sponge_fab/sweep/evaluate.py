@@ -1,0 +1,112 @@
+"""What a worker does with design points: run the stages on each, return one row per cell.
+
+Runs inside Dask workers (also callable directly). A point whose design was refused, or whose stage
+raises, gives rows with ``status`` ``invalid`` / ``failed`` and the ``reason``; it never raises.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+from typing import Any
+
+from sponge_fab.sweep.sampling import Point
+
+# Columns of every result row, in order (the varied keys follow as ``var_<key>``).
+INPUT_COLUMNS = ("point", "point_key", "name", "rows", "cols", "d_mm", "R_mm", "L_mm", "t_mm", "a_mm",
+                 "E_kpa", "nu", "model", "cell_row", "cell_col", "h_mm")
+RESULT_COLUMNS = ("analytical_pcr_kpa", "analytical_n", "analytical_m", "fe_pcr_kpa", "fe_n",
+                  "fe_mode1_pcr_kpa", "fe_pattern", "fe_array_pattern", "fe_dofs", "molds_status",
+                  "molds_detail", "time_analytical_s", "time_fe_s", "time_molds_s", "status", "reason",
+                  "worker")
+
+
+def evaluate_batch(points: list[Point], stages: tuple[str, ...], fidelity: str | None) -> list[dict]:
+    """Rows of every point in ``points`` (see :func:`evaluate_point`)."""
+    rows: list[dict] = []
+    for p in points:
+        rows.extend(evaluate_point(p, stages, fidelity))
+    return rows
+
+
+def evaluate_point(p: Point, stages: tuple[str, ...], fidelity: str | None) -> list[dict]:
+    """One row per cell of point ``p`` with its inputs and the results of ``stages``."""
+    rows = _input_rows(p)
+    if p.design is None:
+        for r in rows:
+            r.update(status="invalid", reason=p.error)
+        return rows
+    status, reason = "ok", None
+    cells = {(r["cell_row"], r["cell_col"]): r for r in rows}
+    for stage in stages:
+        t0 = time.perf_counter()
+        try:
+            _STAGES[stage](p, cells, fidelity)
+        except Exception as exc:  # a failing point is recorded, never fatal for the sweep
+            status, reason = "failed", f"{stage}: {type(exc).__name__}: {exc}".splitlines()[0]
+        column = {"analytical": "time_analytical_s", "fe": "time_fe_s", "molds-check": "time_molds_s"}
+        for r in rows:
+            r[column[stage]] = time.perf_counter() - t0
+        if status == "failed":
+            break
+    for r in rows:
+        r.update(status=status, reason=reason)
+    return rows
+
+
+def _input_rows(p: Point) -> list[dict]:
+    raw = p.raw
+    mat = raw["material"]
+    common = {
+        "point": p.index, "point_key": p.key, "name": raw["name"], "rows": raw["rows"], "cols": raw["cols"],
+        "d_mm": raw["d"], "R_mm": raw["R"], "L_mm": raw["L"], "t_mm": raw["t"], "a_mm": raw["a"],
+        "E_kpa": mat["E_mpa"] * 1000.0, "nu": mat["nu"], "model": raw["model"],
+        **{f"var_{k}": v for k, v in p.values.items()},
+        **dict.fromkeys(RESULT_COLUMNS), "worker": socket.gethostname() + f":{os.getpid()}",
+    }
+    return [{**common, "cell_row": i, "cell_col": j, "h_mm": h}
+            for i, row in enumerate(raw["h"]) for j, h in enumerate(row)]
+
+
+def _analytical(p: Point, cells: dict[tuple[int, int], dict[str, Any]], fidelity: str | None) -> None:
+    from sponge_fab.analytical import predict
+
+    for c in predict(p.design):
+        cells[(c.row, c.col)].update(analytical_pcr_kpa=c.pcr_kpa, analytical_n=c.buckling.n,
+                                     analytical_m=c.buckling.m)
+
+
+def _fe(p: Point, cells: dict[tuple[int, int], dict[str, Any]], fidelity: str | None) -> None:
+    import ngsolve
+
+    from sponge_fab.solve.coverage import analyse_every_cell
+
+    ngsolve.SetNumThreads(1)
+    result, _ = analyse_every_cell(p.design, fidelity=fidelity or "coarse", convergence=False)
+    for c in result.cells:
+        cells[(c.row, c.col)].update(
+            fe_pcr_kpa=c.pcr_kpa, fe_n=c.n_at_pcr, fe_mode1_pcr_kpa=result.pcr_kpa,
+            fe_pattern=result.pattern, fe_array_pattern=result.array_pattern, fe_dofs=result.dofs)
+    missing = [k for k, c in cells.items() if c["fe_pcr_kpa"] is None]
+    if missing:
+        raise RuntimeError(f"FE reached no mode moving cells {missing} (after raising the mode count)")
+
+
+def _molds(p: Point, cells: dict[tuple[int, int], dict[str, Any]], fidelity: str | None) -> None:
+    from sponge_fab.casting import build_molds, run_all
+    from sponge_fab.errors import DesignError
+
+    try:
+        checks = run_all(p.design, build_molds(p.design))
+    except DesignError as exc:  # e.g. the molds do not fit the printer's bed: a result, not a crash
+        status, detail = "fail", str(exc)
+    else:
+        bad = [c for c in checks if c.status != "pass"]
+        status = "fail" if any(c.status == "fail" for c in bad) else ("warn" if bad else "pass")
+        detail = "; ".join(f"{c.name} {c.subject}: {c.status}" for c in bad) or None
+    for r in cells.values():
+        r.update(molds_status=status, molds_detail=detail)
+
+
+_STAGES = {"analytical": _analytical, "fe": _fe, "molds-check": _molds}

@@ -1,0 +1,98 @@
+"""A sweep's output folder: one small JSON file per finished task in ``OUT/points/`` (written as
+results arrive, so a killed sweep loses only the points in flight), ``OUT/sweep.json`` (marks the
+folder as a sweep output), and the consolidated ``results.parquet`` / ``results.csv``.
+
+Folder rule: ``OUT`` must be new, empty, or an earlier sweep output. Starting afresh on an earlier
+sweep output removes only the files a sweep writes; foreign files are never deleted.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+
+from sponge_fab.errors import DesignError
+from sponge_fab.sweep.evaluate import INPUT_COLUMNS, RESULT_COLUMNS
+
+MARKER = "sweep.json"
+POINTS = "points"
+RESULTS = "results"
+PLOTS = "plots"
+
+_TYPES = {"point": "int64", "rows": "int64", "cols": "int64", "cell_row": "int64", "cell_col": "int64",
+          "analytical_n": "int64", "analytical_m": "int64", "fe_n": "int64", "fe_dofs": "int64",
+          "point_key": "string", "name": "string", "model": "string", "fe_pattern": "string",
+          "fe_array_pattern": "string", "molds_status": "string", "molds_detail": "string",
+          "status": "string", "reason": "string", "worker": "string"}
+
+
+def check_out(out: Path, resume: bool) -> None:
+    """Refuse an ``OUT`` that is a file or a non-empty folder that is no sweep output (exit 2)."""
+    if out.exists() and not out.is_dir():
+        raise DesignError(f"-o {out}: exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()) and not (out / MARKER).is_file():
+        raise DesignError(f"-o {out}: folder is not empty and holds no {MARKER}, so it is not an earlier "
+                          "sweep output; choose an empty or new folder")
+
+
+def start(out: Path, resume: bool, record: dict) -> dict[str, list[dict]]:
+    """Prepare ``out`` and return the rows already finished there, by point key (empty unless
+    ``resume``). Without ``resume`` an earlier sweep's own files are removed first."""
+    check_out(out, resume)
+    out.mkdir(parents=True, exist_ok=True)
+    if not resume:
+        _remove_own_files(out)
+    (out / POINTS).mkdir(exist_ok=True)
+    write_json(out / MARKER, record)
+    return finished(out) if resume else {}
+
+
+def _remove_own_files(out: Path) -> None:
+    for pattern in (f"{POINTS}/*.json", f"{PLOTS}/*.png", f"{RESULTS}.parquet", f"{RESULTS}.csv", MARKER):
+        for f in out.glob(pattern):
+            f.unlink()
+
+
+def finished(out: Path) -> dict[str, list[dict]]:
+    """Rows of every point recorded in ``out/points/``, keyed by point key."""
+    done: dict[str, list[dict]] = {}
+    for f in sorted((out / POINTS).glob("*.json")):
+        try:
+            rows = json.loads(f.read_text())["rows"]
+        except (OSError, ValueError, KeyError):
+            continue  # a file cut short by a kill: its points are simply run again
+        for r in rows:
+            done.setdefault(r["point_key"], []).append(r)
+    return done
+
+
+def write_rows(out: Path, rows: list[dict]) -> Path:
+    """Record the rows of finished points as one file in ``out/points/`` (atomic rename)."""
+    keys = sorted({r["point_key"] for r in rows})
+    name = hashlib.sha256(",".join(keys).encode()).hexdigest()[:16]
+    path = out / POINTS / f"{name}.json"
+    write_json(path, {"rows": rows})
+    return path
+
+
+def write_json(path: Path, data: dict) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(data, indent=1, default=str))
+    os.replace(tmp, path)
+
+
+def write_results(out: Path, rows: list[dict], varied: list[str]) -> tuple[Path, Path]:
+    """Write ``rows`` as ``results.parquet`` and ``results.csv``; returns both paths."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    names = [*INPUT_COLUMNS, *(f"var_{k}" for k in varied), *RESULT_COLUMNS]
+    schema = pa.schema([(n, pa.type_for_alias(_TYPES.get(n, "float64"))) for n in names])
+    table = pa.Table.from_pylist([{n: r.get(n) for n in names} for r in rows], schema=schema)
+    parquet, csv = out / f"{RESULTS}.parquet", out / f"{RESULTS}.csv"
+    pq.write_table(table, parquet)
+    pacsv.write_csv(table, csv)
+    return parquet, csv
