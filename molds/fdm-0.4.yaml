@@ -23,3 +23,40 @@ align_depth_mm: 6.0       # how far mold B's alignment pins reach into the tray'
 bond_layer_mm: 0.3        # fresh elastomer brushed on to bond the tray to the top plate
 waste_margin: 0.15        # extra elastomer mixed per pour (cup, stirrer, froth)
 min_batch_g: 5.0          # smallest batch worth mixing
+# Fabrication tolerances for `sponge-fab tolerance` (Monte Carlo): one standard deviation (sd) of a
+# normal error, drawn per cell, per part or per elastomer batch. These are ASSUMPTIONS from typical
+# printer and material behaviour, not measurements of a particular printer; measure yours and
+# replace them.
+tolerances:
+  h_mm:
+    sd: 0.10
+    per: cell
+    source: >-
+      assumption: a tuned desktop FDM printer holds XY dimensions to about +-0.2 mm (2 sd); the wall
+      is the gap between a printed pin and a printed hole, whose systematic errors (over-extrusion,
+      shrinkage) largely cancel, leaving about 0.1 mm sd per cell
+  R_mm:
+    sd: 0.05
+    per: cell
+    source: >-
+      assumption: the pore radius is the mean of the pin and hole radii; the random part of the XY
+      error of a 0.4 mm nozzle print, about 0.05 mm sd per cell
+  L_mm:
+    sd: 0.10
+    per: part
+    source: >-
+      assumption: the cylinder length is set by the core's height, printed in Z; half a 0.2 mm
+      layer (layer_height_mm above) as sd
+  t_mm:
+    sd: 0.10
+    per: part
+    source: >-
+      assumption: plate thickness is printed in Z like L; half a 0.2 mm layer as sd (t enters the FE
+      model only, not the analytical one)
+  E_rel:
+    sd: 0.10
+    per: batch
+    source: >-
+      assumption: 10 % sd of Young's modulus between elastomer batches (mix ratio, degassing, cure
+      temperature); the material card (sponge_fab/data/materials.yaml) gives no spread, and the
+      +-2 Shore A hardness tolerance silicone datasheets usually quote is of the same order

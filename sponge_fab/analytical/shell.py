@@ -81,11 +81,18 @@ def axial_load_factor(R: float, d: float) -> float:
     return (d * d - math.pi * R * R) / (2.0 * math.pi * R)
 
 
+def _coef(x) -> np.ndarray:
+    """A coefficient (scalar, or an array of design parameters) shaped to scale (..., 3, 3) matrices."""
+    return np.asarray(x, dtype=float)[..., None, None]
+
+
 def _matrices(
     R: float, L: float, h: float, E: float, nu: float, alpha: float, n: np.ndarray, m: np.ndarray,
     model: str,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Stiffness S and load matrix G (per unit pressure) for each (m, n), shapes (..., 3, 3).
+
+    ``R, L, h, E, alpha`` may be arrays that broadcast against ``n`` and ``m`` (many designs at once).
 
     The pencil is ``S q = p (-G) q``; a common factor pi L R / 4 is dropped from both.
     """
@@ -93,8 +100,9 @@ def _matrices(
     k = m * math.pi / L
     z = np.zeros_like(n * k)
     one = np.ones_like(z)
-    cm = E * h / (1.0 - nu * nu)
-    D = E * h**3 / (12.0 * (1.0 - nu * nu))
+    cm = _coef(E * h / (1.0 - nu * nu))
+    D = _coef(E * h**3 / (12.0 * (1.0 - nu * nu)))
+    Rc, alpha_c = _coef(R), _coef(alpha)
 
     def vec(a, b, c):
         return np.stack(np.broadcast_arrays(a, b, c), axis=-1)
@@ -122,17 +130,17 @@ def _matrices(
     if model == "sanders":
         pht = vec(z, one / R, n / R)  # rotation about the axial direction
         phn = vec(n / (2 * R), 0.5 * k * one, z)  # in-plane rotation about the normal
-        G = alpha * (outer(phx) + outer(phn)) - R * (outer(pht) + outer(phn))
+        G = alpha_c * (outer(phx) + outer(phn)) - Rc * (outer(pht) + outer(phn))
         # follower pressure: second variation of p * (pore volume), divided by R
         vol = np.zeros_like(G)
         vol[..., 1, 1] = 1.0
         vol[..., 2, 2] = 1.0
         vol[..., 1, 2] = vol[..., 2, 1] = n
         vol[..., 0, 2] = vol[..., 2, 0] = -R * k
-        G = G + vol / R
+        G = G + vol / Rc
     else:
         pht = vec(z, z, n / R)
-        G = alpha * outer(phx) - R * outer(pht)
+        G = alpha_c * outer(phx) - Rc * outer(pht)
     return S, G
 
 
@@ -170,6 +178,28 @@ def critical_pressure(
     if not np.isfinite(p[i, j]):
         raise ValueError("no buckling mode under this load: the axial tension stabilises every mode")
     return Buckling(float(p[i, j]), int(ns[i]), int(ms[j]))
+
+
+def critical_pressures(
+    R, L, h, d, E, nu: float, model: str = "sanders", chunk: int = 2000,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`critical_pressure` of many cells at once: 1-D arrays (broadcast) of R, L, h, d, E in,
+    arrays of pcr (MPa), n and m out (``inf``, 0, 0 where no mode buckles)."""
+    R, L, h, d, E = np.broadcast_arrays(*(np.atleast_1d(np.asarray(x, dtype=float)) for x in (R, L, h, d, E)))
+    ns = np.arange(N_RANGE[0], N_RANGE[1] + 1)
+    ms = np.arange(1, M_MAX + 1)
+    nn, mm = np.meshgrid(ns, ms, indexing="ij")
+    pcr, n_out, m_out = np.empty(R.size), np.zeros(R.size, int), np.zeros(R.size, int)
+    for s in range(0, R.size, chunk):
+        sl = slice(s, s + chunk)
+        col = [x[sl, None, None] for x in (R, L, h, d, E)]
+        p = mode_pressures(col[0], col[1], col[2], col[3], col[4], nu, nn, mm, model).reshape(len(col[0]), -1)
+        k = np.argmin(p, axis=1)
+        pcr[sl] = p[np.arange(len(k)), k]
+        i, j = np.unravel_index(k, nn.shape)
+        ok = np.isfinite(pcr[sl])
+        n_out[sl], m_out[sl] = np.where(ok, ns[i], 0), np.where(ok, ms[j], 0)
+    return pcr, n_out, m_out
 
 
 def donnell_closed_form(

@@ -9,6 +9,7 @@ from sponge_fab.cli import body as _body  # noqa: F401  (body)
 from sponge_fab.cli import build as _build  # noqa: F401  (build)
 from sponge_fab.cli import molds as _molds  # noqa: F401  (molds)
 from sponge_fab.cli import planning as _planning  # noqa: F401  (design, schedule)
+from sponge_fab.cli import sweep as _sweep  # noqa: F401  (sweep, tolerance)
 from sponge_fab.cli import validate as _validate  # noqa: F401  (validate)
 from sponge_fab.cli.app import app
 

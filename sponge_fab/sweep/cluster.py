@@ -11,13 +11,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import sponge_fab
-
 from sponge_fab.errors import DesignError, StageError
 
 INSTALL_HINT = "pip install 'sponge-fab[sweep]' (dask[distributed], pyarrow, bokeh)"
 # BLAS/OpenMP and NGSolve threads per worker: one, so N workers use N cores and no more.
-ONE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-                  "NGS_NUM_THREADS": "1", "MALLOC_TRIM_THRESHOLD_": "65536"}
+ONE_THREAD_ENV = {
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "NGS_NUM_THREADS": "1",
+    "MALLOC_TRIM_THRESHOLD_": "65536",
+}
 
 
 def require_dask() -> None:
@@ -26,8 +30,10 @@ def require_dask() -> None:
         import distributed  # noqa: F401
         import pyarrow  # noqa: F401
     except ImportError as exc:
-        raise DesignError(f"sweep needs the optional packages dask.distributed and pyarrow ({exc.name} "
-                          f"is missing): {INSTALL_HINT}") from None
+        raise DesignError(
+            f"sweep needs the optional packages dask.distributed and pyarrow ({exc.name} "
+            f"is missing): {INSTALL_HINT}"
+        ) from None
 
 
 @dataclass(frozen=True)
@@ -42,7 +48,9 @@ class ClusterInfo:
 
 
 @contextmanager
-def dask_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[tuple[object, ClusterInfo]]:
+def dask_client(
+    scheduler: str | None = None, workers: int | None = None
+) -> Iterator[tuple[object, ClusterInfo]]:
     """Yield ``(client, info)``: a client of the cluster at ``scheduler``, or of a new LocalCluster
     with ``workers`` processes (default: one per core), closed on exit."""
     require_dask()
@@ -60,8 +68,12 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
             if not ws:
                 raise StageError(f"--scheduler {scheduler}: the cluster has no workers")
             limits = {w.get("memory_limit") for w in ws.values()}
-            yield client, ClusterInfo(scheduler, _dashboard(client), len(ws),
-                                      limits.pop() if len(limits) == 1 else None, False)
+            yield (
+                client,
+                ClusterInfo(
+                    scheduler, _dashboard(client), len(ws), limits.pop() if len(limits) == 1 else None, False
+                ),
+            )
         finally:
             client.close()
         return
@@ -73,9 +85,15 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     here = str(Path(sponge_fab.__file__).resolve().parents[1])
     path = os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH", "")) if p)
     with dask.config.set({"distributed.nanny.pre-spawn-environ": {**ONE_THREAD_ENV, "PYTHONPATH": path}}):
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, memory_limit=memory,
-                               dashboard_address="127.0.0.1:0", host="127.0.0.1",
-                               silence_logs=logging.ERROR)
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            memory_limit=memory,
+            dashboard_address="127.0.0.1:0",
+            host="127.0.0.1",
+            silence_logs=logging.ERROR,
+        )
     try:
         client = Client(cluster)
         try:

@@ -14,12 +14,43 @@ from typing import Any
 from sponge_fab.sweep.sampling import Point
 
 # Columns of every result row, in order (the varied keys follow as ``var_<key>``).
-INPUT_COLUMNS = ("point", "point_key", "name", "rows", "cols", "d_mm", "R_mm", "L_mm", "t_mm", "a_mm",
-                 "E_kpa", "nu", "model", "cell_row", "cell_col", "h_mm")
-RESULT_COLUMNS = ("analytical_pcr_kpa", "analytical_n", "analytical_m", "fe_pcr_kpa", "fe_n",
-                  "fe_mode1_pcr_kpa", "fe_pattern", "fe_array_pattern", "fe_dofs", "molds_status",
-                  "molds_detail", "time_analytical_s", "time_fe_s", "time_molds_s", "status", "reason",
-                  "worker")
+INPUT_COLUMNS = (
+    "point",
+    "point_key",
+    "name",
+    "rows",
+    "cols",
+    "d_mm",
+    "R_mm",
+    "L_mm",
+    "t_mm",
+    "a_mm",
+    "E_kpa",
+    "nu",
+    "model",
+    "cell_row",
+    "cell_col",
+    "h_mm",
+)
+RESULT_COLUMNS = (
+    "analytical_pcr_kpa",
+    "analytical_n",
+    "analytical_m",
+    "fe_pcr_kpa",
+    "fe_n",
+    "fe_mode1_pcr_kpa",
+    "fe_pattern",
+    "fe_array_pattern",
+    "fe_dofs",
+    "molds_status",
+    "molds_detail",
+    "time_analytical_s",
+    "time_fe_s",
+    "time_molds_s",
+    "status",
+    "reason",
+    "worker",
+)
 
 
 def evaluate_batch(points: list[Point], stages: tuple[str, ...], fidelity: str | None) -> list[dict]:
@@ -59,22 +90,37 @@ def _input_rows(p: Point) -> list[dict]:
     raw = p.raw
     mat = raw["material"]
     common = {
-        "point": p.index, "point_key": p.key, "name": raw["name"], "rows": raw["rows"], "cols": raw["cols"],
-        "d_mm": raw["d"], "R_mm": raw["R"], "L_mm": raw["L"], "t_mm": raw["t"], "a_mm": raw["a"],
-        "E_kpa": mat["E_mpa"] * 1000.0, "nu": mat["nu"], "model": raw["model"],
+        "point": p.index,
+        "point_key": p.key,
+        "name": raw["name"],
+        "rows": raw["rows"],
+        "cols": raw["cols"],
+        "d_mm": raw["d"],
+        "R_mm": raw["R"],
+        "L_mm": raw["L"],
+        "t_mm": raw["t"],
+        "a_mm": raw["a"],
+        "E_kpa": mat["E_mpa"] * 1000.0,
+        "nu": mat["nu"],
+        "model": raw["model"],
         **{f"var_{k}": v for k, v in p.values.items()},
-        **dict.fromkeys(RESULT_COLUMNS), "worker": socket.gethostname() + f":{os.getpid()}",
+        **dict.fromkeys(RESULT_COLUMNS),
+        "worker": socket.gethostname() + f":{os.getpid()}",
     }
-    return [{**common, "cell_row": i, "cell_col": j, "h_mm": h}
-            for i, row in enumerate(raw["h"]) for j, h in enumerate(row)]
+    return [
+        {**common, "cell_row": i, "cell_col": j, "h_mm": h}
+        for i, row in enumerate(raw["h"])
+        for j, h in enumerate(row)
+    ]
 
 
 def _analytical(p: Point, cells: dict[tuple[int, int], dict[str, Any]], fidelity: str | None) -> None:
     from sponge_fab.analytical import predict
 
     for c in predict(p.design):
-        cells[(c.row, c.col)].update(analytical_pcr_kpa=c.pcr_kpa, analytical_n=c.buckling.n,
-                                     analytical_m=c.buckling.m)
+        cells[(c.row, c.col)].update(
+            analytical_pcr_kpa=c.pcr_kpa, analytical_n=c.buckling.n, analytical_m=c.buckling.m
+        )
 
 
 def _fe(p: Point, cells: dict[tuple[int, int], dict[str, Any]], fidelity: str | None) -> None:
@@ -86,8 +132,13 @@ def _fe(p: Point, cells: dict[tuple[int, int], dict[str, Any]], fidelity: str | 
     result, _ = analyse_every_cell(p.design, fidelity=fidelity or "coarse", convergence=False)
     for c in result.cells:
         cells[(c.row, c.col)].update(
-            fe_pcr_kpa=c.pcr_kpa, fe_n=c.n_at_pcr, fe_mode1_pcr_kpa=result.pcr_kpa,
-            fe_pattern=result.pattern, fe_array_pattern=result.array_pattern, fe_dofs=result.dofs)
+            fe_pcr_kpa=c.pcr_kpa,
+            fe_n=c.n_at_pcr,
+            fe_mode1_pcr_kpa=result.pcr_kpa,
+            fe_pattern=result.pattern,
+            fe_array_pattern=result.array_pattern,
+            fe_dofs=result.dofs,
+        )
     missing = [k for k, c in cells.items() if c["fe_pcr_kpa"] is None]
     if missing:
         raise RuntimeError(f"FE reached no mode moving cells {missing} (after raising the mode count)")

@@ -41,7 +41,9 @@ def plot_parameters(rows: list[dict], varied: list[str], folder: Path) -> list[P
         for ax in (ax_p, ax_n):
             ax.set_xlabel(f"{key} ({unit})")
             ax.legend(fontsize=8)
+        ax_p.set_yscale("log")
         ax_p.set_ylabel("pcr of each cell (kPa)")
+        ax_n.yaxis.get_major_locator().set_params(integer=True)
         ax_n.set_ylabel("lobes n")
         fig.suptitle(f"{len(ok)} cell results of {len({r['point'] for r in ok})} points", fontsize=9)
         fig.tight_layout()
@@ -57,12 +59,18 @@ def plot_design_space(rows: list[dict], base: Design, folder: Path) -> Path:
     ok = [r for r in rows if r["status"] == "ok" and r.get("analytical_pcr_kpa") is not None]
     rbar = _column(ok, "R_mm") / _column(ok, "L_mm")
     pbar = _column(ok, "analytical_pcr_kpa") / _column(ok, "E_kpa")
-    curves = design_space(DEFAULT_H_OVER_R, points=200, d_over_r=base.d / base.R,
-                          nu=base.material.nu, model=base.model)
+    curves = design_space(
+        DEFAULT_H_OVER_R, points=200, d_over_r=base.d / base.R, nu=base.material.nu, model=base.model
+    )
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / "design_space.png"
-    plot_map(curves, path, model=base.model, points=(rbar, pbar),
-             points_label=f"swept cells ({len(ok)}), analytical")
+    plot_map(
+        curves,
+        path,
+        model=base.model,
+        points=(rbar, pbar),
+        points_label=f"swept cells ({len(ok)}), analytical",
+    )
     return path
 
 

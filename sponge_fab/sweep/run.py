@@ -60,9 +60,14 @@ def batch_size(n_points: int, workers: int, stages: tuple[str, ...]) -> int:
 
 
 def run_sweep(
-    spec: SweepSpec, out: Path, scheduler: str | None = None, workers: int | None = None,
-    resume: bool = False, on_progress: Callable[[Progress], None] | None = None,
-    on_cluster: Callable[[ClusterInfo], None] | None = None, plots: bool = True,
+    spec: SweepSpec,
+    out: Path,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    resume: bool = False,
+    on_progress: Callable[[Progress], None] | None = None,
+    on_cluster: Callable[[ClusterInfo], None] | None = None,
+    plots: bool = True,
 ) -> SweepResult:
     """Run the sweep of ``spec`` into ``out`` (see ``docs/sweep.md``).
 
@@ -105,13 +110,23 @@ def run_sweep(
     files = store.write_results(out, ordered, list(spec.vary))
     pictures: list[Path] = []
     if plots:
-        pictures = [*plot_parameters(ordered, list(spec.vary), out / store.PLOTS),
-                    plot_design_space(ordered, base, out / store.PLOTS)]
+        pictures = [
+            *plot_parameters(ordered, list(spec.vary), out / store.PLOTS),
+            plot_design_space(ordered, base, out / store.PLOTS),
+        ]
     prog = Progress(count["done"], count["failed"], skipped, len(points))
     seconds = time.perf_counter() - t0
-    store.write_json(out / store.MARKER, {**record, "done": prog.done, "failed": prog.failed,
-                                          "skipped": prog.skipped, "seconds": round(seconds, 3),
-                                          "worker_peak_rss_bytes": peaks})
+    store.write_json(
+        out / store.MARKER,
+        {
+            **record,
+            "done": prog.done,
+            "failed": prog.failed,
+            "skipped": prog.skipped,
+            "seconds": round(seconds, 3),
+            "worker_peak_rss_bytes": peaks,
+        },
+    )
     return SweepResult(prog, tuple(p.key for p in todo), files, tuple(pictures), info, seconds, peaks)
 
 
@@ -119,7 +134,7 @@ def _run_on(client, valid: list[Point], spec: SweepSpec, workers: int, finish) -
     from distributed import as_completed
 
     size = batch_size(len(valid), workers, spec.stages)
-    batches = [valid[i:i + size] for i in range(0, len(valid), size)]
+    batches = [valid[i : i + size] for i in range(0, len(valid), size)]
     futures = {client.submit(evaluate_batch, b, spec.stages, spec.fidelity, pure=False): b for b in batches}
     for fut in as_completed(futures):
         batch = futures[fut]
@@ -127,8 +142,11 @@ def _run_on(client, valid: list[Point], spec: SweepSpec, workers: int, finish) -
             rows = fut.result()
         except Exception as exc:  # the worker died or the task could not run: record, do not store
             reason = f"worker: {type(exc).__name__}: {exc}".splitlines()[0]
-            rows = [dict(r, status="failed", reason=reason)
-                    for p in batch for r in evaluate_point(_as_invalid(p), (), None)]
+            rows = [
+                dict(r, status="failed", reason=reason)
+                for p in batch
+                for r in evaluate_point(_as_invalid(p), (), None)
+            ]
             finish(rows, write=False)  # not in OUT/points/, so --resume runs these points again
         else:
             finish(rows)

@@ -109,8 +109,10 @@ def make_points(spec: SweepSpec) -> tuple[Design, list[Point]]:
     base = design_from_dict(spec.base, source=f"base ({spec.base_source})")
     samples = sample_values(spec)
     if len(samples) > spec.max_points:
-        raise DesignError(f"the SPEC gives {len(samples)} points, more than max_points = "
-                          f"{spec.max_points}; raise max_points to run it")
+        raise DesignError(
+            f"the SPEC gives {len(samples)} points, more than max_points = "
+            f"{spec.max_points}; raise max_points to run it"
+        )
     points = []
     for i, values in enumerate(samples):
         raw = apply_values(base, values)
@@ -121,8 +123,9 @@ def make_points(spec: SweepSpec) -> tuple[Design, list[Point]]:
         points.append(Point(i, values, raw, point_key(raw, spec.stages, spec.fidelity), design, error))
     if not any(p.design is not None for p in points):
         ranges = ", ".join(f"{k} = {_describe(v)}" for k, v in spec.vary.items())
-        raise DesignError(f"vary: no sampled point is a valid design ({ranges}); first refusal: "
-                          f"{points[0].error}")
+        raise DesignError(
+            f"vary: no sampled point is a valid design ({ranges}); first refusal: {points[0].error}"
+        )
     return base, points
 
 

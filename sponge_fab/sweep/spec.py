@@ -26,8 +26,15 @@ from sponge_fab.mesh.meshing import FIDELITIES
 from sponge_fab.units import parse_quantity
 
 # Scalar design keys a sweep may vary, with their kind and default unit.
-SCALAR_KEYS = {"L": "length", "R": "length", "d": "length", "t": "length", "a": "length", "h": "length",
-               "E": "pressure"}
+SCALAR_KEYS = {
+    "L": "length",
+    "R": "length",
+    "d": "length",
+    "t": "length",
+    "a": "length",
+    "h": "length",
+    "E": "pressure",
+}
 PER_GROUP_KEY = re.compile(r"^h\.(rows|cols)\[(\d+)\]$")
 STAGES = ("analytical", "fe", "molds-check")
 NOT_AVAILABLE = {"nonlinear": "the nonlinear (post-buckling) stage does not exist in sponge-fab yet"}
@@ -39,8 +46,7 @@ def key_kind(key: str) -> str:
         return SCALAR_KEYS[key]
     if PER_GROUP_KEY.match(key):
         return "length"
-    raise ValueError(f"cannot vary {key!r}; variable keys are {', '.join(SCALAR_KEYS)}, "
-                     "h.rows[i], h.cols[j]")
+    raise ValueError(f"cannot vary {key!r}; variable keys are {', '.join(SCALAR_KEYS)}, h.rows[i], h.cols[j]")
 
 
 def to_user_unit(key: str, value: Any) -> float:

@@ -21,11 +21,27 @@ POINTS = "points"
 RESULTS = "results"
 PLOTS = "plots"
 
-_TYPES = {"point": "int64", "rows": "int64", "cols": "int64", "cell_row": "int64", "cell_col": "int64",
-          "analytical_n": "int64", "analytical_m": "int64", "fe_n": "int64", "fe_dofs": "int64",
-          "point_key": "string", "name": "string", "model": "string", "fe_pattern": "string",
-          "fe_array_pattern": "string", "molds_status": "string", "molds_detail": "string",
-          "status": "string", "reason": "string", "worker": "string"}
+_TYPES = {
+    "point": "int64",
+    "rows": "int64",
+    "cols": "int64",
+    "cell_row": "int64",
+    "cell_col": "int64",
+    "analytical_n": "int64",
+    "analytical_m": "int64",
+    "fe_n": "int64",
+    "fe_dofs": "int64",
+    "point_key": "string",
+    "name": "string",
+    "model": "string",
+    "fe_pattern": "string",
+    "fe_array_pattern": "string",
+    "molds_status": "string",
+    "molds_detail": "string",
+    "status": "string",
+    "reason": "string",
+    "worker": "string",
+}
 
 
 def check_out(out: Path, resume: bool) -> None:
@@ -33,8 +49,10 @@ def check_out(out: Path, resume: bool) -> None:
     if out.exists() and not out.is_dir():
         raise DesignError(f"-o {out}: exists and is not a folder")
     if out.is_dir() and any(out.iterdir()) and not (out / MARKER).is_file():
-        raise DesignError(f"-o {out}: folder is not empty and holds no {MARKER}, so it is not an earlier "
-                          "sweep output; choose an empty or new folder")
+        raise DesignError(
+            f"-o {out}: folder is not empty and holds no {MARKER}, so it is not an earlier "
+            "sweep output; choose an empty or new folder"
+        )
 
 
 def start(out: Path, resume: bool, record: dict) -> dict[str, list[dict]]:
