@@ -47,7 +47,9 @@ def _cluster_line(info) -> None:
     where = "LocalCluster" if info.local else "cluster"
     dash = info.dashboard or "not available (pip install bokeh)"
     console.print(
-        f"{where} {info.scheduler}: {info.workers} workers{mem}; dashboard: {dash}", highlight=False
+        f"{where} {info.scheduler}: {info.workers} workers{mem}; dashboard: {dash}",
+        highlight=False,
+        soft_wrap=True,
     )
     sys.stdout.flush()
 
@@ -122,17 +124,23 @@ def sweep_cmd(
     console.print(
         f"{p.done} points computed ({p.failed} failed), {p.skipped} finished earlier, {result.seconds:.1f} s",
         highlight=False,
+        soft_wrap=True,
     )
     if result.worker_peak_rss:
         peak = max(result.worker_peak_rss.values()) / 2**20
-        console.print(f"peak memory per worker: {peak:.0f} MiB", highlight=False)
+        console.print(f"peak memory per worker: {peak:.0f} MiB", highlight=False, soft_wrap=True)
     if p.failed:
         console.print(
             f"[yellow]warning:[/] {p.failed} points failed or were refused; see the "
             "status and reason columns",
             highlight=False,
+            soft_wrap=True,
         )
-    console.print("wrote " + ", ".join(str(f) for f in (*result.results, *result.plots)), highlight=False)
+    console.print(
+        "wrote " + ", ".join(str(f) for f in (*result.results, *result.plots)),
+        highlight=False,
+        soft_wrap=True,
+    )
 
 
 @app.command("tolerance")
@@ -187,12 +195,15 @@ def tolerance_cmd(
             f"set-point {w.setpoint_kpa:.3f} kPa (open-probability >= 0.9 from "
             f"{_band(w.band90_kpa)})",
             highlight=False,
+            soft_wrap=True,
         )
     for t in result.tolerances:
         sd = f"{100 * t.sd:g} %" if t.unit == "fraction" else f"{t.sd:g} {t.unit}"
-        console.print(f"tolerance {t.name}: sd {sd} per {t.per} - {t.source}", highlight=False)
+        console.print(
+            f"tolerance {t.name}: sd {sd} per {t.per} - {t.source}", highlight=False, soft_wrap=True
+        )
     for note in result.notes:
-        console.print(f"note: {note}", highlight=False)
+        console.print(f"note: {note}", highlight=False, soft_wrap=True)
 
 
 def _band(band: tuple[float, float] | None) -> str:

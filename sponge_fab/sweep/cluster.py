@@ -92,7 +92,7 @@ def dask_client(
             memory_limit=memory,
             dashboard_address="127.0.0.1:0",
             host="127.0.0.1",
-            silence_logs=logging.ERROR,
+            silence_logs=logging.CRITICAL,
         )
     try:
         client = Client(cluster)

@@ -6,12 +6,18 @@ raises, gives rows with ``status`` ``invalid`` / ``failed`` and the ``reason``; 
 
 from __future__ import annotations
 
+import math
 import os
 import socket
 import time
 from typing import Any
 
-from sponge_fab.sweep.sampling import Point
+import numpy as np
+
+from sponge_fab.analytical import predict
+from sponge_fab.analytical.shell import critical_pressures
+from sponge_fab.design import Design
+from sponge_fab.sweep.sampling import Point, validate_point
 
 # Columns of every result row, in order (the varied keys follow as ``var_<key>``).
 INPUT_COLUMNS = (
@@ -54,15 +60,44 @@ RESULT_COLUMNS = (
 
 
 def evaluate_batch(points: list[Point], stages: tuple[str, ...], fidelity: str | None) -> list[dict]:
-    """Rows of every point in ``points`` (see :func:`evaluate_point`)."""
+    """Rows of every point in ``points`` (see :func:`evaluate_point`). The analytical model runs
+    once for all the batch's cells (:func:`critical_pressures`, the vectorised ``predict``)."""
+    points = [validate_point(p) for p in points]
+    ctx = {"fidelity": fidelity}
+    if "analytical" in stages:
+        t0 = time.perf_counter()
+        ctx["analytical"] = batch_predict([p.design for p in points if p.design is not None])
+        ctx["analytical_s"] = (time.perf_counter() - t0) / max(1, len(points))
     rows: list[dict] = []
     for p in points:
-        rows.extend(evaluate_point(p, stages, fidelity))
+        rows.extend(evaluate_point(p, stages, fidelity, ctx))
     return rows
 
 
-def evaluate_point(p: Point, stages: tuple[str, ...], fidelity: str | None) -> list[dict]:
+def batch_predict(designs: list[Design]) -> dict[int, list[tuple[int, int, float, int, int]]]:
+    """``predict`` of many designs at once: by ``id(design)``, (row, col, pcr kPa, n, m) per cell
+    (pcr ``inf`` where no mode buckles)."""
+    out: dict[int, list] = {}
+    by_theory: dict[tuple[float, str], list[Design]] = {}
+    for d in designs:
+        by_theory.setdefault((d.material.nu, d.model), []).append(d)
+    for (nu, model), group in by_theory.items():
+        cells = [(d, c, (d.R, d.L, c.h, d.d, d.material.E_mpa)) for d in group for c in d.cells]
+        unique = list(dict.fromkeys(args for _, _, args in cells))  # equal cells are solved once
+        pcr, n, m = critical_pressures(*np.array(unique).T, nu, model)
+        where = {args: k for k, args in enumerate(unique)}
+        for d, c, args in cells:
+            k = where[args]
+            out.setdefault(id(d), []).append((c.row, c.col, 1000.0 * pcr[k], int(n[k]), int(m[k])))
+    return out
+
+
+def evaluate_point(
+    p: Point, stages: tuple[str, ...], fidelity: str | None, ctx: dict | None = None
+) -> list[dict]:
     """One row per cell of point ``p`` with its inputs and the results of ``stages``."""
+    ctx = ctx or {"fidelity": fidelity}
+    p = validate_point(p)
     rows = _input_rows(p)
     if p.design is None:
         for r in rows:
@@ -73,12 +108,13 @@ def evaluate_point(p: Point, stages: tuple[str, ...], fidelity: str | None) -> l
     for stage in stages:
         t0 = time.perf_counter()
         try:
-            _STAGES[stage](p, cells, fidelity)
+            _STAGES[stage](p, cells, ctx)
         except Exception as exc:  # a failing point is recorded, never fatal for the sweep
             status, reason = "failed", f"{stage}: {type(exc).__name__}: {exc}".splitlines()[0]
         column = {"analytical": "time_analytical_s", "fe": "time_fe_s", "molds-check": "time_molds_s"}
+        seconds = time.perf_counter() - t0 + (ctx.get("analytical_s", 0.0) if stage == "analytical" else 0.0)
         for r in rows:
-            r[column[stage]] = time.perf_counter() - t0
+            r[column[stage]] = seconds
         if status == "failed":
             break
     for r in rows:
@@ -114,22 +150,26 @@ def _input_rows(p: Point) -> list[dict]:
     ]
 
 
-def _analytical(p: Point, cells: dict[tuple[int, int], dict[str, Any]], fidelity: str | None) -> None:
-    from sponge_fab.analytical import predict
+def _analytical(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict) -> None:
+    found = ctx.get("analytical", {}).get(id(p.design))
+    if found is None:
+        found = [(c.row, c.col, c.pcr_kpa, c.buckling.n, c.buckling.m) for c in predict(p.design)]
+    for row, col, pcr_kpa, n, m in found:
+        if not math.isfinite(pcr_kpa):
+            raise ValueError(
+                f"cell ({row},{col}): no buckling mode under this load (the axial tension "
+                "stabilises every mode)"
+            )
+        cells[(row, col)].update(analytical_pcr_kpa=pcr_kpa, analytical_n=n, analytical_m=m)
 
-    for c in predict(p.design):
-        cells[(c.row, c.col)].update(
-            analytical_pcr_kpa=c.pcr_kpa, analytical_n=c.buckling.n, analytical_m=c.buckling.m
-        )
 
-
-def _fe(p: Point, cells: dict[tuple[int, int], dict[str, Any]], fidelity: str | None) -> None:
+def _fe(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict) -> None:
     import ngsolve
 
     from sponge_fab.solve.coverage import analyse_every_cell
 
     ngsolve.SetNumThreads(1)
-    result, _ = analyse_every_cell(p.design, fidelity=fidelity or "coarse", convergence=False)
+    result, _ = analyse_every_cell(p.design, fidelity=ctx["fidelity"] or "coarse", convergence=False)
     for c in result.cells:
         cells[(c.row, c.col)].update(
             fe_pcr_kpa=c.pcr_kpa,
@@ -144,7 +184,7 @@ def _fe(p: Point, cells: dict[tuple[int, int], dict[str, Any]], fidelity: str | 
         raise RuntimeError(f"FE reached no mode moving cells {missing} (after raising the mode count)")
 
 
-def _molds(p: Point, cells: dict[tuple[int, int], dict[str, Any]], fidelity: str | None) -> None:
+def _molds(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict) -> None:
     from sponge_fab.casting import build_molds, run_all
     from sponge_fab.errors import DesignError
 

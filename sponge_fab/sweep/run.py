@@ -50,6 +50,7 @@ class SweepResult:
     cluster: ClusterInfo | None
     seconds: float
     worker_peak_rss: dict[str, int] = field(default_factory=dict)
+    worker_cpu_s: dict[str, float] = field(default_factory=dict)  # CPU time each worker spent on the sweep
 
 
 def batch_size(n_points: int, workers: int, stages: tuple[str, ...]) -> int:
@@ -87,24 +88,28 @@ def run_sweep(
 
     def finish(rows: list[dict], write: bool = True) -> None:
         if write:
-            store.write_rows(out, rows)
-        for key in dict.fromkeys(r["point_key"] for r in rows):
-            done[key] = [r for r in rows if r["point_key"] == key]
-            count["done"] += 1
-            count["failed"] += done[key][0]["status"] != "ok"
+            store.write_rows(out, rows, list(spec.vary))
+        by_key: dict[str, list[dict]] = {}
+        for r in rows:
+            by_key.setdefault(r["point_key"], []).append(r)
+        done.update(by_key)
+        count["done"] += len(by_key)
+        count["failed"] += sum(rs[0]["status"] != "ok" for rs in by_key.values())
         notify(Progress(count["done"], count["failed"], skipped, len(points)))
 
     notify(Progress(0, 0, skipped, len(points)))
-    invalid = [p for p in todo if p.design is None]
-    valid = [p for p in todo if p.design is not None]
+    invalid = [p for p in todo if p.error is not None]  # refused while checking the SPEC
+    valid = [p for p in todo if p.error is None]
     if invalid:
         finish([r for p in invalid for r in evaluate_point(p, spec.stages, spec.fidelity)])
-    info, peaks = None, {}
+    info, peaks, cpu = None, {}, {}
     if valid:
         with dask_client(scheduler, workers) as (client, info):
             if on_cluster:
                 on_cluster(info)
+            cpu0 = client.run(time.process_time)
             _run_on(client, valid, spec, info.workers, finish)
+            cpu = {w: t - cpu0.get(w, 0.0) for w, t in client.run(time.process_time).items()}
             peaks = client.run(_peak_rss)
     ordered = [dict(r, point=p.index) for p in points for r in done.get(p.key, [])]
     files = store.write_results(out, ordered, list(spec.vary))
@@ -125,9 +130,10 @@ def run_sweep(
             "skipped": prog.skipped,
             "seconds": round(seconds, 3),
             "worker_peak_rss_bytes": peaks,
+            "worker_cpu_s": cpu,
         },
     )
-    return SweepResult(prog, tuple(p.key for p in todo), files, tuple(pictures), info, seconds, peaks)
+    return SweepResult(prog, tuple(p.key for p in todo), files, tuple(pictures), info, seconds, peaks, cpu)
 
 
 def _run_on(client, valid: list[Point], spec: SweepSpec, workers: int, finish) -> None:
@@ -154,7 +160,7 @@ def _run_on(client, valid: list[Point], spec: SweepSpec, workers: int, finish) -
 
 
 def _as_invalid(p: Point) -> Point:
-    return Point(p.index, p.values, p.raw, p.key, None, "not run")
+    return Point(p.index, p.values, p.raw, p.key, None, "not run")  # rows with the inputs only
 
 
 def _peak_rss() -> int:

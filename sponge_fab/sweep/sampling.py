@@ -9,7 +9,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -25,7 +25,7 @@ from sponge_fab.sweep.spec import PER_GROUP_KEY, Range, SweepSpec
 class Point:
     """One design point: its index in the sweep, sampled values (user units: mm, kPa), the design
     mapping (internal units, as :meth:`Design.model_dump`), its hash, and the validated design or
-    the reason it was refused."""
+    the reason it was refused (both None until :func:`validate_point` has run)."""
 
     index: int
     values: dict[str, float]
@@ -101,7 +101,9 @@ def point_key(raw: dict[str, Any], stages: tuple[str, ...], fidelity: str | None
 
 
 def make_points(spec: SweepSpec) -> tuple[Design, list[Point]]:
-    """Validate the base design and every sampled point (before any work is sent out).
+    """The base design and the sampled points, checked before any work is sent out: the base is
+    validated, and points are validated in order until one is valid (the workers validate the
+    others, so a 10,000-point sweep does not wait for the client to check each one).
 
     Raises :class:`DesignError` when the base is invalid, the SPEC asks for more than
     ``max_points`` points, or no sampled point is a valid design.
@@ -113,20 +115,30 @@ def make_points(spec: SweepSpec) -> tuple[Design, list[Point]]:
             f"the SPEC gives {len(samples)} points, more than max_points = "
             f"{spec.max_points}; raise max_points to run it"
         )
-    points = []
+    points, found = [], False
     for i, values in enumerate(samples):
         raw = apply_values(base, values)
-        try:
-            design, error = Design(**raw), None
-        except ValidationError as exc:
-            design, error = None, format_validation_error(exc)
-        points.append(Point(i, values, raw, point_key(raw, spec.stages, spec.fidelity), design, error))
-    if not any(p.design is not None for p in points):
+        p = Point(i, values, raw, point_key(raw, spec.stages, spec.fidelity), None, None)
+        if not found:  # the first valid point proves the SPEC; workers validate the rest
+            p = validate_point(p)
+            found = p.design is not None
+        points.append(p)
+    if not found:
         ranges = ", ".join(f"{k} = {_describe(v)}" for k, v in spec.vary.items())
         raise DesignError(
             f"vary: no sampled point is a valid design ({ranges}); first refusal: {points[0].error}"
         )
     return base, points
+
+
+def validate_point(p: Point) -> Point:
+    """``p`` with its design validated (``design`` set) or refused (``error`` set)."""
+    if p.design is not None or p.error is not None:
+        return p
+    try:
+        return replace(p, design=Design(**p.raw))
+    except ValidationError as exc:
+        return replace(p, error=format_validation_error(exc))
 
 
 def _describe(v: tuple[float, ...] | Range) -> str:

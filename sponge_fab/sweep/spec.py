@@ -208,4 +208,11 @@ def spec_from_dict(data: dict[str, Any], source: str = "spec") -> SweepSpec:
     try:
         return SweepSpec(**data)
     except ValidationError as exc:
+        err = exc.errors(include_url=False)[0]
+        if err["type"] == "extra_forbidden":
+            loc = ".".join(str(p) for p in err["loc"])
+            raise DesignError(
+                f"{source}: unknown key '{loc}' (check the spelling; the SPEC keys are "
+                "base, vary, sampling, stages, fe, max_points: docs/sweep.md)"
+            ) from None
         raise DesignError(f"{source}: {format_validation_error(exc)}") from None

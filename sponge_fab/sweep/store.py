@@ -1,4 +1,4 @@
-"""A sweep's output folder: one small JSON file per finished task in ``OUT/points/`` (written as
+"""A sweep's output folder: one small Parquet file per finished task in ``OUT/points/`` (written as
 results arrive, so a killed sweep loses only the points in flight), ``OUT/sweep.json`` (marks the
 folder as a sweep output), and the consolidated ``results.parquet`` / ``results.csv``.
 
@@ -68,31 +68,52 @@ def start(out: Path, resume: bool, record: dict) -> dict[str, list[dict]]:
 
 
 def _remove_own_files(out: Path) -> None:
-    for pattern in (f"{POINTS}/*.json", f"{PLOTS}/*.png", f"{RESULTS}.parquet", f"{RESULTS}.csv", MARKER):
+    for pattern in (
+        f"{POINTS}/*.parquet",
+        f"{POINTS}/.*.tmp",
+        f"{PLOTS}/*.png",
+        f"{RESULTS}.parquet",
+        f"{RESULTS}.csv",
+        MARKER,
+    ):
         for f in out.glob(pattern):
             f.unlink()
 
 
 def finished(out: Path) -> dict[str, list[dict]]:
     """Rows of every point recorded in ``out/points/``, keyed by point key."""
+    import pyarrow.parquet as pq
+
     done: dict[str, list[dict]] = {}
-    for f in sorted((out / POINTS).glob("*.json")):
+    for f in sorted((out / POINTS).glob("*.parquet")):
         try:
-            rows = json.loads(f.read_text())["rows"]
-        except (OSError, ValueError, KeyError):
+            rows = pq.read_table(f).to_pylist()
+        except (OSError, ValueError):
             continue  # a file cut short by a kill: its points are simply run again
         for r in rows:
             done.setdefault(r["point_key"], []).append(r)
     return done
 
 
-def write_rows(out: Path, rows: list[dict]) -> Path:
-    """Record the rows of finished points as one file in ``out/points/`` (atomic rename)."""
+def write_rows(out: Path, rows: list[dict], varied: list[str]) -> Path:
+    """Record the rows of finished points as one Parquet file in ``out/points/`` (atomic rename)."""
+    import pyarrow.parquet as pq
+
     keys = sorted({r["point_key"] for r in rows})
     name = hashlib.sha256(",".join(keys).encode()).hexdigest()[:16]
-    path = out / POINTS / f"{name}.json"
-    write_json(path, {"rows": rows})
+    path = out / POINTS / f"{name}.parquet"
+    tmp = path.with_name(f".{path.name}.tmp")
+    pq.write_table(_table(rows, varied), tmp)
+    os.replace(tmp, path)
     return path
+
+
+def _table(rows: list[dict], varied: list[str]):
+    import pyarrow as pa
+
+    names = [*INPUT_COLUMNS, *(f"var_{k}" for k in varied), *RESULT_COLUMNS]
+    schema = pa.schema([(n, pa.type_for_alias(_TYPES.get(n, "float64"))) for n in names])
+    return pa.Table.from_pylist(rows, schema=schema)
 
 
 def write_json(path: Path, data: dict) -> None:
@@ -103,13 +124,10 @@ def write_json(path: Path, data: dict) -> None:
 
 def write_results(out: Path, rows: list[dict], varied: list[str]) -> tuple[Path, Path]:
     """Write ``rows`` as ``results.parquet`` and ``results.csv``; returns both paths."""
-    import pyarrow as pa
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
 
-    names = [*INPUT_COLUMNS, *(f"var_{k}" for k in varied), *RESULT_COLUMNS]
-    schema = pa.schema([(n, pa.type_for_alias(_TYPES.get(n, "float64"))) for n in names])
-    table = pa.Table.from_pylist([{n: r.get(n) for n in names} for r in rows], schema=schema)
+    table = _table(rows, varied)
     parquet, csv = out / f"{RESULTS}.parquet", out / f"{RESULTS}.csv"
     pq.write_table(table, parquet)
     pacsv.write_csv(table, csv)

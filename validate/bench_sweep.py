@@ -1,0 +1,96 @@
+"""Benchmark of ``sponge-fab sweep`` on Dask. Not a test: prints what it measured.
+
+1. a 10,000-point analytical sweep (Latin hypercube over L, both rows' h and E of the gripper) on
+   the default LocalCluster (one worker per core), wall time from SPEC to results.parquet;
+2. a 16-point coarse-FE sweep (fluidic2x1, L varied) on 1 worker and on 2 workers, in the same run,
+   and the speed-up;
+3. the peak resident memory of each worker, and the machine's load average before and after
+   (the machine may be shared: ratios within one run are what count).
+
+    python3 validate/bench_sweep.py [--skip-fe] [--points 10000] [--fe-points 16]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+from sponge_fab.sweep import load_spec, run_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _spec(folder: Path, body: dict) -> Path:
+    path = folder / "spec.yaml"
+    path.write_text(yaml.safe_dump(body))
+    return path
+
+
+def _run(body: dict, workers: int | None) -> tuple[float, object]:
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = load_spec(_spec(Path(tmp), body))
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = run_sweep(spec, Path(tmp) / "out", workers=workers, plots=False)
+        wall = time.perf_counter() - t0
+        print(f"  (client CPU {time.process_time() - c0:.1f} s, load average {os.getloadavg()})", flush=True)
+        return wall, res
+
+
+def _mib(res) -> str:
+    cpu = ", ".join(f"{v:.1f}" for v in res.worker_cpu_s.values())
+    return ", ".join(f"{v / 2**20:.0f}" for v in res.worker_peak_rss.values()) + f" MiB; worker CPU {cpu} s"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--points", type=int, default=10_000)
+    ap.add_argument("--fe-points", type=int, default=16)
+    ap.add_argument("--skip-fe", action="store_true")
+    args = ap.parse_args()
+    print(f"cores {os.cpu_count()}, load average before {os.getloadavg()}", flush=True)
+    analytical = {
+        "base": str(ROOT / "templates" / "gripper4x2.yaml"),
+        "vary": {
+            "L": {"min": 25, "max": 46},
+            "h.rows[0]": {"min": 1.0, "max": 2.0},
+            "E": {"min": 200, "max": 260},
+        },
+        "sampling": {"method": "lhs", "n": args.points, "seed": 1},
+        "stages": ["analytical"],
+    }
+    wall, res = _run(analytical, None)
+    p = res.progress
+    print(
+        f"analytical sweep: {p.done} points ({p.failed} failed) x 8 cells on {res.cluster.workers} "
+        f"workers: {wall:.1f} s wall (cluster start included), {p.done / wall:.0f} points/s; "
+        f"peak memory per worker {_mib(res)}",
+        flush=True,
+    )
+    if args.skip_fe:
+        return
+    lengths = [40.0 + 8.0 * k / (args.fe_points - 1) for k in range(args.fe_points)]
+    fe = {
+        "base": str(ROOT / "templates" / "fluidic2x1.yaml"),
+        "vary": {"L": lengths},
+        "stages": ["analytical", {"fe": {"fidelity": "coarse"}}],
+    }
+    times = {}
+    for workers in (1, 2):
+        wall, res = _run(fe, workers)
+        times[workers] = wall
+        print(
+            f"FE sweep ({args.fe_points} points, coarse) on {workers} worker(s): {wall:.1f} s wall, "
+            f"{res.progress.failed} failed; peak memory per worker {_mib(res)}; load average now "
+            f"{os.getloadavg()}",
+            flush=True,
+        )
+    print(f"FE speed-up 2 workers vs 1: {times[1] / times[2]:.2f}x (target >= 1.7x)", flush=True)
+
+
+if __name__ == "__main__":
+    main()
