@@ -277,3 +277,12 @@ def test_fe_sweep_equals_direct_fe_on_three_points(tmp_path):
             (r,) = [r for r in rows if r["var_L"] == L and (r["cell_row"], r["cell_col"]) == (c.row, c.col)]
             assert r["fe_pcr_kpa"] == pytest.approx(c.pcr_kpa, rel=1e-6)
             assert r["fe_n"] == c.n_at_pcr and r["fe_pattern"] == direct.pattern
+
+
+def test_missing_dask_says_how_to_install(tmp_path, monkeypatch):
+    monkeypatch.setitem(__import__("sys").modules, "distributed", None)
+    res = CliRunner().invoke(
+        app, ["sweep", str(_spec_file(tmp_path, {"vary": {"L": [30]}})), "-o", str(tmp_path / "out")]
+    )
+    assert res.exit_code == 2 and "pip install 'sponge-fab[sweep]'" in res.output
+    assert not (tmp_path / "out").exists()

@@ -200,10 +200,13 @@ def tolerance_cmd(
     for t in result.tolerances:
         sd = f"{100 * t.sd:g} %" if t.unit == "fraction" else f"{t.sd:g} {t.unit}"
         console.print(
-            f"tolerance {t.name}: sd {sd} per {t.per} - {t.source}", highlight=False, soft_wrap=True
+            f"tolerance {t.name}: sd {sd} per {t.per} - {t.source}",
+            highlight=False,
+            soft_wrap=True,
+            markup=False,
         )
     for note in result.notes:
-        console.print(f"note: {note}", highlight=False, soft_wrap=True)
+        console.print(f"note: {note}", highlight=False, soft_wrap=True, markup=False)
 
 
 def _band(band: tuple[float, float] | None) -> str:
