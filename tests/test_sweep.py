@@ -286,3 +286,23 @@ def test_missing_dask_says_how_to_install(tmp_path, monkeypatch):
     )
     assert res.exit_code == 2 and "pip install 'sponge-fab[sweep]'" in res.output
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_molds_check_stage_matches_the_casting_checks():
+    from sponge_fab.casting import build_molds, run_all
+
+    fluidic = ROOT / "templates" / "fluidic2x1.yaml"
+    spec = spec_from_dict(
+        {"base": yaml.safe_load(fluidic.read_text()), "vary": {"L": [44.0]}, "stages": ["molds-check"]}
+    )
+    _, points = make_points(spec)
+    rows = ev.evaluate_batch(points, spec.stages, None)
+    design = load_design(fluidic).replace(actuation=None)
+    checks = run_all(design, build_molds(design))
+    expected = (
+        "fail"
+        if any(c.status == "fail" for c in checks)
+        else ("warn" if any(c.status == "warn" for c in checks) else "pass")
+    )
+    assert {r["molds_status"] for r in rows} == {expected} and rows[0]["status"] == "ok"

@@ -88,7 +88,7 @@ def batch_predict(designs: list[Design]) -> dict[int, list[tuple[int, int, float
         where = {args: k for k, args in enumerate(unique)}
         for d, c, args in cells:
             k = where[args]
-            out.setdefault(id(d), []).append((c.row, c.col, 1000.0 * pcr[k], int(n[k]), int(m[k])))
+            out.setdefault(id(d), []).append((c.row, c.col, 1000.0 * float(pcr[k]), int(n[k]), int(m[k])))
     return out
 
 

@@ -112,13 +112,17 @@ def draw(
     return Draws(h, R, L, t, E)
 
 
-def analytical_pcr_kpa(design: Design, d: Draws) -> np.ndarray:
-    """Analytical pcr (kPa) of every sample and cell, shape (S, rows * cols), row by row."""
-    s = d.h.shape[0]
-    L = np.repeat(d.L, design.rows * design.cols)
-    E = np.repeat(d.E, design.rows * design.cols)
-    pcr, _, _ = critical_pressures(d.R.ravel(), L, d.h.ravel(), design.d, E, design.material.nu, design.model)
-    return 1000.0 * pcr.reshape(s, -1)
+def analytical_pcr_kpa(design: Design, d: Draws, keep: np.ndarray) -> np.ndarray:
+    """Analytical pcr (kPa) of every sample and cell, shape (S, rows * cols), row by row; NaN for
+    the samples not in ``keep`` (a boolean mask: those with a physical geometry)."""
+    cells = design.rows * design.cols
+    out = np.full((d.h.shape[0], cells), np.nan)
+    L, E = np.repeat(d.L[keep], cells), np.repeat(d.E[keep], cells)
+    pcr, _, _ = critical_pressures(
+        d.R[keep].ravel(), L, d.h[keep].ravel(), design.d, E, design.material.nu, design.model
+    )
+    out[keep] = 1000.0 * pcr.reshape(-1, cells)
+    return out
 
 
 def fe_pcr_kpa(
@@ -343,8 +347,7 @@ def tolerance_summary(
         if failures:
             notes.append(f"{len(failures)} FE samples failed and are left out; first: {failures[0]}")
     else:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            pcr = analytical_pcr_kpa(design, d)
+        pcr = analytical_pcr_kpa(design, d, ~invalid)
         model = f"analytical ({design.model})"
         notes.append(
             "the analytical model does not depend on the plate thickness t (its tolerance "
