@@ -14,12 +14,12 @@ import sponge_fab
 from sponge_fab.errors import DesignError, StageError
 
 INSTALL_HINT = "pip install 'sponge-fab[sweep]' (dask[distributed], pyarrow, bokeh)"
-# BLAS/OpenMP and NGSolve threads per worker: one, so N workers use N cores and no more.
+# BLAS/OpenMP threads per worker: one, so N workers use N cores and no more (NGSolve's task manager
+# is set to one thread in the FE task itself: sponge_fab.sweep.evaluate).
 ONE_THREAD_ENV = {
     "OMP_NUM_THREADS": "1",
     "OPENBLAS_NUM_THREADS": "1",
     "MKL_NUM_THREADS": "1",
-    "NGS_NUM_THREADS": "1",
     "MALLOC_TRIM_THRESHOLD_": "65536",
 }
 
