@@ -73,10 +73,12 @@ def lobe_changes(curve: MapCurve) -> list[tuple[float, float, int, int]]:
 
 
 def plot_map(curves: list[MapCurve], path: Path, design: Design | None = None,
-             model: str = DEFAULT_MODEL) -> None:
+             model: str = DEFAULT_MODEL, points: tuple[np.ndarray, np.ndarray] | None = None,
+             points_label: str = "swept points") -> None:
     """Draw the map to ``path`` (PNG). Every curve carries its own lobe numbers: each stretch of
     one n is labelled on the curve and each change of n is marked on it; a design's cells are
-    marked with their own (R/L, pcr/E)."""
+    marked with their own (R/L, pcr/E); ``points`` adds further (R/L, pcr/E) points (a sweep's
+    cells)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -95,6 +97,8 @@ def plot_map(curves: list[MapCurve], path: Path, design: Design | None = None,
         for rb, pb, _, _ in lobe_changes(c):
             ax.plot(rb, pb, marker="o", ms=6, mfc="white", mec=colour, mew=1.5, ls="none")
     ax.plot([], [], marker="o", mfc="white", mec="0.3", ls="none", label="lobe number changes")
+    if points is not None:
+        ax.plot(points[0], points[1], ".", color="0.25", ms=3, alpha=0.6, label=points_label)
     if design is not None:
         for cell in predict(design, model):
             rb = design.R / design.L

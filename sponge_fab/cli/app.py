@@ -18,6 +18,7 @@ from typing import Annotated, Any, NoReturn
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from sponge_fab import __version__
 from sponge_fab.cli import signals
@@ -105,7 +106,7 @@ def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
                 _interrupted(before, signals.received()[-1])
             if not isinstance(exc, SpongeError):
                 raise
-            err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+            err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
             raise typer.Exit(exc.exit_code) from None
 
     return wrapper
