@@ -4,9 +4,32 @@ line can list the profiles for its help without importing pydantic."""
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import BaseModel, ConfigDict, Field
 
 Positive = Field(gt=0)
+
+
+class ToleranceEntry(BaseModel):
+    """One fabrication tolerance: one standard deviation ``sd`` of a normal error (mm, or a
+    fraction for ``E_rel``), drawn ``per`` cell, part or elastomer batch, and its ``source``."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    sd: float = Field(ge=0)
+    per: Literal["cell", "part", "batch"]
+    source: str = Field(min_length=1)
+
+
+class Tolerances(BaseModel):
+    """The profile's ``tolerances`` block (``sponge-fab tolerance``)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    h_mm: ToleranceEntry
+    R_mm: ToleranceEntry
+    L_mm: ToleranceEntry
+    t_mm: ToleranceEntry
+    E_rel: ToleranceEntry
 
 
 class ProcessProfile(BaseModel):
@@ -39,6 +62,8 @@ class ProcessProfile(BaseModel):
     # What the slicer is told for a mold part (3MF print settings; README "3MF print settings"):
     perimeters: int = Field(3, ge=1)
     infill_percent: int = Field(20, ge=0, le=100)
+    # Fabrication errors for the tolerance Monte Carlo (None: the profile gives none).
+    tolerances: Tolerances | None = None
 
     def thin_walls(self, walls_mm: dict[str, float]) -> dict[str, float]:
         """The walls of ``walls_mm`` (name -> thickness in mm) thinner than ``min_cast_wall_mm``:

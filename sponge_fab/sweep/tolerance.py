@@ -14,15 +14,12 @@ from __future__ import annotations
 import html
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from sponge_fab.analytical import predict
 from sponge_fab.analytical.shell import critical_pressures
 from sponge_fab.design import Design
-from sponge_fab.design.load import format_validation_error
 from sponge_fab.errors import DesignError
 from sponge_fab.planning import pressure_windows
 from sponge_fab.profiles import load_profile, profile_names
@@ -30,22 +27,6 @@ from sponge_fab.profiles import load_profile, profile_names
 FE_FIDELITY = "coarse"
 GRID_POINTS = 1024  # candidate set-points between the lowest and highest sampled window edge
 OPEN_LEVEL = 0.9  # the band of set-points reported with P(open) >= this
-
-
-class _Entry(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
-    sd: float = Field(ge=0)
-    per: Literal["cell", "part", "batch"]
-    source: str = Field(min_length=1)
-
-
-class _Block(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
-    h_mm: _Entry
-    R_mm: _Entry
-    L_mm: _Entry
-    t_mm: _Entry
-    E_rel: _Entry
 
 
 @dataclass(frozen=True)
@@ -72,13 +53,9 @@ def load_tolerances(process: str) -> dict[str, Tolerance]:
         raise DesignError(
             f"--process = {process!r}: unknown process profile; known: {', '.join(profile_names())}"
         )
-    data = load_profile(process).get("tolerances")
-    if data is None:
+    block = load_profile(process).tolerances  # validated with the profile
+    if block is None:
         raise DesignError(f"process profile {process!r}: no 'tolerances' block (molds/{process}.yaml)")
-    try:
-        block = _Block(**data)
-    except ValidationError as exc:
-        raise DesignError(f"molds/{process}.yaml: tolerances.{format_validation_error(exc)}") from None
     out = {}
     for key, entry in block:
         name, unit = key.split("_")
