@@ -343,7 +343,10 @@ def tolerance_summary(
         require_dask()
         pcr, failures = fe_pcr_kpa(design, d, scheduler, workers)
         model = f"FE {FE_FIDELITY}"
-        notes.append("FE samples: R is drawn once per sample (the FE model has one R for all cells)")
+        notes.append(
+            "FE samples: R is drawn once per sample (the FE model has one R for all cells); "
+            "nominal_kpa is the analytical pcr of the nominal design"
+        )
         if failures:
             notes.append(f"{len(failures)} FE samples failed and are left out; first: {failures[0]}")
     else:
