@@ -143,3 +143,11 @@ def test_cli_missing_file_exit_2(tmp_path):
     res = subprocess.run([sys.executable, "-m", "sponge_fab", "predict", str(tmp_path / "no.yaml")],
                          capture_output=True, text=True)
     assert res.returncode == 2 and "cannot read design file" in res.stderr
+
+
+def test_replace_keeps_measured_grasp_pressures(templates):
+    """Grasp pressures are held in MPa and read in kPa: a copy must not rescale them."""
+    d = load_design(templates / "gripper4x2.yaml")
+    r = d.replace(L=34.0)
+    assert r.actuation.grasp == d.actuation.grasp
+    assert r.actuation.grasp_kpa(0, 0) == pytest.approx(1.69)

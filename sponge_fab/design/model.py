@@ -285,7 +285,11 @@ class Design(_Frozen):
         """
         from sponge_fab.design.load import design_from_dict
 
-        return design_from_dict({**self.model_dump(), **changes}, source=self.name)
+        data = self.model_dump()
+        grasp = (data.get("actuation") or {}).get("grasp")
+        if grasp is not None:  # held in MPa; a bare number in a design file is kPa
+            data["actuation"]["grasp"] = [[f"{v!r} MPa" for v in row] for row in grasp]
+        return design_from_dict({**data, **changes}, source=self.name)
 
     # -- derived quantities ---------------------------------------------------------------
     @property
