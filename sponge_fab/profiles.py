@@ -24,7 +24,8 @@ if TYPE_CHECKING:
 PROFILE_DIR_ENV = "SPONGE_FAB_MOLDS"
 
 
-def _bundled() -> dict[str, Any]:
+@cache
+def _bundled() -> dict[str, Any]:  # the package's files do not change while it runs
     folder = resources.files("sponge_fab") / "molds"
     return {p.name[:-5]: p for p in folder.iterdir() if p.name.endswith(".yaml")}
 
