@@ -202,11 +202,11 @@ def test_bad_input_one_line_exit_2_output_untouched(kind, tmp_path, templates, g
     assert tree_digest(good_output) == before
 
 
-def test_unwritable_output_folder_exit_1(tmp_path, templates):
+def test_output_folder_under_a_file_exit_2(tmp_path, templates):
     blocker = tmp_path / "a-file"
     blocker.write_text("not a folder")
     res = run_cli("build", templates / "gripper4x2.yaml", "-o", blocker / "out", "--no-fe")
-    assert res.returncode == 1 and "cannot create the output folder" in res.stderr
+    assert res.returncode == 2 and "is not a folder" in res.stderr  # refused before any work
     assert "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) == 1
 
 

@@ -5,7 +5,7 @@ points of its run, then run the next build, and count:
   manifest lists every file, each with its SHA-256);
 * the next build succeeds, and leaves no temporaries (``.sfab-*``) beside OUT.
 
-Usage: ``python validate/kill_test.py [DESIGN] [--fractions 0.02,0.2,...]``. The signal times are
+Usage: ``python validate/kill_test.py [DESIGN] [--fractions 0.02,0.2,...] [--signals SIGINT,...]``. The signal times are
 fractions of one measured uninterrupted build, so they land in start-up, the body and molds
 stages, the export and the report; on a shared machine the stage each one hits varies.
 """
@@ -67,6 +67,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("design", nargs="?", default=str(ROOT / "templates" / "fluidic2x1.yaml"))
     ap.add_argument("--fractions", default="0.01,0.15,0.4,0.7,0.9,0.98")
+    ap.add_argument("--signals", default=",".join(SIGNALS), help="e.g. SIGINT,SIGKILL")
     args = ap.parse_args()
     design = Path(args.design).resolve()
     fractions = [float(f) for f in args.fractions.split(",")]
@@ -91,7 +92,8 @@ def main() -> int:
         "temporaries_after_next_build": 0,
         "tracebacks": 0,
     }
-    for name, sig in SIGNALS.items():
+    for name in args.signals.split(","):
+        sig = SIGNALS[name]
         for frac in fractions:
             earlier = tree(out)
             proc = build(design, out)
