@@ -5,9 +5,10 @@ points of its run, then run the next build, and count:
   manifest lists every file, each with its SHA-256);
 * the next build succeeds, and leaves no temporaries (``.sfab-*``) beside OUT.
 
-Usage: ``python validate/kill_test.py [DESIGN] [--fractions 0.02,0.2,...] [--signals SIGINT,...]``. The signal times are
-fractions of one measured uninterrupted build, so they land in start-up, the body and molds
-stages, the export and the report; on a shared machine the stage each one hits varies.
+Usage: ``python validate/kill_test.py [DESIGN] [--fractions 0.02,0.2,...] [--signals SIGINT,...]``.
+The signal times are fractions of one measured uninterrupted build, so they land in start-up,
+the body and molds stages, the export and the report; on a shared machine the stage each one hits
+varies.
 """
 
 from __future__ import annotations
