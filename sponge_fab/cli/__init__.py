@@ -5,6 +5,8 @@ are imported inside the commands so that ``--help`` and ``predict`` start fast.
 """
 # ruff: noqa: E402  (the signal handlers go in before the other imports)
 
+import sys
+
 from sponge_fab.cli import signals as _signals
 
 _signals.quiet_until_ready()  # before the imports below: Ctrl-C there gives no traceback
@@ -15,10 +17,19 @@ from sponge_fab.cli import build as _build  # noqa: F401  (build)
 from sponge_fab.cli import molds as _molds  # noqa: F401  (molds)
 from sponge_fab.cli import planning as _planning  # noqa: F401  (design, schedule)
 from sponge_fab.cli import validate as _validate  # noqa: F401  (validate)
-from sponge_fab.cli.app import app
+from sponge_fab.cli.app import app, committed
 
 
 def main() -> None:
     """Entry point of the ``sponge-fab`` console script."""
     _signals.ready()
-    app()
+    try:
+        app()
+    except KeyboardInterrupt as exc:  # outside a command (argument parsing, or after it returned)
+        _signals.ignore()
+        done = committed()
+        if not done:
+            sys.stderr.write("interrupted\n")
+        sys.exit(0 if done else 128 + getattr(exc, "signum", 2))
+    finally:
+        _signals.ignore()  # the command is over: a late signal during shutdown changes nothing

@@ -31,13 +31,14 @@ OutputDir = Annotated[Path, typer.Option(
 err_console = Console(stderr=True)
 
 
-def _committed() -> tuple[Path, ...]:
+def committed() -> tuple[Path, ...]:
+    """The outputs this process has swapped into place so far."""
     atomic = sys.modules.get("sponge_fab.export.atomic")  # not imported yet: nothing written
     return atomic.committed_outputs() if atomic is not None else ()
 
 
 def _interrupted(before: int, signum: int) -> NoReturn:
-    done = _committed()[before:]
+    done = committed()[before:]
     if done:  # the signal came after the output was swapped in: it is complete
         sys.stderr.write(f"stopped after writing {done[-1]} (the output is complete)\n")
         raise typer.Exit(0) from None
@@ -50,7 +51,7 @@ def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        before = len(_committed())
+        before = len(committed())
         try:
             return fn(*args, **kwargs)
         except KeyboardInterrupt as exc:

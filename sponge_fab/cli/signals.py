@@ -54,3 +54,9 @@ def ready() -> None:
     """From now on SIGINT and SIGTERM raise KeyboardInterrupt / Terminated."""
     for s in HANDLED:
         signal.signal(s, _raise)
+
+
+def ignore() -> None:
+    """Ignore SIGINT and SIGTERM (the command is over; only shutdown is left)."""
+    for s in HANDLED:
+        signal.signal(s, signal.SIG_IGN)
