@@ -43,6 +43,7 @@ def test_random_designs_build_or_are_refused(report):
 
 
 @pytest.mark.slow
+@pytest.mark.soak  # about 25 min on a free machine: `pytest -m soak`; CI runs the 50-design test
 def test_a_thousand_random_designs_build_or_are_refused(report):
     _check(_run(1000), report)
 
