@@ -221,7 +221,8 @@ border:1px solid #eee}figcaption{font-size:.9em;color:#555}
 details summary{cursor:pointer;color:#555}
 li.fail{color:#c62828}td.disagree{background:#ffe0e0}td.agree{background:#e6f4e6}
 .view3d{margin:1em 0;border:1px solid #ddd;padding:.4em}.sf-view{width:100%;height:520px}
-.view-controls label{margin-right:1.5em}.view-controls input[type=range]{vertical-align:middle}
+.view-title{margin:.2em 0 .4em;font-weight:600}.view-controls label{margin-right:1.5em}
+.view-controls input[type=range]{vertical-align:middle}
 @media print{
  body{max-width:none;margin:0;padding:0;font-size:10pt}.view3d{display:none}
  h2{break-after:avoid}h3{break-after:avoid}figure.pic,.advice,tr,.figrow{break-inside:avoid}

@@ -69,7 +69,8 @@ def _mesh_payload(part: MeshPart) -> dict:
 def _block(view_id: str, kind: str, payload: dict, title: str, controls: str = "") -> str:
     data = json.dumps({"kind": kind, "title": title, **payload}, separators=(",", ":"))
     return (
-        f"<div class='view3d'><div class='view-controls'>{controls}</div>"
+        f"<div class='view3d'><p class='view-title'>{html.escape(title)}</p>"
+        f"<div class='view-controls'>{controls}</div>"
         f"<div id='{view_id}' class='sf-view' data-kind='{kind}'></div>"
         f"<script type='application/json' id='{view_id}-data'>{data}</script></div>"
     )
@@ -137,7 +138,7 @@ SCRIPT = r"""
                  zaxis: {title: {text: 'z (mm)'}}, camera: {eye: {x: -1.1, y: -2.1, z: 1.3}}};
   const config = {displaylogo: false, responsive: true, scrollZoom: false};
   function layout(d, extra) {
-    return Object.assign({title: {text: d.title, font: {size: 14}}, margin: {l: 0, r: 0, t: 40, b: 0},
+    return Object.assign({margin: {l: 0, r: 0, t: 30, b: 0},
                           scene: Object.assign({}, scene), showlegend: false, uirevision: 'keep'}, extra);
   }
   function parts(el, d) {

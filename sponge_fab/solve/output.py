@@ -98,7 +98,7 @@ def plot_mode(run: ModelRun, result: FEResult, path: Path, k: int = 0) -> None:
     sec_aspect = (hi[1] - lo[1]) / (hi[0] - lo[0])
     ws = min(width - 1.3, 3.4 / sec_aspect)
     hs = ws * sec_aspect
-    total = t_h + h3 + gap + hs + 0.55 + cb_h
+    total = t_h + h3 + gap + hs + 0.8 + cb_h  # 0.8 in: the section panel's ticks and x label
     fig = plt.figure(figsize=(width, total), dpi=150)
 
     def box(x_in: float, y_top_in: float, w_in: float, h_in: float):
