@@ -131,7 +131,7 @@ def test_every_part_carries_the_predictions(fe_build):
     from sponge_fab.export.step import read_step_cells
 
     assert read_step_cells(out / "fluidic2x1_body.step") == m["cells"]  # one JSON format everywhere
-    assert "pcr_kpa" in step
+    assert "pcr_kpa" in step.replace("\n", "")  # the wrapped header holds the FE numbers
 
 
 def test_meshes_are_volumes(fe_build, templates):

@@ -251,7 +251,7 @@ def test_tolerance_unknown_process_exits_2():
 # -- FE through the sweep (slow) -----------------------------------------------------------------
 @pytest.mark.slow
 def test_fe_sweep_equals_direct_fe_on_three_points(tmp_path):
-    from sponge_fab.solve.coverage import analyse_every_cell
+    from sponge_fab.solve import analyse
 
     fluidic = ROOT / "templates" / "fluidic2x1.yaml"
     spec_path = tmp_path / "spec.yaml"
@@ -270,13 +270,13 @@ def test_fe_sweep_equals_direct_fe_on_three_points(tmp_path):
     assert {r["status"] for r in rows} == {"ok"}
     base = load_design(fluidic)
     for L in (40.0, 44.0, 48.0):
-        direct, _ = analyse_every_cell(
+        direct, _ = analyse(
             base.replace(actuation=None, L=L), fidelity="coarse", convergence=False
         )
         for c in direct.cells:
             (r,) = [r for r in rows if r["var_L"] == L and (r["cell_row"], r["cell_col"]) == (c.row, c.col)]
             assert r["fe_pcr_kpa"] == pytest.approx(c.pcr_kpa, rel=1e-6)
-            assert r["fe_n"] == c.n_at_pcr and r["fe_pattern"] == direct.pattern
+            assert r["fe_n"] == c.n and r["fe_pattern"] == direct.pattern
 
 
 def test_missing_dask_says_how_to_install(tmp_path, monkeypatch):

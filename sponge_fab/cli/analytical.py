@@ -160,7 +160,10 @@ def map_cmd(
         kwargs.update(d_over_r=design.d / design.R, nu=design.material.nu)
     curves = design_space(hr, points=points, **kwargs)
     output.parent.mkdir(parents=True, exist_ok=True)
-    plot_map(curves, output, design, **({"model": chosen} if chosen else {}))
+    if chosen:
+        plot_map(curves, output, design, model=chosen)
+    else:
+        plot_map(curves, output, design)
     csv_path = output.with_suffix(".csv")
     write_csv(curves, csv_path)
     console.print(f"wrote {output} and {csv_path}")

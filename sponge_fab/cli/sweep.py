@@ -6,7 +6,7 @@ import json
 import sys
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.table import Table
@@ -58,8 +58,8 @@ class _Reporter:
     """A rich progress bar on a terminal; plain flushed lines (about one a second) otherwise."""
 
     def __init__(self) -> None:
-        self.bar = None
-        self.task = None
+        self.bar: Any = None
+        self.task: Any = None
         self.last = 0.0
 
     def __enter__(self) -> _Reporter:

@@ -29,7 +29,8 @@ PALETTE = ("#4c78a8", "#f58518", "#54a24b", "#b279a2", "#e45756", "#72b7b2", "#9
 
 
 def _rgb(hex_colour: str) -> tuple[float, float, float]:
-    return tuple(float(v) for v in matplotlib.colors.to_rgb(hex_colour))
+    r, g, b = matplotlib.colors.to_rgb(hex_colour)
+    return float(r), float(g), float(b)
 
 
 def lattice_map(
@@ -110,7 +111,7 @@ def picture_3d(
     image, project = render(shapes, elev, azim, size=(px_w, int(px_w * 0.8)))
     image, (c0, r0) = crop(image)
     h_px, w_px = image.shape[:2]
-    pts = project(np.array([lb.anchor for lb in labels])) - np.array([c0, r0]) if labels else None
+    pts = project(np.array([lb.anchor for lb in labels])) - np.array([c0, r0]) if labels else np.zeros((0, 2))
     left = [k for k in range(len(labels)) if pts[k, 0] < 0.3 * w_px] if labels else []
     right = [k for k in range(len(labels)) if k not in left]
     col_w = 0.16 * width_in

@@ -9,6 +9,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import sponge_fab
 from sponge_fab.errors import DesignError, StageError
@@ -50,7 +51,7 @@ class ClusterInfo:
 @contextmanager
 def dask_client(
     scheduler: str | None = None, workers: int | None = None
-) -> Iterator[tuple[object, ClusterInfo]]:
+) -> Iterator[tuple[Any, ClusterInfo]]:
     """Yield ``(client, info)``: a client of the cluster at ``scheduler``, or of a new LocalCluster
     with ``workers`` processes (default: one per core), closed on exit."""
     require_dask()
@@ -104,7 +105,7 @@ def dask_client(
         cluster.close()
 
 
-def _dashboard(client: object) -> str | None:
+def _dashboard(client: Any) -> str | None:
     try:
         import bokeh  # noqa: F401
     except ImportError:
@@ -112,7 +113,7 @@ def _dashboard(client: object) -> str | None:
     return client.dashboard_link
 
 
-def worker_memory(client: object) -> dict[str, int]:
+def worker_memory(client: Any) -> dict[str, int]:
     """Resident memory (bytes) of each worker process, by worker address."""
     import psutil
 

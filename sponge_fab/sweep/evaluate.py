@@ -63,7 +63,7 @@ def evaluate_batch(points: list[Point], stages: tuple[str, ...], fidelity: str |
     """Rows of every point in ``points`` (see :func:`evaluate_point`). The analytical model runs
     once for all the batch's cells (:func:`critical_pressures`, the vectorised ``predict``)."""
     points = [validate_point(p) for p in points]
-    ctx = {"fidelity": fidelity}
+    ctx: dict[str, Any] = {"fidelity": fidelity}
     if "analytical" in stages:
         t0 = time.perf_counter()
         ctx["analytical"] = batch_predict([p.design for p in points if p.design is not None])
@@ -84,7 +84,8 @@ def batch_predict(designs: list[Design]) -> dict[int, list[tuple[int, int, float
     for (nu, model), group in by_theory.items():
         cells = [(d, c, (d.R, d.L, c.h, d.d, d.material.E_mpa)) for d in group for c in d.cells]
         unique = list(dict.fromkeys(args for _, _, args in cells))  # equal cells are solved once
-        pcr, n, m = critical_pressures(*np.array(unique).T, nu, model)
+        R, L, h, d_, E = np.array(unique).T
+        pcr, n, m = critical_pressures(R, L, h, d_, E, nu, model)
         where = {args: k for k, args in enumerate(unique)}
         for d, c, args in cells:
             k = where[args]
@@ -150,7 +151,8 @@ def _input_rows(p: Point) -> list[dict]:
     ]
 
 
-def _analytical(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict) -> None:
+def _analytical(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict[str, Any]) -> None:
+    assert p.design is not None  # only valid points reach the stages
     found = ctx.get("analytical", {}).get(id(p.design))
     if found is None:
         found = [(c.row, c.col, c.pcr_kpa, c.buckling.n, c.buckling.m) for c in predict(p.design)]
@@ -166,28 +168,33 @@ def _analytical(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dic
 def _fe(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict) -> None:
     import ngsolve
 
-    from sponge_fab.solve.coverage import analyse_every_cell
+    from sponge_fab.solve import analyse
 
+    assert p.design is not None  # only valid points reach the stages
     ngsolve.SetNumThreads(1)
-    result, _ = analyse_every_cell(p.design, fidelity=ctx["fidelity"] or "coarse", convergence=False)
+    # one spectral window per group of cells: every cell is reached by construction
+    result, _ = analyse(p.design, fidelity=ctx["fidelity"] or "coarse", convergence=False)
     for c in result.cells:
         cells[(c.row, c.col)].update(
             fe_pcr_kpa=c.pcr_kpa,
-            fe_n=c.n_at_pcr,
+            fe_n=c.n,
             fe_mode1_pcr_kpa=result.pcr_kpa,
             fe_pattern=result.pattern,
             fe_array_pattern=result.array_pattern,
             fe_dofs=result.dofs,
         )
-    missing = [k for k, c in cells.items() if c["fe_pcr_kpa"] is None]
+    missing = [c for c in result.cells if c.pcr_kpa is None]
     if missing:
-        raise RuntimeError(f"FE reached no mode moving cells {missing} (after raising the mode count)")
+        raise RuntimeError("FE reached no mode moving cell " + "; ".join(
+            f"({c.row},{c.col}): {c.unreached}" for c in missing))
 
 
 def _molds(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict) -> None:
     from sponge_fab.casting import build_molds, run_all
     from sponge_fab.errors import DesignError
 
+    assert p.design is not None  # only valid points reach the stages
+    detail: str | None
     try:
         checks = run_all(p.design, build_molds(p.design))
     except DesignError as exc:  # e.g. the molds do not fit the printer's bed: a result, not a crash

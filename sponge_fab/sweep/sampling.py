@@ -42,6 +42,7 @@ def sample_values(spec: SweepSpec) -> list[dict[str, float]]:
     if s.method == "grid":
         axes = [_grid_axis(spec.vary[k]) for k in keys]
         return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*axes)]
+    assert s.n is not None  # the SPEC requires n for random and lhs sampling
     if s.method == "random":
         u = np.random.default_rng(s.seed).random((s.n, len(keys)))
     else:
@@ -53,6 +54,7 @@ def sample_values(spec: SweepSpec) -> list[dict[str, float]]:
 
 def _grid_axis(v: tuple[float, ...] | Range) -> list[float]:
     if isinstance(v, Range):
+        assert v.steps is not None  # the SPEC requires steps for a range on a grid
         return [float(x) for x in np.linspace(v.min, v.max, v.steps)]
     return list(v)
 

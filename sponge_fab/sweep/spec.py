@@ -111,7 +111,7 @@ class SweepSpec(_Frozen):
     def _vary(cls, v: Any) -> Any:
         if not isinstance(v, dict):
             raise ValueError("must map each key to a list of values or {min, max[, steps]}")
-        out = {}
+        out: dict[str, Any] = {}
         for key, spec in v.items():
             key_kind(str(key))
             if isinstance(spec, list | tuple):
@@ -122,7 +122,7 @@ class SweepSpec(_Frozen):
                 out[key] = {k: (to_user_unit(key, x) if k in ("min", "max") else x) for k, x in spec.items()}
             else:
                 out[key] = (to_user_unit(key, spec),)
-        rows_cols = {PER_GROUP_KEY.match(k).group(1) for k in out if PER_GROUP_KEY.match(k)}
+        rows_cols = {m.group(1) for k in out if (m := PER_GROUP_KEY.match(k))}
         if len(rows_cols) > 1 or (rows_cols and "h" in out):
             raise ValueError("vary at most one of h, h.rows[i], h.cols[j] kinds at a time")
         return out

@@ -111,7 +111,8 @@ def fe_pcr_kpa(
 
     from sponge_fab.sweep.cluster import dask_client
 
-    designs, out, failures = [], np.full((d.h.shape[0], design.rows * design.cols), np.nan), []
+    designs: list[Design | None] = []
+    out, failures = np.full((d.h.shape[0], design.rows * design.cols), np.nan), []
     for k in range(d.h.shape[0]):
         try:
             designs.append(
