@@ -24,15 +24,18 @@ def validate_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
     fidelity: Annotated[str, typer.Option(help=f"Mesh level: {' | '.join(FIDELITIES)}.")] = "default",
     periodic: Annotated[bool, typer.Option("--periodic", help="2x2 periodic supercell, no walls.")] = False,
+    model: Annotated[str, typer.Option(help="FE model: shell (mid-surface) | solid (tetrahedra).")] = "shell",
+    load: Annotated[str, typer.Option(help="Cavity pressure: follower | dead.")] = "follower",
 ) -> None:
-    """Mesh the design, run a shell buckling analysis under cavity pressure, report per cell."""
+    """Mesh the design, run a shell or solid buckling analysis under cavity pressure, report per cell."""
     design = load_design(design_file)
-    result, run = analyse(design, fidelity=fidelity, periodic=periodic)
+    result, run = analyse(design, fidelity=fidelity, periodic=periodic, model=model, load=load)
     paths = write_outputs(result, run, output)
     if as_json:
         print(json.dumps(result.as_dict(), indent=2))
         return
-    console.print(f"{design.name}: FE {result.model} model, {result.supports}, {result.dofs} dofs, "
+    console.print(f"{design.name}: FE {result.model} model, {result.load} load, {result.supports}, "
+                  f"{result.dofs} dofs, "
                   f"{result.timings_s['total']:.1f} s", highlight=False)
     console.print(f"array: pcr {result.pcr_kpa:.3f} kPa; first buckling group: {result.group_modes} modes "
                   f"within 2 %, pattern {result.array_pattern}", highlight=False)

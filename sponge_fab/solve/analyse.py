@@ -21,19 +21,28 @@ COLLECTIVE = 0.75
 # actuation-group tolerance): near-degenerate modes combine freely, so the group, not one vector
 # of it, is what the array does at pcr.
 GROUP_TOL = GROUP_REL_TOL
+MODELS = ("shell", "solid")
+LOADS = ("follower", "dead")
 
 
 def analyse(
     design: Design, fidelity: str = "default", periodic: bool = False, n_modes: int = N_MODES,
-    convergence: bool = True,
+    convergence: bool = True, model: str = "shell", load: str = "follower",
 ) -> tuple[FEResult, ModelRun]:
     """FE buckling of ``design``; returns the result and the solved run (for the output files).
 
-    ``convergence=False`` skips the refined run (then ``result.convergence`` is None).
+    ``convergence=False`` skips the refined run (then ``result.convergence`` is None);
+    ``model``: ``shell`` (mid-surface shell) or ``solid`` (tetrahedra of the body,
+    :mod:`sponge_fab.solve.solid_model`); ``load``: ``follower`` or ``dead`` cavity pressure.
     """
     if fidelity not in FIDELITIES:
         raise DesignError(f"--fidelity = {fidelity!r}: must be one of {', '.join(FIDELITIES)}")
-    run = run_model(design, fidelity, periodic, n_modes)
+    if model not in MODELS:
+        raise DesignError(f"--model = {model!r}: must be one of {', '.join(MODELS)}")
+    if load not in LOADS:
+        raise DesignError(f"--load = {load!r}: must be one of {', '.join(LOADS)}")
+    solver = _solver(model, load)
+    run = solver(design, fidelity, periodic, n_modes)
     pcr_kpa = [float(p) * 1000.0 for p in run.solution.pcr_mpa]
     modes = tuple(_mode(p, r) for p, r in zip(pcr_kpa, run.readings, strict=True))
     cells = _cells(design, run.readings, pcr_kpa, periodic)
@@ -41,7 +50,7 @@ def analyse(
     timings = {f"{k}": v for k, v in run.seconds.items()}
     if convergence:
         finer = fidelity_table()[fidelity]["refine"]
-        ref = run_model(design, finer, periodic, n_modes=min(n_modes, 4))
+        ref = solver(design, finer, periodic, min(n_modes, 4))
         conv = Convergence(fidelity, pcr_kpa[0], run.solution.ndof, finer,
                            float(ref.solution.pcr_mpa[0]) * 1000.0, ref.solution.ndof)
         timings["refined_total"] = ref.seconds["total"]
@@ -51,12 +60,22 @@ def analyse(
                  "the design's other wall thicknesses are not in this model",) + notes
     group, array_pattern = first_group(modes, run.readings, len(cells))
     result = FEResult(
-        design=design.name, model="shell",
+        design=design.name, model=model, load=load,
         supports="periodic 2x2" if periodic else "side walls fixed",
         fidelity=fidelity, dofs=run.solution.ndof, modes=modes, cells=cells, timings_s=timings,
         convergence=conv, notes=notes, group_modes=group, array_pattern=array_pattern,
     )
     return result, run
+
+
+def _solver(model: str, load: str):
+    """``(design, fidelity, periodic, n_modes) -> run`` for the chosen model and load."""
+    follower = load == "follower"
+    if model == "solid":
+        from sponge_fab.solve.solid_model import run_solid
+
+        return lambda d, f, p, n: run_solid(d, f, p, n, follower=follower)
+    return lambda d, f, p, n: run_model(d, f, p, n, follower=follower)
 
 
 def _mode(pcr_kpa: float, reading: list[CellMode]) -> FEMode:

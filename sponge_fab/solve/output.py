@@ -150,7 +150,8 @@ def write_outputs(result: FEResult, run: ModelRun, out_dir: Path) -> list[Path]:
 def _write_all(result: FEResult, run: ModelRun, out_dir: Path) -> list[Path]:
     paths = [out_dir / "fe_result.json", out_dir / "fe_modes.vtu", out_dir / "fe_mode1.png"]
     _atomic(paths[0], lambda p: p.write_text(json.dumps(result.as_dict(), indent=2)))
-    _atomic(paths[1], lambda p: meshio.write(p, to_meshio(run), file_format="vtu"))
+    volume = getattr(run, "to_meshio", None)  # a solid run writes its tetrahedra
+    _atomic(paths[1], lambda p: meshio.write(p, volume() if volume else to_meshio(run), file_format="vtu"))
     plot_mode(run, result, paths[2])
     if result.convergence is not None:
         paths.append(out_dir / "fe_convergence.png")

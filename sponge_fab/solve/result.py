@@ -62,7 +62,7 @@ class FEResult:
     """Linear buckling of the whole design under cavity pressure (see docs/fe.md)."""
 
     design: str
-    model: str  # "shell"
+    model: str  # "shell" | "solid"
     supports: str  # "side walls fixed" | "periodic 2x2"
     fidelity: str
     dofs: int
@@ -73,6 +73,7 @@ class FEResult:
     notes: tuple[str, ...] = field(default_factory=tuple)
     group_modes: int = 1  # modes in the first buckling group (within 2 % of mode 1)
     array_pattern: str = ""  # pattern of that group (see analyse.first_group)
+    load: str = "follower"  # cavity pressure: "follower" | "dead"
 
     @property
     def pcr_kpa(self) -> float:
@@ -91,7 +92,7 @@ class FEResult:
     def as_dict(self) -> dict:
         """JSON-ready record (pressures in kPa)."""
         out = {
-            "design": self.design, "model": self.model, "supports": self.supports,
+            "design": self.design, "model": self.model, "load": self.load, "supports": self.supports,
             "fidelity": self.fidelity, "dofs": self.dofs,
             "pcr_kpa": round(self.pcr_kpa, 6), "pattern": self.pattern,
             "array_pattern": self.array_pattern, "group_modes": self.group_modes,

@@ -1,0 +1,101 @@
+"""From a design to solid buckling modes: mesh the body, fix the side walls (or make it periodic),
+solve, read the modes per cell with the shell's post-processing (:mod:`sponge_fab.solve.modes`).
+
+The run object offers what :func:`sponge_fab.solve.analyse.analyse` and
+:mod:`sponge_fab.solve.output` read from a shell run (``solution``, ``readings``, ``points``,
+``cells``, ``vertex_modes``, ``seconds`` and the mesh as ``shell``), so the result, the JSON, the
+VTU and the pictures are the shell's, with ``model = "solid"``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import meshio
+import ngsolve as ngs
+import numpy as np
+
+from sponge_fab.analytical import predict
+from sponge_fab.design import Design
+from sponge_fab.errors import StageError
+from sponge_fab.mesh.solid import SolidMesh, mesh_body
+from sponge_fab.solve.modes import CellMode, cell_modes
+from sponge_fab.solve.solid import ShiftTooHigh, SolidBuckling, solid_space, solve_solid_buckling
+
+# Lanczos shift as a fraction of the lowest analytical pcr (as for the shell; checked afterwards).
+SHIFT_FRACTION = 0.5
+
+
+@dataclass
+class SolidRun:
+    """One solved solid model (see the module docstring)."""
+
+    body: SolidMesh
+    solution: SolidBuckling
+    points: np.ndarray
+    cells: list[tuple[int, int, float, float, np.ndarray]]
+    readings: list[list[CellMode]] = field(default_factory=list)
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def shell(self) -> SolidMesh:
+        """The mesh, under the name the shell's output code reads (its boundary triangles)."""
+        return self.body
+
+    def vertex_modes(self, k: int) -> np.ndarray:
+        """Nodal displacement (nv, 3) of mode ``k`` (max |u| scaled to 1)."""
+        disp = self.solution.modes[k][self.solution.space.vertex_dofs]
+        return disp / (np.abs(disp).max() or 1.0)
+
+    def to_meshio(self, n_modes: int | None = None) -> meshio.Mesh:
+        """The tetrahedra (corner vertices) with every mode shape as point data (for ParaView)."""
+        tets = np.array([[v.nr for v in el.vertices] for el in self.body.mesh.Elements(ngs.VOL)])
+        data = {}
+        for k in range(min(n_modes or len(self.solution.modes), len(self.solution.modes))):
+            data[f"mode_{k + 1}_{self.solution.pcr_mpa[k] * 1000.0:.4f}kPa"] = self.vertex_modes(k)
+        return meshio.Mesh(self.points, [("tetra", tets)], point_data=data)
+
+
+def run_solid(design: Design, fidelity: str = "default", periodic: bool = False, n_modes: int = 12,
+              follower: bool = True) -> SolidRun:
+    """Mesh the body of ``design`` at ``fidelity``, solve ``n_modes`` buckling modes, read them."""
+    t0 = time.perf_counter()
+    body = mesh_body(design, fidelity, periodic)
+    mat = design.material
+    space = solid_space(body, mat.E_mpa, mat.nu, periodic=periodic)
+    shift = SHIFT_FRACTION * min(c.buckling.pcr_mpa for c in predict(design))
+    try:
+        try:
+            sol = solve_solid_buckling(space, n_modes, follower, shift)
+        except ShiftTooHigh:  # FE far below the analytical estimate: solve unshifted (slower)
+            sol = solve_solid_buckling(space, n_modes, follower)
+    except StageError:
+        raise
+    except Exception as exc:  # NGSolve raises plain exceptions (e.g. a singular factorisation)
+        raise StageError(f"solid FE solve failed on {design.name}: {exc}") from None
+    points = np.array([p.p for p in body.mesh.ngmesh.Points()])[: body.mesh.nv]
+    run = SolidRun(body, sol, points, _cell_vertices(body, design.d))
+    geo = body.geometry
+    z_mid = 0.5 * (geo.z_bottom + geo.z_top)
+    run.readings = [cell_modes(points, run.vertex_modes(k), run.cells, z_mid, geo.L)
+                    for k in range(len(sol.modes))]
+    run.seconds = {"mesh": body.seconds, **sol.seconds, "total": time.perf_counter() - t0}
+    return run
+
+
+def _cell_vertices(body: SolidMesh, d: float):
+    """Per cylinder: the vertices of its cavity-side face (radius R + h/2)."""
+    mesh = body.mesh
+    names = mesh.GetBoundaries()
+    members: dict[str, set[int]] = {}
+    for el in mesh.Elements(ngs.BND):
+        if names[el.index].startswith("cyl_"):
+            members.setdefault(names[el.index], set()).update(v.nr for v in el.vertices)
+    out = []
+    for i in range(body.geometry.rows):
+        for j in range(body.geometry.cols):
+            mask = np.zeros(mesh.nv, dtype=bool)
+            mask[list(members[f"cyl_{i}_{j}"])] = True
+            out.append((i, j, (j + 0.5) * d, (i + 0.5) * d, mask))
+    return out
