@@ -116,10 +116,14 @@ def body_geometry(design: Design, periodic: bool = False) -> BodyGeometry:
         h_cells = {(c.row, c.col): c.h for c in design.cells}
     block = occ.Box(occ.Pnt(outer[0][0], outer[0][1], 0.0), occ.Pnt(outer[1][0], outer[1][1], top))
     centres = {(i, j): ((j + 0.5) * d, (i + 0.5) * d) for i in range(rows) for j in range(cols)}
-    pore_tools = [occ.Cylinder(occ.Pnt(x, y, -1.0), occ.Z, r=design.R - h_cells[k] / 2, h=top + 2.0)
-                  for k, (x, y) in centres.items()]
-    tube_tools = [occ.Cylinder(occ.Pnt(x, y, t - 1.0), occ.Z, r=design.R + h_cells[k] / 2, h=L + 2.0)
-                  for k, (x, y) in centres.items()]
+    pore_tools = [
+        occ.Cylinder(occ.Pnt(x, y, -1.0), occ.Z, r=design.R - h_cells[k] / 2, h=top + 2.0)
+        for k, (x, y) in centres.items()
+    ]
+    tube_tools = [
+        occ.Cylinder(occ.Pnt(x, y, t - 1.0), occ.Z, r=design.R + h_cells[k] / 2, h=L + 2.0)
+        for k, (x, y) in centres.items()
+    ]
     cavity = occ.Box(occ.Pnt(lo[0], lo[1], t), occ.Pnt(hi[0], hi[1], t + L)) - occ.Glue(tube_tools)
     body = block - occ.Glue(pore_tools) - cavity
     solids = body.solids
@@ -174,27 +178,49 @@ def solid_maxh(design: Design, level: str) -> dict[str, float]:
     if level not in solid_fidelity_table():
         raise StageError(f"solid FE: no fidelity level {level!r}")
     cfg = solid_fidelity_table()[level]
-    return {"cyl": cfg["maxh_cyl_per_R"] * design.R, "plate": cfg["maxh_plate_per_R"] * design.R,
-            "wall": cfg["maxh_wall_per_R"] * design.R}
+    return {
+        "cyl": cfg["maxh_cyl_per_R"] * design.R,
+        "plate": cfg["maxh_plate_per_R"] * design.R,
+        "wall": cfg["maxh_wall_per_R"] * design.R,
+    }
 
 
-def mesh_body(design: Design, level: str = "default", periodic: bool = False,
-              order: int | None = None) -> SolidMesh:
+def netgen_mesh(design: Design, level: str = "default", periodic: bool = False):
+    """The straight-sided netgen tetrahedral mesh of the body at ``level``: (geometry, netgen mesh,
+    sizes). Shared by the NGSolve solid model and the deck writer, so both see the same mesh."""
+    geo = body_geometry(design, periodic)
+    maxh = solid_maxh(design, level)
+    for face in geo.shape.faces:
+        kind = face.name.split("_")[0]
+        if kind in ("cyl", "pore"):
+            face.maxh = maxh["cyl"]
+        else:
+            face.maxh = maxh["plate"] if face.name.endswith(("bottom", "top")) else maxh["wall"]
+    ngmesh = OCCGeometry(geo.shape).GenerateMesh(maxh=max(maxh["plate"], maxh["wall"]), grading=0.4)
+    return geo, ngmesh, maxh
+
+
+def mesh_body(
+    design: Design, level: str = "default", periodic: bool = False, order: int | None = None
+) -> SolidMesh:
     """Tetrahedral mesh of the body at ``level`` (sizes from the fidelity table), curved to the
     displacement order so cylinders are exact to that order."""
     start = time.perf_counter()
-    geo = body_geometry(design, periodic)
-    maxh = solid_maxh(design, level)
+    geo, ngmesh, maxh = netgen_mesh(design, level, periodic)
     order = order or solid_fidelity_table()[level]["order"]
-    for face in geo.shape.faces:
-        kind = face.name.split("_")[0]
-        face.maxh = maxh["cyl"] if kind in ("cyl", "pore") else (
-            maxh["plate"] if face.name.endswith(("bottom", "top")) else maxh["wall"])
-    ngmesh = OCCGeometry(geo.shape).GenerateMesh(maxh=max(maxh["plate"], maxh["wall"]), grading=0.4)
     mesh = ngs.Mesh(ngmesh)
     mesh.Curve(max(order, 2))
     return SolidMesh(mesh, geo, order, maxh, time.perf_counter() - start)
 
 
-__all__ = ["CAVITY", "SUPPORTS", "BodyGeometry", "SolidMesh", "body_geometry", "mesh_body",
-           "solid_fidelity_table", "solid_maxh"]
+__all__ = [
+    "CAVITY",
+    "SUPPORTS",
+    "BodyGeometry",
+    "SolidMesh",
+    "body_geometry",
+    "mesh_body",
+    "netgen_mesh",
+    "solid_fidelity_table",
+    "solid_maxh",
+]

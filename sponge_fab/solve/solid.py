@@ -53,11 +53,19 @@ class SolidSpace:
     spring: tuple[str, float] | None = None  # (faces, N/mm^3): weak spring k u.v (test objects)
 
 
-def solid_space(body: SolidMesh, E: float, nu: float, periodic: bool = False,
-                fixed: str | None = SUPPORTS, fixed_z: str | None = None,
-                spring: tuple[str, float] | None = None) -> SolidSpace:
+def solid_space(
+    body: SolidMesh,
+    E: float,
+    nu: float,
+    periodic: bool = False,
+    fixed: str | None = SUPPORTS,
+    fixed_z: str | None = None,
+    spring: tuple[str, float] | None = None,
+    p_order: int | None = None,
+) -> SolidSpace:
     """Mixed space on ``body``; ``fixed`` (regex of faces with u = 0) is ignored when periodic,
-    where one vertex is pinned instead; ``fixed_z``: faces with u_z = 0 only."""
+    where one vertex is pinned instead; ``fixed_z``: faces with u_z = 0 only; ``p_order``: order of
+    the discontinuous pressure (default k - 2; k - 1 reproduces the pure displacement element)."""
     mesh, k = body.mesh, body.order
     opts = {} if periodic or not fixed else {"dirichlet": fixed}
     if fixed_z:
@@ -65,7 +73,7 @@ def solid_space(body: SolidMesh, E: float, nu: float, periodic: bool = False,
     fes_u = ngs.VectorH1(mesh, order=k, **opts)
     if periodic:
         fes_u = ngs.Periodic(fes_u)
-    fes_p = ngs.L2(mesh, order=k - 2)
+    fes_p = ngs.L2(mesh, order=k - 2 if p_order is None else p_order)
     fes = fes_u * fes_p
     free = ngs.BitArray(fes.FreeDofs(True))
     vdofs = np.array([fes.GetDofNrs(ngs.NodeId(ngs.VERTEX, v))[:3] for v in range(mesh.nv)], dtype=int)
@@ -107,11 +115,15 @@ def stiffness(space: SolidSpace, shifted: tuple[float, object, object, bool] | N
     """Condensed K0 (or ``K0 + s A`` with ``shifted = (s, u0, p0, follower)``)."""
     (u, p), (v, q) = space.fes.TnT()
     a = ngs.BilinearForm(space.fes, symmetric=True, condense=True)
-    a += (2 * space.mu * InnerProduct(_eps(u), _eps(v)) + p * div(v) + q * div(u)
-          - p * q / space.lam).Compile() * ngs.dx
+    a += (
+        2 * space.mu * InnerProduct(_eps(u), _eps(v)) + p * div(v) + q * div(u) - p * q / space.lam
+    ).Compile() * ngs.dx
     if space.spring is not None:
-        a += space.spring[1] * InnerProduct(u.Trace(), v.Trace()) * ngs.ds(
-            definedon=space.body.mesh.Boundaries(space.spring[0]))
+        a += (
+            space.spring[1]
+            * InnerProduct(u.Trace(), v.Trace())
+            * ngs.ds(definedon=space.body.mesh.Boundaries(space.spring[0]))
+        )
     if shifted is not None:
         s, u0, p0, follower = shifted
         vol, surf = _load_form(space, u0, p0, follower, u, v)
@@ -149,8 +161,9 @@ class SolidBuckling:
     seconds: dict[str, float]
 
 
-def solve_solid_buckling(space: SolidSpace, n_modes: int = 12, follower: bool = True,
-                         shift_mpa: float = 0.0) -> SolidBuckling:
+def solve_solid_buckling(
+    space: SolidSpace, n_modes: int = 12, follower: bool = True, shift_mpa: float = 0.0
+) -> SolidBuckling:
     """Lowest ``n_modes`` buckling pressures of the solid under unit cavity pressure."""
     times: dict[str, float] = {}
     t0 = time.perf_counter()
@@ -193,26 +206,45 @@ def solve_solid_buckling(space: SolidSpace, n_modes: int = 12, follower: bool = 
     nf = len(idx)
 
     def ops(mat, matinv):
-        return (sla.LinearOperator((nf, nf), matvec=lambda xv: apply(mat, xv), dtype=float),
-                sla.LinearOperator((nf, nf), matvec=lambda xv: apply(matinv, xv), dtype=float))
+        return (
+            sla.LinearOperator((nf, nf), matvec=lambda xv: apply(mat, xv), dtype=float),
+            sla.LinearOperator((nf, nf), matvec=lambda xv: apply(matinv, xv), dtype=float),
+        )
 
     t3 = time.perf_counter()
     K_op, Kinv_op = ops(a.mat, inv)
     try:
-        mu, vecs = sla.eigsh(sla.aslinearoperator(-A), k=n_modes, M=K_op, Minv=Kinv_op, which="LA",
-                             tol=EIG_TOL, ncv=min(max(3 * n_modes, 40), nf - 1),
-                             v0=np.random.default_rng(0).standard_normal(nf))
+        mu, vecs = sla.eigsh(
+            sla.aslinearoperator(-A),
+            k=n_modes,
+            M=K_op,
+            Minv=Kinv_op,
+            which="LA",
+            tol=EIG_TOL,
+            ncv=min(max(3 * n_modes, 40), nf - 1),
+            v0=np.random.default_rng(0).standard_normal(nf),
+        )
     except sla.ArpackNoConvergence as exc:
         raise StageError(f"solid FE eigen-solver did not converge ({exc})") from None
     times["eigen"] = time.perf_counter() - t3
     if shift_mpa > 0:
         p_low = shift_mpa + 1.0 / mu.max() if mu.max() > 0 else np.inf
         K0_op, K0inv_op = ops(a0.mat, inv0)
-        mu0 = sla.eigsh(sla.aslinearoperator(-A), k=1, M=K0_op, Minv=K0inv_op, which="LA", tol=1e-2,
-                        ncv=min(20, nf - 1), v0=np.random.default_rng(1).standard_normal(nf))[0][0]
+        mu0 = sla.eigsh(
+            sla.aslinearoperator(-A),
+            k=1,
+            M=K0_op,
+            Minv=K0inv_op,
+            which="LA",
+            tol=1e-2,
+            ncv=min(20, nf - 1),
+            v0=np.random.default_rng(1).standard_normal(nf),
+        )[0][0]
         if mu0 > 0 and 1.0 / mu0 < SHIFT_CHECK_TOL * p_low:
-            raise ShiftTooHigh(f"solid FE: a buckling pressure ({1000 / mu0:.4g} kPa) lies below "
-                               f"the shifted solve's lowest ({1000 * p_low:.4g} kPa)")
+            raise ShiftTooHigh(
+                f"solid FE: a buckling pressure ({1000 / mu0:.4g} kPa) lies below "
+                f"the shifted solve's lowest ({1000 * p_low:.4g} kPa)"
+            )
         mu = np.where(mu > 0, 1.0 / (shift_mpa + 1.0 / np.where(mu > 0, mu, 1.0)), -1.0)
     order = np.argsort(-mu)
     mu, vecs = mu[order], vecs[:, order]
@@ -232,5 +264,4 @@ class ShiftTooHigh(StageError):
     """A buckling pressure lies below the Lanczos shift."""
 
 
-__all__ = ["ShiftTooHigh", "SolidBuckling", "SolidSpace", "solid_space", "solve_solid_buckling",
-           "stiffness"]
+__all__ = ["ShiftTooHigh", "SolidBuckling", "SolidSpace", "solid_space", "solve_solid_buckling", "stiffness"]

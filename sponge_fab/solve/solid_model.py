@@ -57,8 +57,13 @@ class SolidRun:
         return meshio.Mesh(self.points, [("tetra", tets)], point_data=data)
 
 
-def run_solid(design: Design, fidelity: str = "default", periodic: bool = False, n_modes: int = 12,
-              follower: bool = True) -> SolidRun:
+def run_solid(
+    design: Design,
+    fidelity: str = "default",
+    periodic: bool = False,
+    n_modes: int = 12,
+    follower: bool = True,
+) -> SolidRun:
     """Mesh the body of ``design`` at ``fidelity``, solve ``n_modes`` buckling modes, read them."""
     t0 = time.perf_counter()
     body = mesh_body(design, fidelity, periodic)
@@ -78,8 +83,9 @@ def run_solid(design: Design, fidelity: str = "default", periodic: bool = False,
     run = SolidRun(body, sol, points, _cell_vertices(body, design.d))
     geo = body.geometry
     z_mid = 0.5 * (geo.z_bottom + geo.z_top)
-    run.readings = [cell_modes(points, run.vertex_modes(k), run.cells, z_mid, geo.L)
-                    for k in range(len(sol.modes))]
+    run.readings = [
+        cell_modes(points, run.vertex_modes(k), run.cells, z_mid, geo.L) for k in range(len(sol.modes))
+    ]
     run.seconds = {"mesh": body.seconds, **sol.seconds, "total": time.perf_counter() - t0}
     return run
 
