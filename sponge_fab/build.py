@@ -37,7 +37,7 @@ CHECK_LABELS = {
     "registration": "registration keys locate the halves",
     "min_cast_wall": "cast walls not below the process's minimum (mm)",
 }
-LIBRARIES = ("sponge-fab", "numpy", "scipy", "cadquery", "manifold3d", "trimesh", "gmsh", "ngsolve",
+LIBRARIES = ("sponge-fab", "numpy", "scipy", "cadquery", "manifold3d", "trimesh", "ngsolve",
              "pydantic", "matplotlib")
 
 
