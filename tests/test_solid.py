@@ -6,10 +6,12 @@ the refusals and the ``.dat`` reader.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
 
+import meshio
 import ngsolve as ngs
 import pytest
 from netgen import occ
@@ -22,7 +24,9 @@ from sponge_fab.errors import DesignError
 from sponge_fab.export.fe_deck import NU_DECK, build_deck, read_factors, write_deck
 from sponge_fab.mesh.solid import SolidMesh, mesh_body
 from sponge_fab.solve import analyse
+from sponge_fab.solve.result import FEMode, FEResult
 from sponge_fab.solve.solid import solid_space, solve_solid_buckling
+from sponge_fab.solve.uncertainty import model_uncertainty, shell_over_solid
 
 R, H, E, NU = 10.0, 1.5, 0.234, 0.49995
 
@@ -151,3 +155,56 @@ def test_calculix_deck_matches_ngsolve(tmp_path, templates, report):
         f"({100 * (pcr_ccx / same - 1):+.2f} %)"
     )
     assert pcr_ccx == pytest.approx(same, rel=0.03)
+
+
+def _result(model: str, pcr: float) -> FEResult:
+    mode = FEMode(pcr, "three-lobe", 3, ((0, 0),))
+    return FEResult("x", model, "periodic 2x2", "coarse", 10, (mode,), (), {}, load="follower")
+
+
+def test_model_uncertainty_line(templates):
+    design = load_design(templates / "paper_L36.yaml")
+    measured = model_uncertainty(design, _result("shell", 0.9), _result("solid", 1.0))
+    assert "measured on this design" in measured and "-10.0 %" in measured
+    swept = model_uncertainty(design)
+    ratio, inside = shell_over_solid(0.15)
+    assert inside and f"{100 * (ratio - 1):+.1f} %" in swept
+    assert "outside" in model_uncertainty(design.model_copy(update={"h": ((5.0,) * 4,) * 4}))
+
+
+@pytest.mark.slow
+def test_validate_solid_cli(tmp_path, report):
+    """validate --model solid on a 1 x 2 array: the shell's files, model and load in the JSON."""
+    src = tmp_path / "small.yaml"
+    src.write_text(
+        "name: small1x2\nmaterial: elite-double-8\nrows: 1\ncols: 2\nd: 30\nR: 10\nL: 36\n"
+        "t: 3\na: 3\nh: 1.5\n"
+    )
+    out = tmp_path / "fe"
+    res = CliRunner().invoke(
+        app,
+        [
+            "validate",
+            str(src),
+            "-o",
+            str(out),
+            "--model",
+            "solid",
+            "--fidelity",
+            "coarse",
+            "--load",
+            "dead",
+            "--json",
+        ],
+    )
+    assert res.exit_code == 0, res.output
+    data = json.loads((out / "fe_result.json").read_text())
+    assert data["model"] == "solid" and data["load"] == "dead" and len(data["cells"]) == 2
+    assert all(c["pcr_kpa"] is not None for c in data["cells"])
+    mesh = meshio.read(out / "fe_modes.vtu")
+    assert "tetra" in mesh.cells_dict and any(k.startswith("mode_1_") for k in mesh.point_data)
+    assert (out / "fe_mode1.png").stat().st_size > 0 and (out / "fe_convergence.png").exists()
+    report(
+        f"validate --model solid 1x2 L36 coarse dead: {data['pcr_kpa']:.4f} kPa, {data['dofs']} dofs, "
+        f"convergence {100 * data['convergence']['rel_diff']:+.2f} %"
+    )
