@@ -253,6 +253,14 @@ pcr of mode k = factor_k x p_ref. {read}
   does not follow the wall): compare with `sponge-fab validate --model solid --load dead`;
 * material: {material_text}
 * the inlet fitting and its bore are omitted (the side wall is closed there).
+
+## Accuracy
+
+Quadratic tetrahedra with about one element through a wall are stiff in bending: on the periodic
+L36 cell the CalculiX deck at `--fidelity coarse` gives a pcr 26 % above the converged P3 solid model
+(13 % at a 1.5x finer cylinder mesh), while it matches NGSolve's quadratic tetrahedra on the same
+mesh within 2 % (docs/fe.md, "CalculiX / Abaqus decks"). Export with a fine mesh (`--fidelity fine`)
+and check convergence before trusting the factors.
 """
 
 
