@@ -16,3 +16,12 @@ points:
   solid_n: 3
   solid_dofs: 67287
   solid_s: 449.3
+- h_over_R: 0.25
+  shell_kpa: 2.55243
+  shell_n: 2
+  shell_dofs: 16317
+  shell_s: 31.3
+  solid_kpa: 2.55358
+  solid_n: 2
+  solid_dofs: 69105
+  solid_s: 389.8

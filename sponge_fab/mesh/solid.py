@@ -38,6 +38,9 @@ from sponge_fab.errors import StageError
 CAVITY = "cyl_.*|plate_.*|wall_.*"
 SUPPORTS = "outer_x.*|outer_y.*"
 _EPS = 1e-6
+# Largest cylinder element size as a multiple of the thinnest wall: P3 tets of 4 h (h = 1.5 mm) are
+# converged to 0.03 %; at h = 1 mm and 6 mm tets (6 h) the solve returned a spurious 0.003 kPa mode.
+MAX_ASPECT = 4.0
 
 
 @cache
@@ -178,8 +181,9 @@ def solid_maxh(design: Design, level: str) -> dict[str, float]:
     if level not in solid_fidelity_table():
         raise StageError(f"solid FE: no fidelity level {level!r}")
     cfg = solid_fidelity_table()[level]
+    h_min = min(h for row in design.h for h in row)
     return {
-        "cyl": cfg["maxh_cyl_per_R"] * design.R,
+        "cyl": min(cfg["maxh_cyl_per_R"] * design.R, MAX_ASPECT * h_min),
         "plate": cfg["maxh_plate_per_R"] * design.R,
         "wall": cfg["maxh_wall_per_R"] * design.R,
     }

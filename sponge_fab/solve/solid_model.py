@@ -25,6 +25,9 @@ from sponge_fab.solve.solid import ShiftTooHigh, SolidBuckling, solid_space, sol
 
 # Lanczos shift as a fraction of the lowest analytical pcr (as for the shell; checked afterwards).
 SHIFT_FRACTION = 0.5
+# A mode 1 below this fraction of the analytical pcr is not believed (the analytical model has stayed
+# within 25 % of FE on every sample; a solid at h/R = 0.1 on too coarse tets returned 0.4 % of it).
+SPURIOUS_FRACTION = 0.2
 
 
 @dataclass
@@ -79,6 +82,13 @@ def run_solid(
         raise
     except Exception as exc:  # NGSolve raises plain exceptions (e.g. a singular factorisation)
         raise StageError(f"solid FE solve failed on {design.name}: {exc}") from None
+    floor = SPURIOUS_FRACTION * min(c.buckling.pcr_mpa for c in predict(design))
+    if sol.pcr_mpa[0] < floor:
+        raise StageError(
+            f"solid FE on {design.name}: mode 1 at {1000 * sol.pcr_mpa[0]:.4g} kPa is below "
+            f"{SPURIOUS_FRACTION:.0%} of the analytical estimate: a spurious mode (mesh too coarse "
+            "for the wall?); try a finer --fidelity"
+        )
     points = np.array([p.p for p in body.mesh.ngmesh.Points()])[: body.mesh.nv]
     run = SolidRun(body, sol, points, _cell_vertices(body, design.d))
     geo = body.geometry
