@@ -60,7 +60,7 @@ def export_fe_cmd(
             )
         )
     console.print(
-        f"{design.name}: {fmt} deck, {len(deck.elements)} C3D10 elements, {len(deck.nodes)} nodes, "
+        f"{design.name}: {fmt} deck, {len(deck.elements)} quadratic tetrahedra, {len(deck.nodes)} nodes, "
         f"p_ref {1000 * deck.p_ref_mpa:.4g} kPa -> {output}/buckle.inp",
         highlight=False,
     )
