@@ -16,3 +16,6 @@ STRATEGY_NAMES: tuple[str, ...] = get_args(Strategy)
 
 Load = Literal["follower", "dead"]
 LOADS: tuple[str, ...] = get_args(Load)
+
+FEModel = Literal["shell", "solid"]
+FE_MODELS: tuple[str, ...] = get_args(FEModel)

@@ -8,6 +8,7 @@ from typing import Annotated
 
 import typer
 
+from sponge_fab.choices import FE_MODELS as MODELS
 from sponge_fab.choices import LOADS
 from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, err_console, example, user_errors
 from sponge_fab.cli.build import FidelityOpt
@@ -23,14 +24,17 @@ def validate_cmd(
     as_json: JsonFlag = False,
     fidelity: FidelityOpt = "default",
     periodic: Annotated[bool, typer.Option("--periodic", help="2x2 periodic supercell, no walls.")] = False,
+    model: Annotated[str, typer.Option(
+        "--model", metavar=choice(MODELS), help="FE model: shell (mid-surfaces) or solid (tetrahedra of "
+        "the body, mixed u-p).")] = "shell",
     load: Annotated[str, typer.Option(
         "--load", metavar=choice(LOADS), help="Cavity pressure (follower: the pressure follows the "
         "wall; dead: it keeps its direction, as CalculiX *BUCKLE).")] = "follower",
     max_pcr_kpa: Annotated[float | None, typer.Option(
-        "--max-pcr-kpa", metavar="KPA", help="Search limit: groups of cells whose analytical pcr lies above it get "
-        "no spectral window (their cells fail the coverage check).")] = None,
+        "--max-pcr-kpa", metavar="KPA", help="Search limit: groups of cells whose analytical pcr lies "
+        "above it get no spectral window (their cells fail the coverage check).")] = None,
 ) -> None:
-    """Mesh the design, run a shell buckling analysis under cavity pressure, report per cell.
+    """Mesh the design, run a shell or solid buckling analysis under cavity pressure, report per cell.
 
     Exits 1 when a cell gets no FE buckling pressure (the coverage check failed)."""
     from sponge_fab import progress
@@ -40,7 +44,7 @@ def validate_cmd(
     design = load_design(design_file)
     with progress.reporting():
         result, run = analyse(design, fidelity=fidelity, periodic=periodic, load=load,
-                              max_pcr_kpa=max_pcr_kpa)
+                              max_pcr_kpa=max_pcr_kpa, model=model)
         with progress.step("writing the FE files"):
             paths = write_outputs(result, run, output)
     if as_json:

@@ -32,6 +32,8 @@ COLLECTIVE = 0.75
 # of it, is what the array does at pcr.
 GROUP_TOL = GROUP_REL_TOL
 LOADS = ("follower", "dead")
+FE_MODELS = ("shell", "solid")
+SOLID_MODES = 12  # the solid model's one window (its cost grows fast with the mode count)
 # Modes per window: the first window also gives the evidence on mode 1's group (near-degenerate
 # modes, lowest mode per lobe count), so it holds more.
 FIRST_WINDOW_MODES = 12
@@ -53,9 +55,13 @@ REFINE_MODES = 2
 
 def analyse(
     design: Design, fidelity: str = "default", periodic: bool = False, convergence: bool = True,
-    load: str = "follower", max_pcr_kpa: float | None = None,
+    load: str = "follower", max_pcr_kpa: float | None = None, model: str = "shell",
 ) -> tuple[FEResult, ModelRun]:
     """FE buckling of ``design``; returns the result and the solved run (for the output files).
+
+    ``model``: ``shell`` (mid-surface shell, spectral windows per group) or ``solid`` (tetrahedra
+    of the body, :mod:`sponge_fab.solve.solid_model`, one window from half the lowest analytical pcr;
+    cells none of its modes moves are reported unreached).
 
     ``convergence=False`` skips the refined run (then ``result.convergence`` is None);
     ``load="dead"`` drops the follower-pressure load stiffness; ``max_pcr_kpa`` is the search
@@ -67,6 +73,10 @@ def analyse(
         raise DesignError(f"--load = {load!r}: must be one of {', '.join(LOADS)}")
     if max_pcr_kpa is not None and not max_pcr_kpa > 0:
         raise DesignError(f"--max-pcr-kpa = {max_pcr_kpa!r}: must be a pressure above 0 kPa")
+    if model not in FE_MODELS:
+        raise DesignError(f"--model = {model!r}: must be one of {', '.join(FE_MODELS)}")
+    if model == "solid":
+        return _analyse_solid(design, fidelity, periodic, convergence, load)  # type: ignore[return-value]
     t0 = time.perf_counter()
     predictions = {(c.row, c.col): c for c in predict(design)}
     follower = load == "follower"
@@ -102,6 +112,48 @@ def analyse(
         fidelity=fidelity, dofs=run.ndof, modes=modes, cells=cells, timings_s=timings,
         convergence=conv, notes=notes, group_modes=group, array_pattern=array_pattern, load=load,
         windows=windows,
+    )
+    return result, run
+
+
+def _analyse_solid(design: Design, fidelity: str, periodic: bool, convergence: bool, load: str):
+    """The solid model's result in the shell's form (same cells, modes, notes, JSON)."""
+    from sponge_fab.mesh.solid import solid_fidelity_table
+    from sponge_fab.solve.solid_model import run_solid
+
+    t0 = time.perf_counter()
+    predictions = {(c.row, c.col): c for c in predict(design)}
+    follower = load == "follower"
+    with progress.step(f"solid model at the {fidelity} mesh: mesh, assemble, solve {SOLID_MODES} modes"):
+        run = run_solid(design, fidelity, periodic, SOLID_MODES, follower=follower)
+    pcr_kpa = [float(p) * 1000.0 for p in run.solution.pcr_mpa]
+    modes = tuple(_mode(p, r) for p, r in zip(pcr_kpa, run.readings, strict=True))
+    moved = {(c.row, c.col) for reading in run.readings for c in participating(reading)}
+    unreached = {
+        (c.row, c.col): (f"none of the {len(modes)} computed solid modes ({pcr_kpa[0]:.3f}-{pcr_kpa[-1]:.3f} "
+                         "kPa) moves it; the solid model solves one window")
+        for c in run.readings[0] if (c.row, c.col) not in moved
+    }
+    cells = _cells(predictions, run.readings, pcr_kpa, periodic, unreached)
+    timings = {**run.seconds, "total": time.perf_counter() - t0}
+    conv = None
+    if convergence:
+        finer = solid_fidelity_table()[fidelity]["refine"]
+        t1 = time.perf_counter()
+        with progress.step(f"refinement: the solid model at the {finer} mesh"):
+            ref = run_solid(design, finer, periodic, 4, follower=follower)
+        conv = Convergence(fidelity, pcr_kpa[0], run.solution.ndof, finer,
+                           float(ref.solution.pcr_mpa[0]) * 1000.0, ref.solution.ndof)
+        timings["refined_total"] = time.perf_counter() - t1
+    group, array_pattern = first_group(modes, run.readings, len(cells))
+    result = FEResult(
+        design=design.name, model="solid", supports="periodic 2x2" if periodic else "side walls fixed",
+        fidelity=fidelity, dofs=run.solution.ndof, modes=modes, cells=cells, timings_s=timings,
+        convergence=conv, notes=((run.fallback,) if run.fallback else ()) + _notes(modes, len(cells)),
+        group_modes=group,
+        array_pattern=array_pattern, load=load,
+        windows=(Window(1000.0 * run.shift_mpa, pcr_kpa[0], pcr_kpa[-1], tuple(range(1, len(modes) + 1)),
+                        tuple(predictions)),),
     )
     return result, run
 

@@ -304,9 +304,11 @@ def write_outputs(result: FEResult, run: ModelRun, out_dir: Path) -> list[Path]:
 def _write_all(result: FEResult, run: ModelRun, out_dir: Path) -> list[Path]:
     paths = [out_dir / "fe_result.json", out_dir / "fe_modes.vtu", out_dir / "fe_mode1.png"]
     _atomic(paths[0], lambda p: p.write_text(json.dumps(result.as_dict(), indent=2)))
-    _atomic(paths[1], lambda p: write_vtu(p, to_meshio(run, result=result)))
+    volume = getattr(run, "to_meshio", None)  # a solid run writes its tetrahedra
+    _atomic(paths[1], lambda p: write_vtu(p, volume() if volume else to_meshio(run, result=result)))
     plot_mode(run, result, paths[2])
-    paths += write_mode_series(run, result, out_dir / "fe_modes.pvd")
+    if volume is None:  # the shell's surface modes, one per time step
+        paths += write_mode_series(run, result, out_dir / "fe_modes.pvd")
     if result.convergence is not None:
         paths.append(out_dir / "fe_convergence.png")
         plot_convergence(convergence_levels(result), paths[-1], f"{result.design}: mesh convergence")

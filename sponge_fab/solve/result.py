@@ -80,7 +80,7 @@ class FEResult:
     """Linear buckling of the whole design under cavity pressure (see docs/fe.md)."""
 
     design: str
-    model: str  # "shell"
+    model: str  # "shell" | "solid"
     supports: str  # "side walls fixed" | "periodic 2x2"
     fidelity: str
     dofs: int
