@@ -13,6 +13,7 @@ Pressures below the shift show up as negative ``p / (p - s)``: :func:`modes_belo
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -29,6 +30,9 @@ EIG_TOL = 1e-6  # ARPACK relative tolerance on p / (p - s)
 # A Ritz value of (K0 + s A)^-1 K0 below this proves a buckling pressure under the shift (p = 0.01 s
 # gives -0.0101); values nearer zero are left to rounding.
 BELOW_SHIFT = -0.01
+# BLAS threads for factorisations, solves and ARPACK (see the module docstring); SPONGE_BLAS_THREADS
+# overrides it.
+BLAS_THREADS = int(os.environ.get("SPONGE_BLAS_THREADS", "1"))
 
 
 @dataclass
@@ -54,7 +58,7 @@ class Forms:
         """The factorised ``K0 + shift A`` (kept, so windows with the same shift share it)."""
         if shift_mpa not in self._factors:
             t0 = time.perf_counter()
-            with threadpool_limits(1):
+            with threadpool_limits(BLAS_THREADS):
                 self._factors[shift_mpa] = Factor(self, shift_mpa)
             self.seconds["factorise"] = self.seconds.get("factorise", 0.0) + time.perf_counter() - t0
         return self._factors[shift_mpa]
@@ -119,7 +123,7 @@ def assemble_forms(
         t0 = time.perf_counter()
         a = stiffness(space, spring)
         times["assemble_K0"] = time.perf_counter() - t0
-    with progress.step("pre-buckling state (factorise K0, solve)"), threadpool_limits(1):
+    with progress.step("pre-buckling state (factorise K0, solve)"), threadpool_limits(BLAS_THREADS):
         t0 = time.perf_counter()
         inv = a.mat.Inverse(free, inverse="sparsecholesky")
         f = pressure_load(space, sign)
@@ -157,7 +161,7 @@ def window(forms: Forms, shift_mpa: float, k: int, tol: float = EIG_TOL,
     nf = forms.ndof
     k = min(k, nf - 2)
     try:
-        with threadpool_limits(1):
+        with threadpool_limits(BLAS_THREADS):
             lam, vecs = sla.eigsh(
                 forms.K, k=k, M=-forms.A, sigma=shift_mpa, mode="buckling", OPinv=fac.operator(),
                 which="LM", tol=tol, ncv=min(max(2 * k + 1, 20), nf - 1),
@@ -185,7 +189,7 @@ def modes_below(forms: Forms, shift_mpa: float, steps: int = CHECK_STEPS) -> flo
     highest pressure under the shift). No negative Ritz value after ``steps`` steps: none found.
     """
     fac = forms.factor(shift_mpa)
-    with threadpool_limits(1):
+    with threadpool_limits(BLAS_THREADS):
         return _negative_ritz(fac, forms.K, forms.ndof, shift_mpa, steps)
 
 
