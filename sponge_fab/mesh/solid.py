@@ -22,6 +22,7 @@ Face names (the contract with the solver and the deck writer):
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 from functools import cache
@@ -172,7 +173,7 @@ def _identify_periodic(shape, hi) -> None:
             raise StageError(f"periodic solid cell: {len(lows)} faces at {tag} = 0, {len(highs)} opposite")
         for f in lows:
             key = f.bounding_box[0][2]
-            partner = min(highs, key=lambda g, k=key: abs(g.bounding_box[0][2] - k))
+            partner = min(highs, key=functools.partial(_z_distance, z=key))
             f.Identify(partner, f"periodic_{tag}", occ.IdentificationType.PERIODIC, trafo)
 
 
@@ -228,3 +229,8 @@ __all__ = [
     "solid_fidelity_table",
     "solid_maxh",
 ]
+
+
+def _z_distance(face, z: float) -> float:
+    """How far the lowest corner of ``face``'s box lies from height ``z`` (mm)."""
+    return abs(face.bounding_box[0][2] - z)

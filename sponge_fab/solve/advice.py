@@ -28,11 +28,11 @@ def fe_warnings(result: FEResult) -> list[str]:
             "changes; if the pattern matters, change h (or L) of these cells and validate again, "
             "and see the notes for the lowest mode of each lobe count.")
     for high in (True, False):
-        cells = [c for c in result.flagged if (c.ratio > 1.0) == high]
-        if not cells:
+        cells = [c for c in result.flagged if c.ratio is not None and (c.ratio > 1.0) == high]
+        ratios = [c.ratio for c in cells if c.ratio is not None]
+        if not ratios:
             continue
-        lo = min(c.ratio for c in cells)
-        hi = max(c.ratio for c in cells)
+        lo, hi = min(ratios), max(ratios)
         out.append(
             f"cells {_cells_text(cells)}: the FE buckling pressure is {100 * (lo - 1):+.0f} to "
             f"{100 * (hi - 1):+.0f} % from the analytical one (beyond the ±{100 * RATIO_FLAG:.0f} % "

@@ -76,7 +76,7 @@ def analyse(
     if model not in FE_MODELS:
         raise DesignError(f"--model = {model!r}: must be one of {', '.join(FE_MODELS)}")
     if model == "solid":
-        return _analyse_solid(design, fidelity, periodic, convergence, load)  # type: ignore[return-value]
+        return _analyse_solid(design, fidelity, periodic, convergence, load)
     t0 = time.perf_counter()
     predictions = {(c.row, c.col): c for c in predict(design)}
     follower = load == "follower"
@@ -222,7 +222,8 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
 def _pending(run: ModelRun, shift: float, found: list[int], cells) -> Window:
     """A window whose modes are held as pressures (MPa): mode numbers change as later windows
     merge in, so they are numbered at the end."""
-    return Window(1000.0 * shift, 0.0, 0.0, tuple(float(run.pcr_mpa[k]) for k in found), tuple(cells))
+    pressures = tuple(float(run.pcr_mpa[k]) for k in found)  # numbered in _solve_windows
+    return Window(1000.0 * shift, 0.0, 0.0, pressures, tuple(cells))  # type: ignore[arg-type]
 
 
 def _index(run: ModelRun, p: float) -> int:

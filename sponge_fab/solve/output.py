@@ -201,6 +201,7 @@ def plot_mode(run: ModelRun, result: FEResult, path: Path, k: int = 0) -> None:
     ax2.set_xlabel("x (mm)")
     ax2.set_ylabel("y (mm)")
     ax2.set_title("mid-height sections seen from above (grey: undeformed)", fontsize=9)
+    assert sc is not None  # every cell has section points
     cax = fig.add_axes(box(0.25 * width, total - cb_h + 0.05, 0.5 * width, 0.14))
     fig.colorbar(sc, cax=cax, orientation="horizontal", label="|u| (normalised to 1), both panels")
     m = result.modes[k]
