@@ -41,12 +41,29 @@ CHECK_LABELS = {
     "registration": "registration keys locate the halves",
     "min_cast_wall": "cast walls not below the process's minimum (mm)",
 }
-STAGE_LABELS = {"body": "body geometry", "molds": "casting molds and their checks",
-                "analytical": "analytical model", "fe": "meshing and FE buckling analysis",
-                "export": "writing STEP / STL / 3MF", "report": "report"}
+STAGE_LABELS = {
+    "body": "body geometry",
+    "molds": "casting molds and their checks",
+    "analytical": "analytical model",
+    "fe": "meshing and FE buckling analysis",
+    "export": "writing STEP / STL / 3MF",
+    "report": "report",
+}
 # The libraries whose results the outputs carry (only what the code imports).
-LIBRARIES = ("sponge-fab", "numpy", "scipy", "cadquery", "manifold3d", "trimesh", "ngsolve", "meshio",
-             "pydantic", "matplotlib", "vtk", "plotly")
+LIBRARIES = (
+    "sponge-fab",
+    "numpy",
+    "scipy",
+    "cadquery",
+    "manifold3d",
+    "trimesh",
+    "ngsolve",
+    "meshio",
+    "pydantic",
+    "matplotlib",
+    "vtk",
+    "plotly",
+)
 
 
 @dataclass(frozen=True)
@@ -123,16 +140,27 @@ def _molds(ctx: BuildContext) -> None:
         mine = [c for c in checks if c.name == name]
         status = "warn" if any(c.status == "warn" for c in mine) else "pass"
         detail = "; ".join(f"{c.subject}: {c.value:.3g}" for c in mine[:3])
-        ctx.checks.append(Check(f"molds: {CHECK_LABELS.get(name, name)}", status,
-                                f"{len(mine)} checked — {detail}" + (" …" if len(mine) > 3 else "")))
-        ctx.warnings.extend(f"mold check {c.name} ({c.subject}): {c.detail}"
-                            for c in mine if c.status == "warn")
+        ctx.checks.append(
+            Check(
+                f"molds: {CHECK_LABELS.get(name, name)}",
+                status,
+                f"{len(mine)} checked — {detail}" + (" …" if len(mine) > 3 else ""),
+            )
+        )
+        ctx.warnings.extend(
+            f"mold check {c.name} ({c.subject}): {c.detail}" for c in mine if c.status == "warn"
+        )
     bed = molds.profile.bed_mm
     sizes = {p.name: p.print_size_mm() for p in molds.parts}
     largest = max(sizes, key=lambda k: max(sizes[k]))
-    ctx.checks.append(Check("molds: every part fits the printer bed", "pass",
-                            f"largest {largest} {' x '.join(f'{v:.0f}' for v in sizes[largest])} mm "
-                            f"on a {' x '.join(f'{v:g}' for v in bed)} mm bed"))
+    ctx.checks.append(
+        Check(
+            "molds: every part fits the printer bed",
+            "pass",
+            f"largest {largest} {' x '.join(f'{v:.0f}' for v in sizes[largest])} mm "
+            f"on a {' x '.join(f'{v:g}' for v in bed)} mm bed",
+        )
+    )
 
 
 def _analytical(ctx: BuildContext) -> None:
@@ -141,11 +169,14 @@ def _analytical(ctx: BuildContext) -> None:
     ctx.warnings.extend(ctx.design.warnings())
     ctx.warnings.extend(ctx.windows.warnings)
     # Walls thinner than the process casts: the molds stage's min_cast_wall check warns (one rule).
-    ctx.manifest.add_cell_data({
-        (c.row, c.col): {"analytical": {"pcr_kpa": round(c.pcr_kpa, 6), "n": c.buckling.n,
-                                        "m": c.buckling.m}}
-        for c in ctx.analytical
-    })
+    ctx.manifest.add_cell_data(
+        {
+            (c.row, c.col): {
+                "analytical": {"pcr_kpa": round(c.pcr_kpa, 6), "n": c.buckling.n, "m": c.buckling.m}
+            }
+            for c in ctx.analytical
+        }
+    )
 
 
 def _fe(ctx: BuildContext) -> None:
@@ -167,30 +198,45 @@ def _fe(ctx: BuildContext) -> None:
     ctx.warnings.extend(fe_warnings(result))
     ctx.warnings.extend(result.notes)
     missing = result.unreached
-    ctx.checks.append(Check(
-        "FE: every cell has a buckling pressure (pcr and n from the same mode)",
-        "fail" if missing else "pass",
-        f"{len(result.cells) - len(missing)} of {len(result.cells)} cells reached in "
-        f"{len(result.windows)} spectral window(s)"
-        + "".join(f"; ({c.row},{c.col}): {c.unreached}" for c in missing[:3])))
-    ctx.checks.append(Check(
-        "FE mesh convergence", "pass" if result.convergence is None
-        or abs(result.convergence.rel_diff) < 0.05 else "warn",
-        "not run" if result.convergence is None else
-        f"{result.convergence.pcr_kpa:.4f} vs {result.convergence.refined_pcr_kpa:.4f} kPa "
-        f"({100 * result.convergence.rel_diff:+.2f} %)"))
+    ctx.checks.append(
+        Check(
+            "FE: every cell has a buckling pressure (pcr and n from the same mode)",
+            "fail" if missing else "pass",
+            f"{len(result.cells) - len(missing)} of {len(result.cells)} cells reached in "
+            f"{len(result.windows)} spectral window(s)"
+            + "".join(f"; ({c.row},{c.col}): {c.unreached}" for c in missing[:3]),
+        )
+    )
+    ctx.checks.append(
+        Check(
+            "FE mesh convergence",
+            "pass" if result.convergence is None or abs(result.convergence.rel_diff) < 0.05 else "warn",
+            "not run"
+            if result.convergence is None
+            else f"{result.convergence.pcr_kpa:.4f} vs {result.convergence.refined_pcr_kpa:.4f} kPa "
+            f"({100 * result.convergence.rel_diff:+.2f} %)",
+        )
+    )
 
 
 def fe_cell_record(c) -> dict:
     """A cell's FE record for the manifest and the parts' metadata: pcr, n, share and orientation
     of ONE mode (the lowest that moves the cell); mode-1 readings under their own keys."""
+
     def r(v, nd=6):
         return None if v is None else round(v, nd)
 
-    return {"mode": c.mode, "pcr_kpa": r(c.pcr_kpa), "n": c.n, "share": r(c.share, 4),
-            "orientation_deg": r(c.orientation_deg, 1), "n_mode1": c.n_mode1,
-            "share_mode1": round(c.share_mode1, 4), "participates_mode1": c.participates_mode1,
-            **({"unreached": c.unreached} if c.unreached else {})}
+    return {
+        "mode": c.mode,
+        "pcr_kpa": r(c.pcr_kpa),
+        "n": c.n,
+        "share": r(c.share, 4),
+        "orientation_deg": r(c.orientation_deg, 1),
+        "n_mode1": c.n_mode1,
+        "share_mode1": round(c.share_mode1, 4),
+        "participates_mode1": c.participates_mode1,
+        **({"unreached": c.unreached} if c.unreached else {}),
+    }
 
 
 def _export(ctx: BuildContext) -> None:
@@ -198,10 +244,15 @@ def _export(ctx: BuildContext) -> None:
     record = write_part(ctx.body, ctx.out, ctx.manifest.metadata)
     ctx.manifest.add_part(record)
     vol = record.volume_mm3
-    ctx.checks.insert(0, Check(
-        "body is a closed volume of the expected size (STL, STEP, 3MF read back)", "pass",
-        f"{min(vol.values()) / 1e3:.3f}–{max(vol.values()) / 1e3:.3f} cm³ against the closed form "
-        f"{ctx.body.expected_volume_mm3 / 1e3:.3f} cm³"))
+    ctx.checks.insert(
+        0,
+        Check(
+            "body is a closed volume of the expected size (STL, STEP, 3MF read back)",
+            "pass",
+            f"{min(vol.values()) / 1e3:.3f}–{max(vol.values()) / 1e3:.3f} cm³ against the closed form "
+            f"{ctx.body.expected_volume_mm3 / 1e3:.3f} cm³",
+        ),
+    )
     if ctx.molds is not None:
         from sponge_fab.casting import write_molds
 
@@ -219,20 +270,22 @@ def _report(ctx: BuildContext) -> None:
     pics.mkdir()
     d = ctx.design
     body = body_manifold(d)
-    ctx.images["body"] = figures.body_cutaway(body, pics / "body.png",
-                                              f"{d.name}: body, cut at mid-depth")
+    ctx.images["body"] = figures.body_cutaway(body, pics / "body.png", f"{d.name}: body, cut at mid-depth")
     key = {(c.row, c.col): c for c in ctx.analytical}
     ctx.images["lattice"] = figures.lattice_map(
-        d, {k: c.pcr_kpa for k, c in key.items()}, {k: c.buckling.n for k, c in key.items()},
-        pics / "cells.png", "analytical $p_{cr}$ per cell")
+        d,
+        {k: c.pcr_kpa for k, c in key.items()},
+        {k: c.buckling.n for k, c in key.items()},
+        pics / "cells.png",
+        "analytical $p_{cr}$ per cell",
+    )
     curves = design_space(points=150, d_over_r=d.d / d.R, nu=d.material.nu, model=d.model)
     plot_map(curves, pics / "map.png", d, model=d.model)
     ctx.images["map"] = pics / "map.png"
     view_html = {"body": views.body_view(d, body)}
     if ctx.molds is not None:
         parts = [(p.name, p.pour, p.pull, to_trimesh(p.solid)) for p in ctx.molds[0].parts]
-        ctx.images["molds"] = figures.exploded(parts, pics / "molds.png",
-                                               f"{d.name}: mold parts, exploded")
+        ctx.images["molds"] = figures.exploded(parts, pics / "molds.png", f"{d.name}: mold parts, exploded")
         view_html["molds"] = views.molds_view(d, parts)
     if ctx.fe_run is not None:
         view_html["fe_modes"] = views.modes_view(ctx.fe, ctx.fe_run)
@@ -266,8 +319,12 @@ def library_versions() -> dict[str, str]:
     return out
 
 
-def build(design_file: Design | str | Path, out: str | Path, options: BuildOptions = BuildOptions(),
-          on_stage: Callable[[str], None] | None = None) -> BuildResult:
+def build(
+    design_file: Design | str | Path,
+    out: str | Path,
+    options: BuildOptions = BuildOptions(),
+    on_stage: Callable[[str], None] | None = None,
+) -> BuildResult:
     """Run the pipeline for a design (a :class:`Design` or the path of a design file) into ``out``
     and return what was made (:class:`BuildResult`).
 
@@ -297,8 +354,11 @@ def build(design_file: Design | str | Path, out: str | Path, options: BuildOptio
             if on_stage:
                 on_stage(name)
             t0 = time.perf_counter()
-            label = ("FE stage skipped (--no-fe)" if name == "fe" and not options.fe
-                     else STAGE_LABELS.get(name, name))
+            label = (
+                "FE stage skipped (--no-fe)"
+                if name == "fe" and not options.fe
+                else STAGE_LABELS.get(name, name)
+            )
             try:
                 with progress.step(label):
                     stage(ctx)
@@ -308,30 +368,59 @@ def build(design_file: Design | str | Path, out: str | Path, options: BuildOptio
                 raise StageError(f"stage '{name}' failed: {type(exc).__name__}: {exc}") from exc
             ctx.timings[name] = time.perf_counter() - t0
         manifest = _finish(ctx)
-    return BuildResult(out, design, tuple(ctx.analytical), ctx.fe, tuple(ctx.checks), tuple(ctx.warnings),
-                       tuple(f["path"] for f in manifest["files"]), manifest)
+    return BuildResult(
+        out,
+        design,
+        tuple(ctx.analytical),
+        ctx.fe,
+        tuple(ctx.checks),
+        tuple(ctx.warnings),
+        tuple(f["path"] for f in manifest["files"]),
+        manifest,
+    )
 
 
 def _finish(ctx: BuildContext) -> dict:
     """Write the manifest (the last file) and return it as data, as written."""
     m = ctx.manifest
-    m.add_section("build", {
-        "design_file_sha256": ctx.design_sha256,
-        "options": {"fe": ctx.options.fe, "fidelity": ctx.options.fidelity},
-        "versions": library_versions(),
-        "timings_s": {k: round(v, 3) for k, v in ctx.timings.items()},
-        "report": REPORT_NAME,
-        "checks": [{"name": c.name, "status": c.status, "detail": c.detail} for c in ctx.checks],
-        "warnings": list(ctx.warnings),
-    })
+    m.add_section(
+        "build",
+        {
+            "design_file_sha256": ctx.design_sha256,
+            "options": {"fe": ctx.options.fe, "fidelity": ctx.options.fidelity},
+            "versions": library_versions(),
+            "timings_s": {k: round(v, 3) for k, v in ctx.timings.items()},
+            "report": REPORT_NAME,
+            "checks": [{"name": c.name, "status": c.status, "detail": c.detail} for c in ctx.checks],
+            "warnings": list(ctx.warnings),
+        },
+    )
     m.add_section("actuation", ctx.windows.as_dict())
     if ctx.fe is not None:
         fe = ctx.fe.as_dict()
-        m.add_section("fe", {k: fe[k] for k in ("model", "supports", "load", "fidelity", "dofs",
-                                                 "pcr_kpa", "pattern", "modes", "windows",
-                                                 "convergence", "notes", "flagged_cells",
-                                                 "unreached_cells", "ratio_flag_threshold")
-                             if k in fe})
+        m.add_section(
+            "fe",
+            {
+                k: fe[k]
+                for k in (
+                    "model",
+                    "supports",
+                    "load",
+                    "fidelity",
+                    "dofs",
+                    "pcr_kpa",
+                    "pattern",
+                    "modes",
+                    "windows",
+                    "convergence",
+                    "notes",
+                    "flagged_cells",
+                    "unreached_cells",
+                    "ratio_flag_threshold",
+                )
+                if k in fe
+            },
+        )
     return json.loads(m.write(ctx.out).read_text())
 
 
@@ -341,8 +430,13 @@ def report_data(ctx: BuildContext, views: dict[str, str] | None = None) -> Repor
     fe_cells = {(c.row, c.col): c for c in ctx.fe.cells} if ctx.fe is not None else {}
     cells = []
     for c in ctx.analytical:
-        entry = {"row": c.row, "col": c.col, "h_mm": c.h_mm,
-                 "analytical": {"pcr_kpa": c.pcr_kpa, "n": c.buckling.n}, "fe": None}
+        entry = {
+            "row": c.row,
+            "col": c.col,
+            "h_mm": c.h_mm,
+            "analytical": {"pcr_kpa": c.pcr_kpa, "n": c.buckling.n},
+            "fe": None,
+        }
         f = fe_cells.get((c.row, c.col))
         if f is not None and f.pcr_kpa is not None:
             entry["fe"] = {"mode": f.mode, "pcr_kpa": f.pcr_kpa, "n": f.n, "share": f.share}
@@ -353,17 +447,27 @@ def report_data(ctx: BuildContext, views: dict[str, str] | None = None) -> Repor
         cells.append(entry)
     windows = []
     for w in ctx.windows.windows:
-        windows.append({
-            "label": f"group {w.lower + 1} buckled, group {w.lower + 2} not (predicted, with the "
-                     f"±{100 * ctx.windows.margin.rel:.0f} % model margin)",
-            "lo_kpa": w.buckling.lo_kpa, "hi_kpa": w.buckling.hi_kpa, "ok": w.buckling.selective,
-            "note": f"model edges {w.predicted.lo_kpa:.2f}–{w.predicted.hi_kpa:.2f} kPa"})
+        windows.append(
+            {
+                "label": f"group {w.lower + 1} buckled, group {w.lower + 2} not (predicted, with the "
+                f"±{100 * ctx.windows.margin.rel:.0f} % model margin)",
+                "lo_kpa": w.buckling.lo_kpa,
+                "hi_kpa": w.buckling.hi_kpa,
+                "ok": w.buckling.selective,
+                "note": f"model edges {w.predicted.lo_kpa:.2f}–{w.predicted.hi_kpa:.2f} kPa",
+            }
+        )
         if w.grasp is not None:
-            windows.append({
-                "label": f"group {w.lower + 1} grasps, group {w.lower + 2} does not "
-                         f"({ctx.windows.grasp_source})",
-                "lo_kpa": w.grasp.lo_kpa, "hi_kpa": w.grasp.hi_kpa, "ok": w.grasp.selective,
-                "note": "user-supplied grasp pressures"})
+            windows.append(
+                {
+                    "label": f"group {w.lower + 1} grasps, group {w.lower + 2} does not "
+                    f"({ctx.windows.grasp_source})",
+                    "lo_kpa": w.grasp.lo_kpa,
+                    "hi_kpa": w.grasp.hi_kpa,
+                    "ok": w.grasp.selective,
+                    "note": "user-supplied grasp pressures",
+                }
+            )
     convergence = []
     if ctx.fe is not None:
         from sponge_fab.solve.output import convergence_levels
@@ -377,17 +481,34 @@ def report_data(ctx: BuildContext, views: dict[str, str] | None = None) -> Repor
         molds = ctx.molds[0]
         pours = pour_entries(ctx.design, molds)
         casting = {
-            "profile": molds.profile.name, "strategy": molds.strategy,
+            "profile": molds.profile.name,
+            "strategy": molds.strategy,
             "parts": [{"name": p.name, "pour": p.pour} for p in molds.parts],
-            "pours": [{"pour": p["name"], "region": p["region"], "volume_ml": p["fill_ml"],
-                       "mix_ml": p["mix_ml"], "mix_g": p["mix_g"]} for p in pours],
+            "pours": [
+                {
+                    "pour": p["name"],
+                    "region": p["region"],
+                    "volume_ml": p["fill_ml"],
+                    "mix_ml": p["mix_ml"],
+                    "mix_g": p["mix_g"],
+                }
+                for p in pours
+            ],
             "steps": plan.steps(ctx.design, molds),
             "waste_margin": pours[0]["waste_margin"] if pours else 0.0,
         }
     return ReportData(
-        design=ctx.design, design_sha256=ctx.design_sha256, cells=cells, windows=windows, fe=ctx.fe,
-        convergence=convergence, casting=casting, checks=ctx.checks, warnings=ctx.warnings,
-        images=ctx.images, views=dict(views or {}),
+        design=ctx.design,
+        design_sha256=ctx.design_sha256,
+        cells=cells,
+        windows=windows,
+        fe=ctx.fe,
+        convergence=convergence,
+        casting=casting,
+        checks=ctx.checks,
+        warnings=ctx.warnings,
+        images=ctx.images,
+        views=dict(views or {}),
         versions=library_versions(),
         fe_skipped_reason="--no-fe was given" if not ctx.options.fe else None,
     )

@@ -10,8 +10,15 @@ import math
 import re
 
 LENGTH_TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "um": 1e-3, "in": 25.4, "inch": 25.4}
-PRESSURE_TO_MPA = {"mpa": 1.0, "kpa": 1e-3, "pa": 1e-6, "gpa": 1e3, "psi": 6.894757e-3,
-                   "bar": 0.1, "mbar": 1e-4}
+PRESSURE_TO_MPA = {
+    "mpa": 1.0,
+    "kpa": 1e-3,
+    "pa": 1e-6,
+    "gpa": 1e3,
+    "psi": 6.894757e-3,
+    "bar": 0.1,
+    "mbar": 1e-4,
+}
 
 _QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z]*)\s*$")
 
@@ -46,9 +53,7 @@ def parse_quantity(value: object, kind: str, default_unit: str) -> float:
             unit = (match.group(2) or default_unit).lower()
             if unit in table:
                 return _finite(float(match.group(1)), table[unit])
-            raise ValueError(
-                f"unknown {kind} unit {match.group(2)!r}; use one of {', '.join(sorted(table))}"
-            )
+            raise ValueError(f"unknown {kind} unit {match.group(2)!r}; use one of {', '.join(sorted(table))}")
     raise ValueError(f"{expected}, got {'a text' if isinstance(value, str) else type(value).__name__}")
 
 

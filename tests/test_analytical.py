@@ -81,8 +81,10 @@ def test_report_variant_errors_against_measurement(published, templates, report)
             b = predict(load_design(templates / s["template"]), model)[0].buckling
             err = b.pcr_kpa / s["pcr_experiment"] - 1
             errs.append(abs(err))
-            report(f"analytical {model:8s} {s['id']}: pcr = {b.pcr_kpa:.3f} kPa (n = {b.n}) vs "
-                   f"measured {s['pcr_experiment']:.2f} kPa (n = {s['n']}): {100 * err:+.1f} %")
+            report(
+                f"analytical {model:8s} {s['id']}: pcr = {b.pcr_kpa:.3f} kPa (n = {b.n}) vs "
+                f"measured {s['pcr_experiment']:.2f} kPa (n = {s['n']}): {100 * err:+.1f} %"
+            )
         worst[model] = max(errs)
         report(f"analytical {model:8s} mean |error| = {100 * np.mean(errs):.1f} %")
     # both variants stay within 30 % of every measurement
@@ -112,9 +114,10 @@ def test_fluidic_cells_ordered(published, templates):
 
 def test_predict_json_cli(templates):
     res = subprocess.run(
-        [sys.executable, "-m", "sponge_fab", "predict", str(templates / "gripper4x2.yaml"),
-         "--json"],
-        capture_output=True, text=True, check=True,
+        [sys.executable, "-m", "sponge_fab", "predict", str(templates / "gripper4x2.yaml"), "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
     )
     out = json.loads(res.stdout)
     assert out["design"] == "gripper4x2" and len(out["cells"]) == 8
@@ -128,9 +131,21 @@ def test_predict_json_cli(templates):
 def test_map_cli_writes_png_and_csv(tmp_path, templates):
     png = tmp_path / "map.png"
     subprocess.run(
-        [sys.executable, "-m", "sponge_fab", "map", "-o", str(png), "--points", "40",
-         "--design", str(templates / "paper_L36.yaml")],
-        capture_output=True, text=True, check=True,
+        [
+            sys.executable,
+            "-m",
+            "sponge_fab",
+            "map",
+            "-o",
+            str(png),
+            "--points",
+            "40",
+            "--design",
+            str(templates / "paper_L36.yaml"),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
     )
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     rows = (tmp_path / "map.csv").read_text().splitlines()

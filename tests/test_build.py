@@ -24,13 +24,17 @@ build_mod = importlib.import_module("sponge_fab.build")  # the module (sponge_fa
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "sponge_fab", *map(str, args)],
-                          capture_output=True, text=True)
+    return subprocess.run(
+        [sys.executable, "-m", "sponge_fab", *map(str, args)], capture_output=True, text=True
+    )
 
 
 def tree_digest(folder: Path) -> dict[str, str]:
-    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
 
 
 @pytest.fixture(scope="module")
@@ -44,9 +48,18 @@ def fe_build(tmp_path_factory, templates):
 
 def test_build_writes_every_output(fe_build):
     out, res = fe_build
-    for name in ("manifest.json", "report.html", "casting.md", "fluidic2x1_body.stl",
-                 "fluidic2x1_body.step", "fluidic2x1_body.3mf", "fe/fe_modes.vtu",
-                 "fe/fe_result.json", "fe/fe_mode1.png", "fe/fe_convergence.png"):
+    for name in (
+        "manifest.json",
+        "report.html",
+        "casting.md",
+        "fluidic2x1_body.stl",
+        "fluidic2x1_body.step",
+        "fluidic2x1_body.3mf",
+        "fe/fe_modes.vtu",
+        "fe/fe_result.json",
+        "fe/fe_mode1.png",
+        "fe/fe_convergence.png",
+    ):
         assert (out / name).is_file(), name
     assert not list(out.parent.glob(".*partial"))  # no temporary folder left behind
     assert "predictions per cell" in res.stdout and "FE mode 1" in res.stdout
@@ -61,8 +74,14 @@ def test_manifest_lists_every_file_in_out_with_its_sha256(fe_build):
     for rel, digest in listed.items():
         assert hashlib.sha256(on_disk[rel].read_bytes()).hexdigest() == digest, rel
     assert [f["path"] for f in m["files"]] == sorted(listed)
-    for must in ("casting.md", "report.html", "fe/fe_result.json", "fe/fe_modes.vtu", "fe/fe_modes.pvd",
-                 "fe/fe_modes/mode_01.vtu"):
+    for must in (
+        "casting.md",
+        "report.html",
+        "fe/fe_result.json",
+        "fe/fe_modes.vtu",
+        "fe/fe_modes.pvd",
+        "fe/fe_modes/mode_01.vtu",
+    ):
         assert must in listed, must
     assert any(k.startswith("report_files/") for k in listed)
 
@@ -111,7 +130,8 @@ def test_fe_numbers_are_the_library_s_and_reproducible(fe_build, templates):
     result, _ = analyse(load_design(templates / "fluidic2x1.yaml"), fidelity="coarse", convergence=False)
     assert m["fe"]["dofs"] == result.dofs
     assert [md["pcr_kpa"] for md in m["fe"]["modes"]] == pytest.approx(
-        [md.pcr_kpa for md in result.modes], rel=1e-6)
+        [md.pcr_kpa for md in result.modes], rel=1e-6
+    )
     for cell, lib in zip(m["cells"], result.cells, strict=True):
         assert cell["fe"]["n"] == lib.n and cell["fe"]["n_mode1"] == lib.n_mode1
         assert cell["fe"]["share_mode1"] == pytest.approx(lib.share_mode1, abs=1e-3)
@@ -149,16 +169,29 @@ def test_report_holds_table_and_pictures(fe_build):
     html = (out / "report.html").read_text()
     pictures = re.findall(r"src='data:image/png;base64,([A-Za-z0-9+/=]+)'", html)
     assert len(pictures) == 6 and all(len(p) > 2000 for p in pictures)
-    for alt in ("body cut-away", "cell map", "FE mode 1", "mesh convergence", "design-space map",
-                "mold parts, exploded"):
+    for alt in (
+        "body cut-away",
+        "cell map",
+        "FE mode 1",
+        "mesh convergence",
+        "design-space map",
+        "mold parts, exploded",
+    ):
         img = f"<img alt='{alt}' width='\\d+' height='\\d+' src='data:image/png;base64,"
         assert re.search(img, html), alt
     # opens offline: plotly.js is inlined, no script or stylesheet is fetched
     assert not re.search(r"<(script|link)[^>]+(src|href)=['\"]?https?:", html)
     for view in ("view-body", "view-molds", "view-modes"):
         assert f"id='{view}'" in html, view
-    for heading in ("Cells", "Actuation sequence", "Finite-element check", "Design space",
-                    "Casting plan", "Checks", "Warnings"):
+    for heading in (
+        "Cells",
+        "Actuation sequence",
+        "Finite-element check",
+        "Design space",
+        "Casting plan",
+        "Checks",
+        "Warnings",
+    ):
         assert f"<h2>{heading}</h2>" in html
     m = json.loads((out / "manifest.json").read_text())
     for c in m["cells"]:

@@ -31,9 +31,18 @@ from sponge_fab.geometry.mesh import to_trimesh
 from sponge_fab.profiles import load_profile
 
 CHECKER = {
-    "name": "checker2x2", "material": "elite-double-8", "rows": 2, "cols": 2, "d": 24, "R": 8,
-    "L": 20, "t": 2.5, "a": 3, "h": [[1.2, 2.0], [2.0, 1.2]],
-    "inlet": {"side": "-y", "offset": 2, "tube_od": 3}, "process": "fdm-0.4",
+    "name": "checker2x2",
+    "material": "elite-double-8",
+    "rows": 2,
+    "cols": 2,
+    "d": 24,
+    "R": 8,
+    "L": 20,
+    "t": 2.5,
+    "a": 3,
+    "h": [[1.2, 2.0], [2.0, 1.2]],
+    "inlet": {"side": "-y", "offset": 2, "tube_od": 3},
+    "process": "fdm-0.4",
 }
 FILE_TOL_MM = 2e-3  # float32 STL coordinates and 3MF's 6 decimals, well below any feature
 
@@ -69,8 +78,12 @@ def _from_file(path, transform) -> mf.Manifold:
     """A written mesh, read back and carried by ``transform`` (4x4), as a manifold solid."""
     mesh = read_mesh(path)
     mesh.apply_transform(np.asarray(transform))
-    solid = mf.Manifold(mf.Mesh(vert_properties=np.asarray(mesh.vertices, dtype=np.float32),
-                                tri_verts=np.asarray(mesh.faces, dtype=np.uint32)))
+    solid = mf.Manifold(
+        mf.Mesh(
+            vert_properties=np.asarray(mesh.vertices, dtype=np.float32),
+            tri_verts=np.asarray(mesh.faces, dtype=np.uint32),
+        )
+    )
     assert solid.status() == mf.Error.NoError, path
     return solid
 
@@ -80,6 +93,7 @@ def _of(checks, name):
 
 
 # -- every part is a volume; nothing overlaps; clearance and keys ---------------------------------
+
 
 def test_every_part_is_a_volume(molds, gripper_checks, out):
     assert {p.name for p in molds.parts} == {"tray_lid", "tray_core", "inlet_pin", "top_plate"}
@@ -96,8 +110,10 @@ def test_no_two_parts_and_no_part_and_the_cast_overlap(molds, gripper_checks, re
     # tray: 3 pairs + 3 part/cast; top plate: 1 part/cast; bond: mold B against plate and tray
     assert len(found) == 9
     worst = max(c.value for c in found)
-    report(f"gripper4x2 molds: worst overlap in cast pose {worst:.2e} mm^3 "
-           f"(tolerance {ck.INTERFERENCE_TOL_MM3} mm^3)")
+    report(
+        f"gripper4x2 molds: worst overlap in cast pose {worst:.2e} mm^3 "
+        f"(tolerance {ck.INTERFERENCE_TOL_MM3} mm^3)"
+    )
     assert all(c.status == "pass" for c in found)
     # and the check can fail: the core pushed down 1 mm into the lid overlaps
     lid, core = (p for p in molds.parts if p.name in ("tray_lid", "tray_core"))
@@ -128,6 +144,7 @@ def test_keys_cannot_be_matched_turned_or_mirrored(gripper, checker):
 
 # -- the enclosed space is the body's tray and top plate ------------------------------------------
 
+
 @pytest.mark.parametrize("design_name", ["gripper", "checker"])
 def test_enclosed_space_is_the_body_region(design_name, request, report):
     design = request.getfixturevalue(design_name)
@@ -137,22 +154,27 @@ def test_enclosed_space_is_the_body_region(design_name, request, report):
     slab = ft.box((-1e3, -1e3, z_open), (1e3, 1e3, 1e3))
     regions = {"tray": body - slab, "top-plate": body ^ slab}
     assert plan.tray_volume_mm3(design) + plan.top_plate_volume_mm3(design) == pytest.approx(
-        body_volume_mm3(design), rel=1e-12)
+        body_volume_mm3(design), rel=1e-12
+    )
     # The core's draft (nominal at mid-height) moves the side walls' inner faces by up to
     # +-(L/2) tan(draft): two thin wedges per face, perimeter * L * delta / 2 in all, the same
     # volume added as removed. The top plate's pins lean the same way over t.
     k = math.tan(math.radians(molds.profile.draft_deg))
     ring = sum(2 * math.pi * p.r_in for p in pores(design))
-    wedges = {"tray": 2 * (design.cols + design.rows) * design.d * design.L * (design.L / 2 * k) / 2,
-              "top-plate": ring * design.t * (design.t / 2 * k) / 2}
+    wedges = {
+        "tray": 2 * (design.cols + design.rows) * design.d * design.L * (design.L / 2 * k) / 2,
+        "top-plate": ring * design.t * (design.t / 2 * k) / 2,
+    }
     for pour, region in regions.items():
         space = ck.enclosed_space(design, molds, pour)
         nominal = molds.pour(pour).nominal_volume_mm3
         rel = space.volume() / nominal - 1
         mismatch = ((space - region) + (region - space)).volume()
-        report(f"{design.name} {pour}: enclosed {100 * rel:+.3f} % from the closed form; shape differs "
-               f"from the body region by {100 * mismatch / nominal:.3f} % of its volume, of which the "
-               f"draft wedges are {100 * wedges[pour] / nominal:.3f} %")
+        report(
+            f"{design.name} {pour}: enclosed {100 * rel:+.3f} % from the closed form; shape differs "
+            f"from the body region by {100 * mismatch / nominal:.3f} % of its volume, of which the "
+            f"draft wedges are {100 * wedges[pour] / nominal:.3f} %"
+        )
         assert abs(region.volume() / nominal - 1) < 0.005
         assert abs(rel) < ck.ENCLOSED_REL_TOL
         assert abs(mismatch - wedges[pour]) < 0.005 * nominal
@@ -161,8 +183,11 @@ def test_enclosed_space_is_the_body_region(design_name, request, report):
 def test_written_parts_put_back_by_cast_transform_enclose_the_tray(checker, out):
     man = read_manifest(out)
     molds = {e["name"]: e for e in man["parts"] if e["role"] == "mold"}
-    tray = [_from_file(out / e["files"]["3mf"], e["cast_transform"]) for e in molds.values()
-            if e["pour"] == "tray"]
+    tray = [
+        _from_file(out / e["files"]["3mf"], e["cast_transform"])
+        for e in molds.values()
+        if e["pour"] == "tray"
+    ]
     assert len(tray) == 3
     built = build_molds(checker)
     for entry in molds.values():
@@ -176,8 +201,9 @@ def test_written_parts_put_back_by_cast_transform_enclose_the_tray(checker, out)
     # around the body's tray (the written body less its top plate): nothing overlaps it but the
     # upper half of the core's draft wedges
     z_open = checker.t + checker.L
-    body = _from_file(out / f"{checker.name}_body.stl", np.eye(4)) - ft.box((-1e3, -1e3, z_open),
-                                                                           (1e3, 1e3, 1e3))
+    body = _from_file(out / f"{checker.name}_body.stl", np.eye(4)) - ft.box(
+        (-1e3, -1e3, z_open), (1e3, 1e3, 1e3)
+    )
     k = math.tan(math.radians(built.profile.draft_deg))
     wedge = 2 * (checker.cols + checker.rows) * checker.d * (checker.L / 2) * (checker.L / 2 * k) / 2
     for name, entry in molds.items():
@@ -189,10 +215,15 @@ def test_written_parts_put_back_by_cast_transform_enclose_the_tray(checker, out)
 
 # -- withdrawal -----------------------------------------------------------------------------------
 
+
 def test_every_part_comes_out_along_its_pull(molds, gripper_checks):
     found = _of(gripper_checks, "withdrawal")
     assert {c.subject.split(" along")[0] for c in found} == {
-        "tray: inlet_pin", "tray: tray_lid", "tray: tray_core", "top-plate: top_plate"}
+        "tray: inlet_pin",
+        "tray: tray_lid",
+        "tray: tray_core",
+        "top-plate: top_plate",
+    }
     assert all(c.status == "pass" for c in found)
 
 
@@ -211,6 +242,7 @@ def test_withdrawal_check_finds_undercuts(molds):
 
 # -- print pose and bed ---------------------------------------------------------------------------
 
+
 def test_parts_lie_flat_on_the_bed_without_overhangs(molds, report):
     bed = load_profile("fdm-0.4").bed_mm
     for part in molds.parts:
@@ -221,8 +253,10 @@ def test_parts_lie_flat_on_the_bed_without_overhangs(molds, report):
         footprint = (hi[0] - lo[0]) * (hi[1] - lo[1])
         on_bed = mesh.area_faces[(nz < -0.999) & (cz < 1e-6)].sum()
         overhang = mesh.area_faces[(nz < -math.cos(math.radians(45))) & (cz > 1e-6)].sum()
-        report(f"{part.name}: {100 * on_bed / footprint:.0f} % of its footprint on the bed, "
-               f"{overhang:.1f} mm^2 overhanging > 45 deg")
+        report(
+            f"{part.name}: {100 * on_bed / footprint:.0f} % of its footprint on the bed, "
+            f"{overhang:.1f} mm^2 overhanging > 45 deg"
+        )
         assert on_bed > 0.5 * footprint if part.name != "inlet_pin" else on_bed > 0.3 * footprint
         assert overhang < 0.001 * footprint
 
@@ -250,8 +284,11 @@ def test_cast_transform_is_the_inverse_rigid_print_pose(molds):
 
 def test_too_large_a_design_is_refused_naming_part_and_bed():
     big = design_from_dict({**CHECKER, "name": "big8", "rows": 8, "cols": 8, "h": 1.5})
-    with pytest.raises(DesignError, match=r"mold part tray_(lid|core): .* does not fit the bed of process "
-                                          r"'fdm-0\.4' \(220 x 220 x 250 mm\)"):
+    with pytest.raises(
+        DesignError,
+        match=r"mold part tray_(lid|core): .* does not fit the bed of process "
+        r"'fdm-0\.4' \(220 x 220 x 250 mm\)",
+    ):
         build_molds(big)
 
 
@@ -282,18 +319,24 @@ def test_a_wall_thinner_than_the_process_casts_is_a_warning(checker):
 
 def test_a_core_too_thin_to_print_is_refused():
     dense = {**CHECKER, "d": 18, "R": 8, "h": 1.5}  # valid body, 0.5 mm of core between holes
-    with pytest.raises(DesignError, match=r"h\[0\]\[0\] = 1.5 mm: the cavity core .* 0.50 mm, thinner than "
-                                          r"the 0.8 mm process 'fdm-0.4' can print"):
+    with pytest.raises(
+        DesignError,
+        match=r"h\[0\]\[0\] = 1.5 mm: the cavity core .* 0.50 mm, thinner than "
+        r"the 0.8 mm process 'fdm-0.4' can print",
+    ):
         build_molds(design_from_dict(dense))
     with pytest.raises(DesignError, match=r"h\[0\]\[0\] = 0.2 mm: not thicker than the clearance_mm"):
         build_molds(design_from_dict({**CHECKER, "h": 0.2}))
 
 
-@pytest.mark.parametrize("inlet", [
-    {"side": "-x", "offset": -3, "z": -2, "fitting": "barb", "tube_od": 4},
-    {"side": "+x", "offset": 4, "fitting": "push-fit", "tube_od": 4},
-    {"side": "+y", "z": 2, "fitting": "push-fit", "tube_od": 3},
-])
+@pytest.mark.parametrize(
+    "inlet",
+    [
+        {"side": "-x", "offset": -3, "z": -2, "fitting": "barb", "tube_od": 4},
+        {"side": "+x", "offset": 4, "fitting": "push-fit", "tube_od": 4},
+        {"side": "+y", "z": 2, "fitting": "push-fit", "tube_od": 3},
+    ],
+)
 def test_every_inlet_side_and_fitting_molds_cleanly(inlet):
     design = design_from_dict({**CHECKER, "rows": 1, "h": {"cols": [1.2, 2.0]}, "inlet": inlet})
     molds = build_molds(design)
@@ -301,7 +344,8 @@ def test_every_inlet_side_and_fitting_molds_cleanly(inlet):
     assert [c for c in found if c.status == "fail"] == []
     pin = next(p for p in molds.parts if p.name == "inlet_pin")
     assert pin.pull == pytest.approx(
-        {"-x": (-1, 0, 0), "+x": (1, 0, 0), "-y": (0, -1, 0), "+y": (0, 1, 0)}[inlet["side"]])
+        {"-x": (-1, 0, 0), "+x": (1, 0, 0), "-y": (0, -1, 0), "+y": (0, 1, 0)}[inlet["side"]]
+    )
 
 
 @st.composite
@@ -312,12 +356,25 @@ def _designs(draw):
     d = 2 * R + max(map(max, h)) + draw(st.floats(1.5, 10.0))
     L = draw(st.floats(12.0, 45.0))
     tube = draw(st.sampled_from([3.0, 4.0]))
-    return {"name": "prop", "material": "elite-double-8", "rows": rows, "cols": cols, "d": d, "R": R,
-            "L": L, "t": draw(st.floats(1.5, 4.0)), "a": draw(st.floats(2.0, 5.0)), "h": h,
-            "process": draw(st.sampled_from(["fdm-0.4", "resin"])),
-            "inlet": {"side": draw(st.sampled_from(["-x", "+x", "-y", "+y"])), "tube_od": tube,
-                      "fitting": draw(st.sampled_from(["barb", "push-fit"])),
-                      "z": draw(st.floats(-0.15, 0.15)) * L}}
+    return {
+        "name": "prop",
+        "material": "elite-double-8",
+        "rows": rows,
+        "cols": cols,
+        "d": d,
+        "R": R,
+        "L": L,
+        "t": draw(st.floats(1.5, 4.0)),
+        "a": draw(st.floats(2.0, 5.0)),
+        "h": h,
+        "process": draw(st.sampled_from(["fdm-0.4", "resin"])),
+        "inlet": {
+            "side": draw(st.sampled_from(["-x", "+x", "-y", "+y"])),
+            "tube_od": tube,
+            "fitting": draw(st.sampled_from(["barb", "push-fit"])),
+            "z": draw(st.floats(-0.15, 0.15)) * L,
+        },
+    }
 
 
 @settings(max_examples=6, deadline=None, derandomize=True)
@@ -334,6 +391,7 @@ def test_any_moldable_design_passes_every_check(spec):
 
 
 # -- the per-cell radii, measured on the written files ----------------------------------------------
+
 
 def _loop_radii(solid: mf.Manifold, z: float, centres):
     """Max vertex distance of the loop around each centre in the section at height z."""
@@ -361,8 +419,10 @@ def test_pins_and_holes_have_the_radii_the_design_asks_for(checker, out, report)
     pins = _loop_radii(lid, z_mid, centres)
     holes = _loop_radii(core, z_mid, centres)
     plate_pins = _loop_radii(plate, checker.L + 1.5 * checker.t, centres)
-    report(f"checker2x2 pins: {np.round(pins, 4).tolist()} mm (asked {r_in.tolist()}); core holes "
-           f"{np.round(holes, 4).tolist()} mm (asked {r_out.tolist()})")
+    report(
+        f"checker2x2 pins: {np.round(pins, 4).tolist()} mm (asked {r_in.tolist()}); core holes "
+        f"{np.round(holes, 4).tolist()} mm (asked {r_out.tolist()})"
+    )
     assert pins == pytest.approx(r_in, abs=FILE_TOL_MM)
     assert holes == pytest.approx(r_out, abs=FILE_TOL_MM)
     assert (holes - pins) == pytest.approx([c.h for c in checker.cells], abs=2 * FILE_TOL_MM)
@@ -382,11 +442,14 @@ def test_drafted_pins_keep_the_wall_thickness(checker, report):
     for z in (checker.t + 0.5, checker.t + checker.L - 0.5):
         assert _loop_radii(core, z, centres) - _loop_radii(lid, z, centres) == pytest.approx(h, abs=1e-6)
     (enc,) = [c for c in ck.enclosed(checker, molds) if c.subject == "tray"]
-    report(f"checker2x2 with 1.5 deg pin draft: tray enclosed volume {100 * enc.value:+.3f} % "
-           f"(status {enc.status})")
+    report(
+        f"checker2x2 with 1.5 deg pin draft: tray enclosed volume {100 * enc.value:+.3f} % "
+        f"(status {enc.status})"
+    )
 
 
 # -- manifest, amounts, steps -----------------------------------------------------------------------
+
 
 def test_manifest_lists_molds_beside_the_body(checker, out):
     man = read_manifest(out)
@@ -437,6 +500,7 @@ def test_resin_profile_builds_tighter_molds(gripper):
 
 # -- CLI ------------------------------------------------------------------------------------------
 
+
 def test_cli_writes_molds(tmp_path, templates):
     out = tmp_path / "fluidic"
     res = CliRunner().invoke(app, ["molds", str(templates / "fluidic2x1.yaml"), "-o", str(out)])
@@ -445,10 +509,13 @@ def test_cli_writes_molds(tmp_path, templates):
     assert (out / CASTING_TEXT).is_file() and (out / "fluidic2x1_tray_lid.3mf").is_file()
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--strategy", "one-shot"], "strategy 'one-shot': unknown"),
-    (["--process", "sls"], "process 'sls': unknown"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--strategy", "one-shot"], "strategy 'one-shot': unknown"),
+        (["--process", "sls"], "process 'sls': unknown"),
+    ],
+)
 def test_cli_bad_options_exit_2(tmp_path, templates, args, message):
     out = tmp_path / "o"
     res = CliRunner().invoke(app, ["molds", str(templates / "fluidic2x1.yaml"), "-o", str(out), *args])

@@ -12,8 +12,16 @@ from sponge_fab.design import design_from_dict, load_design, material_cards
 from sponge_fab.errors import DesignError
 
 BASE = {
-    "name": "t", "material": "elite-double-8", "rows": 2, "cols": 3, "d": 30, "R": 10,
-    "L": 36, "t": 3, "a": 3, "h": 1.5,
+    "name": "t",
+    "material": "elite-double-8",
+    "rows": 2,
+    "cols": 3,
+    "d": 30,
+    "R": 10,
+    "L": 36,
+    "t": 3,
+    "a": 3,
+    "h": 1.5,
 }
 
 
@@ -131,8 +139,9 @@ def test_design_is_immutable():
 def test_cli_bad_input_one_line_exit_2(tmp_path, content):
     f = tmp_path / "bad.yaml"
     f.write_text(content)
-    res = subprocess.run([sys.executable, "-m", "sponge_fab", "predict", str(f)],
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, "-m", "sponge_fab", "predict", str(f)], capture_output=True, text=True
+    )
     assert res.returncode == 2
     assert "Traceback" not in res.stderr
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
@@ -140,8 +149,11 @@ def test_cli_bad_input_one_line_exit_2(tmp_path, content):
 
 
 def test_cli_missing_file_exit_2(tmp_path):
-    res = subprocess.run([sys.executable, "-m", "sponge_fab", "predict", str(tmp_path / "no.yaml")],
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, "-m", "sponge_fab", "predict", str(tmp_path / "no.yaml")],
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 2 and "cannot read design file" in res.stderr
 
 

@@ -113,8 +113,9 @@ def test_step_round_trip_is_one_valid_solid(out, gripper):
 
 @pytest.mark.parametrize("name", ["paper_L25", "paper_L36", "paper_L46", "fluidic2x1", "checkerboard"])
 def test_every_template_round_trips_through_step_and_3mf(templates, name, tmp_path):
-    design = (design_from_dict(CHECKERBOARD) if name == "checkerboard"
-              else load_design(templates / f"{name}.yaml"))
+    design = (
+        design_from_dict(CHECKERBOARD) if name == "checkerboard" else load_design(templates / f"{name}.yaml")
+    )
     export_body(design, tmp_path / "o", formats=("step", "3mf"))
     (solid,) = read_step(tmp_path / "o" / f"{design.name}_body.step").Solids()
     assert solid.isValid()
@@ -179,9 +180,11 @@ def test_stl_header_names_the_design(out):
 
 def test_same_design_gives_identical_files_in_a_fresh_process(out, tmp_path):
     again = tmp_path / "again"
-    code = ("from sponge_fab.design import load_design; from sponge_fab.export import export_body; "
-            f"export_body(load_design('templates/gripper4x2.yaml'), {str(again)!r}, "
-            f"cell_data={CELL_DATA!r})")
+    code = (
+        "from sponge_fab.design import load_design; from sponge_fab.export import export_body; "
+        f"export_body(load_design('templates/gripper4x2.yaml'), {str(again)!r}, "
+        f"cell_data={CELL_DATA!r})"
+    )
     subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True)
     for name in ("gripper4x2_body.stl", "gripper4x2_body.3mf", "gripper4x2_body.step", MANIFEST_NAME):
         assert sha256_file(again / name) == sha256_file(out / name), name
@@ -189,8 +192,14 @@ def test_same_design_gives_identical_files_in_a_fresh_process(out, tmp_path):
 
 def test_a_later_stage_adds_its_parts_and_predictions(gripper, tmp_path):
     """The hook the molds, FE and build stages use: more parts and per-cell data, one manifest."""
-    box = Part("gripper4x2_block", "mold_top", trimesh.creation.box((10, 20, 30)), 6000.0,
-               cq.Solid.makeBox(10, 20, 30, cq.Vector(-5, -10, -15)), shells=1)
+    box = Part(
+        "gripper4x2_block",
+        "mold_top",
+        trimesh.creation.box((10, 20, 30)),
+        6000.0,
+        cq.Solid.makeBox(10, 20, 30, cq.Vector(-5, -10, -15)),
+        shells=1,
+    )
     manifest = Manifest.for_design(gripper)
     with atomic_output_dir(tmp_path / "o") as tmp:
         write_body(gripper, tmp, manifest, formats=("stl",))
@@ -206,20 +215,22 @@ def test_a_later_stage_adds_its_parts_and_predictions(gripper, tmp_path):
     assert man["parts"][1]["volume_mm3"]["step"] == pytest.approx(6000.0)
     assert man["derived"]["pcr_min_kpa"] == 0.93
     assert {(c["row"], c["col"]): c for c in man["cells"]}[(0, 1)]["pcr_kpa_fe"] == 1.01
-    step_cells = {(c["row"], c["col"]): c
-                  for c in read_step_cells(tmp_path / "o" / "gripper4x2_block.step")}
+    step_cells = {(c["row"], c["col"]): c for c in read_step_cells(tmp_path / "o" / "gripper4x2_block.step")}
     assert step_cells[(0, 1)] == {"row": 0, "col": 1, "h_mm": 1.5, "pcr_kpa_fe": 1.01}
 
 
 def test_a_part_of_the_wrong_volume_is_never_written(tmp_path):
     box = Part("box", "mold_top", trimesh.creation.box((10, 20, 30)), 6100.0)
-    with pytest.raises(StageError, match="differs from the expected"), \
-            atomic_output_dir(tmp_path / "o") as tmp:
+    with (
+        pytest.raises(StageError, match="differs from the expected"),
+        atomic_output_dir(tmp_path / "o") as tmp,
+    ):
         write_part(box, tmp, Metadata("x"))
     assert list(tmp_path.iterdir()) == []
 
 
 # -- checks -----------------------------------------------------------------------------------
+
 
 def _box() -> trimesh.Trimesh:
     return trimesh.creation.box((10, 20, 30))
@@ -250,6 +261,7 @@ def test_check_mesh_refuses_bad_meshes(damage):
 
 
 # -- all or nothing ---------------------------------------------------------------------------
+
 
 def _snapshot(folder: Path) -> dict[str, str]:
     return {p.name: sha256_file(p) for p in sorted(folder.iterdir())}
@@ -301,13 +313,16 @@ def test_atomic_dir_turns_os_errors_into_one_line_errors(tmp_path):
     (tmp_path / "f").write_text("x")
     with pytest.raises(DesignError, match="is not a folder"), atomic_output_dir(tmp_path / "f" / "o"):
         pytest.fail("must refuse before yielding")
-    with pytest.raises(StageError, match="writing the output failed"), \
-            atomic_output_dir(tmp_path / "o") as tmp:
+    with (
+        pytest.raises(StageError, match="writing the output failed"),
+        atomic_output_dir(tmp_path / "o") as tmp,
+    ):
         (tmp / "sub" / "x").write_text("no such folder")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]
 
 
 # -- the command ------------------------------------------------------------------------------
+
 
 def test_body_command(tmp_path, templates):
     res = CliRunner().invoke(app, ["body", str(templates / "fluidic2x1.yaml"), "-o", str(tmp_path / "b")])

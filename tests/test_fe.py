@@ -27,8 +27,18 @@ from sponge_fab.solve.shell import shell_space
 
 R, H, E, NU = 10.0, 1.5, 0.234, 0.49995  # the published cylinder and the material card's tangent
 
-SMALL = {"name": "small1x2", "material": "elite-double-8", "rows": 1, "cols": 2, "d": 30, "R": 10,
-         "L": 36, "t": 3, "a": 3, "h": 1.5}
+SMALL = {
+    "name": "small1x2",
+    "material": "elite-double-8",
+    "rows": 1,
+    "cols": 2,
+    "d": 30,
+    "R": 10,
+    "L": 36,
+    "t": 3,
+    "a": 3,
+    "h": 1.5,
+}
 
 
 def tube_buckling(length: float, maxh: float, n_modes: int = 6, follower: bool = True):
@@ -93,8 +103,10 @@ def test_long_tube_ring_buckling(report):
     """A long tube under follower pressure tends to the ring limit (n^2 - 1) D / R^3, n = 2."""
     pcr, lobes, ndof = tube_buckling(200.0, 3.0)
     ring = ring_limit(R, H, E, NU, 2, "sanders")
-    report(f"long tube L/R = 20: FE {1e3 * pcr[0]:.4f} kPa vs ring 3D/R^3 {1e3 * ring:.4f} kPa "
-           f"({100 * (pcr[0] / ring - 1):+.2f} %), n = {lobes[0]}, {ndof} dofs")
+    report(
+        f"long tube L/R = 20: FE {1e3 * pcr[0]:.4f} kPa vs ring 3D/R^3 {1e3 * ring:.4f} kPa "
+        f"({100 * (pcr[0] / ring - 1):+.2f} %), n = {lobes[0]}, {ndof} dofs"
+    )
     assert lobes[0] == 2
     assert pcr[0] == pytest.approx(ring, rel=0.03)
 
@@ -109,9 +121,11 @@ def test_finite_tube_against_sanders_and_donnell(report):
     by_n = {}
     for p, n in zip(pcr, lobes, strict=True):
         by_n.setdefault(n, p)
-    report(f"tube L = 40: FE n=2 {1e3 * by_n[2]:.4f} vs Sanders {1e3 * s2:.4f} kPa "
-           f"({100 * (by_n[2] / s2 - 1):+.2f} %); n=3 {1e3 * by_n[3]:.4f} vs {1e3 * s3:.4f} kPa "
-           f"({100 * (by_n[3] / s3 - 1):+.2f} %); Donnell n=2 {1e3 * d2:.4f}")
+    report(
+        f"tube L = 40: FE n=2 {1e3 * by_n[2]:.4f} vs Sanders {1e3 * s2:.4f} kPa "
+        f"({100 * (by_n[2] / s2 - 1):+.2f} %); n=3 {1e3 * by_n[3]:.4f} vs {1e3 * s3:.4f} kPa "
+        f"({100 * (by_n[3] / s3 - 1):+.2f} %); Donnell n=2 {1e3 * d2:.4f}"
+    )
     assert lobes[0] == 2
     assert by_n[2] == pytest.approx(s2, rel=0.03)
     assert by_n[3] == pytest.approx(s3, rel=0.03)
@@ -124,8 +138,10 @@ def test_tube_mesh_convergence(report):
     results = [(maxh, *tube_buckling(40.0, maxh, n_modes=2)) for maxh in (4.0, 2.0, 1.0)]
     errs = [abs(p[0] / s2 - 1) for _, p, _, _ in results]
     for (maxh, p, _, ndof), err in zip(results, errs, strict=True):
-        report(f"tube convergence maxh {maxh}: {1e3 * p[0]:.5f} kPa, {ndof} dofs, |FE/Sanders - 1| = "
-               f"{100 * err:.3f} %")
+        report(
+            f"tube convergence maxh {maxh}: {1e3 * p[0]:.5f} kPa, {ndof} dofs, |FE/Sanders - 1| = "
+            f"{100 * err:.3f} %"
+        )
     assert abs(results[2][1][0] / results[1][1][0] - 1) < 0.01
     assert errs[2] <= errs[0]
 
@@ -137,8 +153,10 @@ def test_gripper_thin_row_buckles_first(templates, report):
     res, _ = analyse(design, fidelity="coarse", convergence=False)
     thin = sum(c.share_mode1 for c in res.cells if design.h[c.row][c.col] < 2.0)
     thick = sum(c.share_mode1 for c in res.cells if design.h[c.row][c.col] >= 2.0)
-    report(f"gripper mode 1: {res.pcr_kpa:.3f} kPa, thin-row share {thin:.3f}, thick-row share "
-           f"{thick:.4f}, cells taking part {[(c.row, c.col) for c in res.cells if c.participates_mode1]}")
+    report(
+        f"gripper mode 1: {res.pcr_kpa:.3f} kPa, thin-row share {thin:.3f}, thick-row share "
+        f"{thick:.4f}, cells taking part {[(c.row, c.col) for c in res.cells if c.participates_mode1]}"
+    )
     assert thin > 0.95 and thick < 0.05
     assert all(design.h[c.row][c.col] < 2.0 for c in res.cells if c.participates_mode1)
 
@@ -150,8 +168,10 @@ def test_uniform_design_buckles_over_the_array(report):
     design = design_from_dict({**SMALL, "name": "uniform3x3", "rows": 3, "cols": 3})
     res, _ = analyse(design, fidelity="coarse", convergence=False)
     part1 = sum(c.participates for c in res.cells) / len(res.cells)
-    report(f"uniform 3x3: mode 1 {res.pcr_kpa:.3f} kPa, {part1:.0%} of cells take part in mode 1; "
-           f"per-cell first pcr {sorted(round(c.pcr_kpa, 3) for c in res.cells if c.pcr_kpa)}")
+    report(
+        f"uniform 3x3: mode 1 {res.pcr_kpa:.3f} kPa, {part1:.0%} of cells take part in mode 1; "
+        f"per-cell first pcr {sorted(round(c.pcr_kpa, 3) for c in res.cells if c.pcr_kpa)}"
+    )
     assert all(c.pcr_kpa is not None and c.pcr_kpa <= 1.03 * res.pcr_kpa for c in res.cells)
 
 
@@ -174,8 +194,10 @@ def test_gripper_every_cell_reached_at_coarse(templates, report):
     design = load_design(templates / "gripper4x2.yaml")
     res, run = analyse(design, fidelity="coarse", convergence=False)
     thick = [c for c in res.cells if design.h[c.row][c.col] >= 2.0]
-    report(f"gripper coarse: windows {[(round(w.shift_kpa, 3), w.modes) for w in res.windows]}; thick row "
-           f"FE {[round(c.pcr_kpa, 3) for c in thick]} vs analytical {thick[0].analytical_kpa:.3f} kPa")
+    report(
+        f"gripper coarse: windows {[(round(w.shift_kpa, 3), w.modes) for w in res.windows]}; thick row "
+        f"FE {[round(c.pcr_kpa, 3) for c in thick]} vs analytical {thick[0].analytical_kpa:.3f} kPa"
+    )
     assert not res.unreached and all(c.pcr_kpa is not None for c in res.cells)
     assert all(abs(c.ratio - 1) < 0.20 for c in thick)
     _one_mode_per_cell(res, run)
@@ -200,8 +222,20 @@ def test_checkerboard_of_three_thicknesses_every_cell_reached(report):
 def test_unreachable_cell_fails_validate(tmp_path, templates):
     """A search limit below the thick row's pressure leaves it unreached: validate names the cells
     and exits 1; the JSON lists them and gives each a reason."""
-    res = CliRunner().invoke(app, ["validate", str(templates / "gripper4x2.yaml"), "-o", str(tmp_path / "g"),
-                                   "--fidelity", "coarse", "--max-pcr-kpa", "2", "--json"])
+    res = CliRunner().invoke(
+        app,
+        [
+            "validate",
+            str(templates / "gripper4x2.yaml"),
+            "-o",
+            str(tmp_path / "g"),
+            "--fidelity",
+            "coarse",
+            "--max-pcr-kpa",
+            "2",
+            "--json",
+        ],
+    )
     assert res.exit_code == 1, res.output
     data = json.loads(res.stdout)
     assert sorted(map(tuple, data["unreached_cells"])) == [(1, j) for j in range(4)]
@@ -216,8 +250,9 @@ def test_validate_cli_end_to_end(tmp_path, report):
     design_file = tmp_path / "small.yaml"
     design_file.write_text(json.dumps(SMALL))
     out = tmp_path / "fe"
-    res = CliRunner().invoke(app, ["validate", str(design_file), "-o", str(out), "--json",
-                                   "--fidelity", "coarse"])
+    res = CliRunner().invoke(
+        app, ["validate", str(design_file), "-o", str(out), "--json", "--fidelity", "coarse"]
+    )
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout)
     assert data["design"] == "small1x2" and data["model"] == "shell" and data["dofs"] > 1000
@@ -226,8 +261,11 @@ def test_validate_cli_end_to_end(tmp_path, report):
     for c in data["cells"]:
         m = data["modes"][c["mode"] - 1]
         assert c["pcr_kpa"] == m["pcr_kpa"] and [c["row"], c["col"]] in m["cells"]
-        assert all(data["modes"][k]["pcr_kpa"] >= c["pcr_kpa"] or [c["row"], c["col"]] not in
-                   data["modes"][k]["cells"] for k in range(len(data["modes"])))
+        assert all(
+            data["modes"][k]["pcr_kpa"] >= c["pcr_kpa"]
+            or [c["row"], c["col"]] not in data["modes"][k]["cells"]
+            for k in range(len(data["modes"]))
+        )
     # progress was reported as it happened, as plain timestamped lines (not a terminal)
     assert "assemble stiffness K0" in res.stderr and "spectral window 1" in res.stderr
     assert [(c["row"], c["col"]) for c in data["cells"]] == [(0, 0), (0, 1)]
@@ -261,15 +299,18 @@ def test_validate_cli_end_to_end(tmp_path, report):
     assert np.linalg.norm(first.point_data["u"], axis=1).max() == pytest.approx(1.0, abs=1e-12)
     assert not list(out.glob(".*"))  # no temporary files left
     assert (out / "fe_result.json").stat().st_mode & 0o044  # readable by others, as usual files
-    report(f"CI FE case: pcr {pcr:.3f} kPa (analytical {ana:.3f}), {data['dofs']} dofs, "
-           f"{data['timings_s']['total']:.1f} s + refined {data['timings_s']['refined_total']:.1f} s")
+    report(
+        f"CI FE case: pcr {pcr:.3f} kPa (analytical {ana:.3f}), {data['dofs']} dofs, "
+        f"{data['timings_s']['total']:.1f} s + refined {data['timings_s']['refined_total']:.1f} s"
+    )
 
 
 def test_validate_rejects_bad_fidelity(tmp_path):
     design_file = tmp_path / "small.yaml"
     design_file.write_text(json.dumps(SMALL))
-    res = CliRunner().invoke(app, ["validate", str(design_file), "-o", str(tmp_path / "x"),
-                                   "--fidelity", "ultra"])
+    res = CliRunner().invoke(
+        app, ["validate", str(design_file), "-o", str(tmp_path / "x"), "--fidelity", "ultra"]
+    )
     assert res.exit_code == 2
     assert "fidelity" in res.output and "coarse" in res.output and "Traceback" not in res.output
     assert not (tmp_path / "x").exists()
@@ -288,13 +329,15 @@ def test_published_sample(sample_id, published, templates, report):
     by_n = {}
     for m in res.modes:
         by_n.setdefault(m.n, m)
-    report(f"{sample_id}: FE {m1.pcr_kpa:.3f} kPa (published FE {s['pcr_fe']}, measured "
-           f"{s['pcr_experiment']}; {100 * (m1.pcr_kpa / s['pcr_fe'] - 1):+.1f} % / "
-           f"{100 * (m1.pcr_kpa / s['pcr_experiment'] - 1):+.1f} %), n = {m1.n} (published {s['n']}), "
-           f"mode-1 pattern {m1.pattern}, group of {res.group_modes} modes: {res.array_pattern} "
-           f"(published {s['pattern']}); lowest per n: "
-           + ", ".join(f"n={n} {m.pcr_kpa:.3f} {m.pattern}" for n, m in sorted(by_n.items()))
-           + f"; {res.dofs} dofs, {res.timings_s['total']:.0f} s")
+    report(
+        f"{sample_id}: FE {m1.pcr_kpa:.3f} kPa (published FE {s['pcr_fe']}, measured "
+        f"{s['pcr_experiment']}; {100 * (m1.pcr_kpa / s['pcr_fe'] - 1):+.1f} % / "
+        f"{100 * (m1.pcr_kpa / s['pcr_experiment'] - 1):+.1f} %), n = {m1.n} (published {s['n']}), "
+        f"mode-1 pattern {m1.pattern}, group of {res.group_modes} modes: {res.array_pattern} "
+        f"(published {s['pattern']}); lowest per n: "
+        + ", ".join(f"n={n} {m.pcr_kpa:.3f} {m.pattern}" for n, m in sorted(by_n.items()))
+        + f"; {res.dofs} dofs, {res.timings_s['total']:.0f} s"
+    )
     assert m1.pcr_kpa == pytest.approx(s["pcr_fe"], rel=0.15)
     assert m1.pcr_kpa == pytest.approx(s["pcr_experiment"], rel=0.15)
     assert m1.n == s["n"]
@@ -325,7 +368,9 @@ def test_lanczos_shift_above_a_buckling_pressure_is_caught(report):
     assert above is not None and above < 1.5 * good
     moved = checked_shift(run.forms, 1.5 * good)
     again = window(run.forms, moved, 2)[0][0]
-    report(f"shift check: mode 1 {1000 * good:.4f} kPa; a shift at {1500 * good:.4f} kPa found a "
-           f"pressure below it ({1000 * above:.4f} kPa), moved to {1000 * moved:.4f} kPa, mode 1 there "
-           f"{1000 * again:.4f} kPa")
+    report(
+        f"shift check: mode 1 {1000 * good:.4f} kPa; a shift at {1500 * good:.4f} kPa found a "
+        f"pressure below it ({1000 * above:.4f} kPa), moved to {1000 * moved:.4f} kPa, mode 1 there "
+        f"{1000 * again:.4f} kPa"
+    )
     assert moved < good and again == pytest.approx(good, rel=1e-6)

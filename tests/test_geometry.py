@@ -30,8 +30,10 @@ CHECKERBOARD = yaml.safe_load((Path(__file__).parent / "data" / "checker3x3.yaml
 
 
 def _designs(templates):
-    return {**{n: load_design(templates / f"{n}.yaml") for n in TEMPLATE_NAMES},
-            "checkerboard": design_from_dict(CHECKERBOARD)}
+    return {
+        **{n: load_design(templates / f"{n}.yaml") for n in TEMPLATE_NAMES},
+        "checkerboard": design_from_dict(CHECKERBOARD),
+    }
 
 
 @pytest.fixture(scope="module")
@@ -47,8 +49,10 @@ def test_body_and_cavity_volume_match_closed_form(designs, name, report):
     rel = mesh.volume / body_volume_mm3(design) - 1
     cav = cavity_mesh(design)
     rel_cav = cav.volume / cavity_volume_mm3(design) - 1
-    report(f"{name}: body {body_volume_mm3(design):.0f} mm3, mesh {100 * rel:+.4f} %; cavity "
-           f"{cavity_volume_mm3(design):.0f} mm3, mesh {100 * rel_cav:+.4f} %")
+    report(
+        f"{name}: body {body_volume_mm3(design):.0f} mm3, mesh {100 * rel:+.4f} %; cavity "
+        f"{cavity_volume_mm3(design):.0f} mm3, mesh {100 * rel_cav:+.4f} %"
+    )
     assert abs(rel) < REL_TOL
     assert cav.is_volume and abs(rel_cav) < REL_TOL
     # inscribed polygons: the mesh cavity is larger than the true one, never smaller
@@ -83,10 +87,21 @@ def test_bounds_are_the_walled_block_plus_the_boss(designs):
 
 def test_closed_form_by_hand():
     """One cell, push-fit inlet: the closed form written out independently of volumes.py."""
-    design = design_from_dict({
-        "name": "one", "material": "elite-double-8", "rows": 1, "cols": 1, "d": 30, "R": 10,
-        "L": 20, "t": 3, "a": 3, "h": 2, "inlet": {"fitting": "push-fit", "tube_od": 4},
-    })
+    design = design_from_dict(
+        {
+            "name": "one",
+            "material": "elite-double-8",
+            "rows": 1,
+            "cols": 1,
+            "d": 30,
+            "R": 10,
+            "L": 20,
+            "t": 3,
+            "a": 3,
+            "h": 2,
+            "inlet": {"fitting": "push-fit", "tube_od": 4},
+        }
+    )
     pi = math.pi
     block = 36 * 36 * 26
     cavity = 20 * (30 * 30 - pi * 11**2)
@@ -95,8 +110,7 @@ def test_closed_form_by_hand():
     # boss r = 4 over 10 mm, socket r = 1.9 over the outer 8 mm, bore r = 1 over the first 2 mm
     fitting = pi * 4**2 * 10 - pi * 1.9**2 * 8 - pi * 1**2 * 2
     assert cavity_volume_mm3(design) == pytest.approx(cavity, rel=1e-12)
-    assert body_volume_mm3(design) == pytest.approx(block - cavity - pore - bore_in_wall + fitting,
-                                                    rel=1e-12)
+    assert body_volume_mm3(design) == pytest.approx(block - cavity - pore - bore_in_wall + fitting, rel=1e-12)
     assert body_solid(design).Volume() == pytest.approx(body_volume_mm3(design), rel=1e-9)
 
 
@@ -126,8 +140,15 @@ def test_checkerboard_walls_are_per_cell(designs):
 @pytest.mark.parametrize("side", ["-x", "+x", "-y", "+y"])
 @pytest.mark.parametrize("fitting", ["barb", "push-fit"])
 def test_inlet_on_every_side_and_fitting(side, fitting):
-    design = design_from_dict({**CHECKERBOARD, "rows": 2, "cols": 2, "h": 1.5,
-                               "inlet": {"side": side, "fitting": fitting, "offset": -3, "z": -4}})
+    design = design_from_dict(
+        {
+            **CHECKERBOARD,
+            "rows": 2,
+            "cols": 2,
+            "h": 1.5,
+            "inlet": {"side": side, "fitting": fitting, "offset": -3, "z": -4},
+        }
+    )
     mesh = body_mesh(design)
     assert mesh.is_volume and mesh.body_count == 1
     assert abs(mesh.volume / body_volume_mm3(design) - 1) < REL_TOL
@@ -158,8 +179,17 @@ def test_segments_keep_the_chordal_tolerance(radius):
 def test_inlet_at_the_edge_of_its_allowed_range(side, z, offset):
     """The boss touching the top or bottom face (|z| + boss_d/2 = L/2 + t) or the end of the
     array (|offset| + boss_d/2 = wall length / 2): tangent contacts, still one clean volume."""
-    design = design_from_dict({**CHECKERBOARD, "rows": 2, "cols": 2, "h": 1.5, "L": 30, "t": 2,
-                               "inlet": {"side": side, "z": z, "offset": offset}})
+    design = design_from_dict(
+        {
+            **CHECKERBOARD,
+            "rows": 2,
+            "cols": 2,
+            "h": 1.5,
+            "L": 30,
+            "t": 2,
+            "inlet": {"side": side, "z": z, "offset": offset},
+        }
+    )
     solid = body_manifold(design)
     mesh = to_trimesh(solid)
     assert mesh.is_volume and mesh.body_count == 1 and solid.genus() == 8

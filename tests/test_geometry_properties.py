@@ -48,10 +48,19 @@ def valid_designs(draw) -> dict:
     wall = cols * d if side.endswith("y") else rows * d
     assume(wall >= boss_d)  # otherwise no offset keeps the boss on the wall
     return {
-        "name": "prop", "material": "elite-double-8", "rows": rows, "cols": cols, "d": d, "R": R,
-        "L": L, "t": t, "a": a, "h": h,
+        "name": "prop",
+        "material": "elite-double-8",
+        "rows": rows,
+        "cols": cols,
+        "d": d,
+        "R": R,
+        "L": L,
+        "t": t,
+        "a": a,
+        "h": h,
         "inlet": {
-            "side": side, "tube_od": tube,
+            "side": side,
+            "tube_od": tube,
             "fitting": draw(st.sampled_from(["barb", "push-fit"])),
             "z": draw(st.floats(-1.0, 1.0)) * z_max * INSIDE,
             "offset": draw(st.floats(-1.0, 1.0)) * (wall / 2 - boss_d / 2) * INSIDE,
@@ -81,14 +90,18 @@ def _passage_cuts(design) -> tuple[float, float]:
     a, t, L = design.a, design.t, design.L
     wx, wy = design.cols * design.d, design.rows * design.d
     tool = passage(design)
-    plates = mf.Manifold.compose([
-        mf.Manifold.cube((wx + 2 * a, wy + 2 * a, t)).translate((-a, -a, 0.0)),
-        mf.Manifold.cube((wx + 2 * a, wy + 2 * a, t)).translate((-a, -a, t + L)),
-    ])
-    cylinders = mf.Manifold.compose([
-        mf.Manifold.cylinder(L + 2 * t, p.r_out, p.r_out, 64).translate((p.x, p.y, 0.0))
-        for p in pores(design)
-    ])
+    plates = mf.Manifold.compose(
+        [
+            mf.Manifold.cube((wx + 2 * a, wy + 2 * a, t)).translate((-a, -a, 0.0)),
+            mf.Manifold.cube((wx + 2 * a, wy + 2 * a, t)).translate((-a, -a, t + L)),
+        ]
+    )
+    cylinders = mf.Manifold.compose(
+        [
+            mf.Manifold.cylinder(L + 2 * t, p.r_out, p.r_out, 64).translate((p.x, p.y, 0.0))
+            for p in pores(design)
+        ]
+    )
     return (tool ^ plates).volume(), (tool ^ cylinders).volume()
 
 
@@ -115,8 +128,7 @@ def _break(data: dict, rule: str, amount: float) -> dict:
     return data
 
 
-RULES = ["h_ge_R", "pores_overlap", "h_not_positive", "bore_cuts_plate", "boss_too_tall",
-         "boss_off_wall"]
+RULES = ["h_ge_R", "pores_overlap", "h_not_positive", "bore_cuts_plate", "boss_too_tall", "boss_off_wall"]
 
 
 @SETTINGS

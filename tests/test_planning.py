@@ -24,8 +24,18 @@ from sponge_fab.planning.schedule import concentration, max_ratio, mixing_schedu
 from sponge_fab.planning.windows import MIN_WINDOW_REL
 
 MAT = material_cards()["elite-double-8"]
-BASE = {"name": "t", "material": "elite-double-8", "rows": 2, "cols": 2, "d": 30, "R": 10, "L": 36,
-        "t": 3, "a": 3, "h": 1.5}
+BASE = {
+    "name": "t",
+    "material": "elite-double-8",
+    "rows": 2,
+    "cols": 2,
+    "d": 30,
+    "R": 10,
+    "L": 36,
+    "t": 3,
+    "a": 3,
+    "h": 1.5,
+}
 
 
 def make(**over):
@@ -33,8 +43,9 @@ def make(**over):
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "sponge_fab", *map(str, args)], capture_output=True,
-                          text=True)
+    return subprocess.run(
+        [sys.executable, "-m", "sponge_fab", *map(str, args)], capture_output=True, text=True
+    )
 
 
 def assert_one_line_error(res, code):
@@ -63,7 +74,7 @@ def test_pcr_monotone_in_h_and_L(model):
 @pytest.mark.parametrize("h", [[[1.2, 1.5], [2.0, 2.9]], [[1.0, 3.0], [1.7, 2.2]]])
 def test_round_trip_predict_inverse_same_h(h, model):
     design = make(h=h, model=model, L=30)
-    pcr = [[c.pcr_kpa for c in predict(design)][i * 2:(i + 1) * 2] for i in range(2)]
+    pcr = [[c.pcr_kpa for c in predict(design)][i * 2 : (i + 1) * 2] for i in range(2)]
     solved = inverse_h(design, parse_targets(pcr, design)).design
     for i in range(2):
         for j in range(2):
@@ -93,8 +104,10 @@ def test_published_gripper_targets_give_the_rows(templates, published, report):
     assert h1 == pytest.approx(rows[1]["h"], rel=0.05)
     for g in targets.groups:
         assert res.achieved_kpa[g.label] == pytest.approx(g.pcr_kpa, rel=1e-3)
-    report(f"inverse gripper (L = 35 mm, donnell): 0.94 / 3.71 kPa -> h = {h0:.3f} / {h1:.3f} mm "
-           f"(published 1.5 / 2.5 mm: {100 * (h0 / 1.5 - 1):+.1f} % / {100 * (h1 / 2.5 - 1):+.1f} %)")
+    report(
+        f"inverse gripper (L = 35 mm, donnell): 0.94 / 3.71 kPa -> h = {h0:.3f} / {h1:.3f} mm "
+        f"(published 1.5 / 2.5 mm: {100 * (h0 / 1.5 - 1):+.1f} % / {100 * (h1 / 2.5 - 1):+.1f} %)"
+    )
 
 
 def test_targets_per_column_and_all():
@@ -106,8 +119,9 @@ def test_targets_per_column_and_all():
     assert predict(one)[0].pcr_kpa == pytest.approx(0.9, rel=1e-3)
 
 
-@pytest.mark.parametrize(("process", "target", "edge_h"), [
-    ("fdm-0.4", 40.0, 3.0), ("fdm-0.4", 0.1, 1.0), ("resin", 0.05, 0.6)])
+@pytest.mark.parametrize(
+    ("process", "target", "edge_h"), [("fdm-0.4", 40.0, 3.0), ("fdm-0.4", 0.1, 1.0), ("resin", 0.05, 0.6)]
+)
 def test_unreachable_target_names_the_nearest_reachable(process, target, edge_h):
     design = make(process=process)
     with pytest.raises(DesignError) as err:
@@ -133,9 +147,16 @@ def test_inverse_L_all_cells(templates, published):
         inverse_L(design, parse_targets({"rows": [0.8] * 4}, design))
 
 
-@pytest.mark.parametrize(("target", "fragment"), [
-    ("[1, 2]", "ambiguous"), ("{rows: [1]}", "rows = 2"), ("-3", "positive"), ("fast", "pressure"),
-    ("{rows: [1, 2], cols: [1, 2]}", "exactly one key")])
+@pytest.mark.parametrize(
+    ("target", "fragment"),
+    [
+        ("[1, 2]", "ambiguous"),
+        ("{rows: [1]}", "rows = 2"),
+        ("-3", "positive"),
+        ("fast", "pressure"),
+        ("{rows: [1, 2], cols: [1, 2]}", "exactly one key"),
+    ],
+)
 def test_bad_targets_refused(target, fragment):
     with pytest.raises(DesignError, match=fragment):
         parse_targets(target, make())
@@ -174,9 +195,11 @@ def test_fe_correction_with_another_theory(report):
     direct = inverse_h(design, targets, "sanders").design  # solving with sanders itself
     for i in range(2):
         assert check.result.design.h[i][0] == pytest.approx(direct.h[i][0], rel=0.01)
-    report(f"FE-corrected inverse (sanders as synthetic FE): {len(check.steps)} FE runs, h = "
-           f"{check.result.design.h[0][0]:.4f} / {check.result.design.h[1][0]:.4f} mm vs direct "
-           f"{direct.h[0][0]:.4f} / {direct.h[1][0]:.4f} mm")
+    report(
+        f"FE-corrected inverse (sanders as synthetic FE): {len(check.steps)} FE runs, h = "
+        f"{check.result.design.h[0][0]:.4f} / {check.result.design.h[1][0]:.4f} mm vs direct "
+        f"{direct.h[0][0]:.4f} / {direct.h[1][0]:.4f} mm"
+    )
 
 
 def test_fe_corrected_target_out_of_reach_is_explained():
@@ -205,8 +228,10 @@ def test_check_fe_with_the_real_fe_stage(templates, report):
     targets = parse_targets({"cols": [3.17, 0.63]}, design)
     check = fe_corrected(partial(inverse_h, design), targets, solve_fe_pcr(), tol=0.05, max_steps=3)
     last = check.steps[-1].fe_kpa
-    report(f"--check-fe fluidic2x1: {len(check.steps)} FE runs, FE pcr {last}, converged "
-           f"{check.converged}, h = {check.result.design.h}")
+    report(
+        f"--check-fe fluidic2x1: {len(check.steps)} FE runs, FE pcr {last}, converged "
+        f"{check.converged}, h = {check.result.design.h}"
+    )
     assert check.converged
     h = check.result.design.h[0]
     assert h[0] > h[1]  # the 3.17 kPa channel keeps the thicker wall
@@ -215,8 +240,10 @@ def test_check_fe_with_the_real_fe_stage(templates, report):
 # -- pressure windows ---------------------------------------------------------------------------------
 @pytest.mark.parametrize("model", MODELS)
 def test_margin_is_the_largest_published_error(model, published, templates, report):
-    errs = [predict(load_design(templates / s["template"]), model)[0].pcr_kpa / s["pcr_experiment"] - 1
-            for s in published["samples"]]
+    errs = [
+        predict(load_design(templates / s["template"]), model)[0].pcr_kpa / s["pcr_experiment"] - 1
+        for s in published["samples"]
+    ]
     m = model_margin(model)
     assert m.rel == pytest.approx(max(abs(e) for e in errs), rel=1e-9)
     assert [e for _, e in m.errors] == pytest.approx(errs, rel=1e-9)
@@ -284,10 +311,17 @@ def test_predict_json_has_windows(templates):
     assert "L25" in out["margin"]["source"] and out["grasp_source"].startswith("user-supplied")
 
 
-@pytest.mark.parametrize(("act", "fragment"), [
-    ({"grasp": {"rows": [1.0]}}, "actuation.grasp.rows"), ({"grasp": -1}, "must be positive"),
-    ({"grasp": 1, "grasp_ratio": 2}, "not both"), ({"grasp_ratio": 0.5}, "greater than 1"),
-    ({"flow": "3 gal/s"}, "unknown flow unit"), ({"flows": 1}, "unknown key 'actuation.flows'")])
+@pytest.mark.parametrize(
+    ("act", "fragment"),
+    [
+        ({"grasp": {"rows": [1.0]}}, "actuation.grasp.rows"),
+        ({"grasp": -1}, "must be positive"),
+        ({"grasp": 1, "grasp_ratio": 2}, "not both"),
+        ({"grasp_ratio": 0.5}, "greater than 1"),
+        ({"flow": "3 gal/s"}, "unknown flow unit"),
+        ({"flows": 1}, "unknown key 'actuation.flows'"),
+    ],
+)
 def test_actuation_keys_refused_in_one_line(act, fragment):
     with pytest.raises(DesignError) as err:
         make(actuation=act)
@@ -335,8 +369,11 @@ def test_schedule_states_hold_inside_their_windows(templates):
     assert 0.92 < sp.f1_only_kpa < 3.30  # between the pinch pressures: only fluid 1
     assert 0 <= sp.both_open_kpa < 0.92  # below the lower pinch: both open
     states = {state: p for _, p, state in s.program()}
-    assert states == {"both closed": sp.closed_kpa, "fluid 1 only": sp.f1_only_kpa,
-                      "both open": sp.both_open_kpa}
+    assert states == {
+        "both closed": sp.closed_kpa,
+        "fluid 1 only": sp.f1_only_kpa,
+        "both open": sp.both_open_kpa,
+    }
     top = mixing_schedule(design, max_ratio(2.5, 4.0), total_time_s=10)
     assert top.t1_s == 0 and top.t2_s == 10
 
@@ -355,8 +392,9 @@ def test_schedule_with_ratio_pinch_uses_the_margin(templates):
 
 def test_schedule_cli_json_csv_png(tmp_path, templates):
     out = tmp_path / "mix.csv"
-    res = run("schedule", templates / "fluidic2x1.yaml", "--ratio", "40%", "--time", "60", "-o", out,
-              "--json")
+    res = run(
+        "schedule", templates / "fluidic2x1.yaml", "--ratio", "40%", "--time", "60", "-o", out, "--json"
+    )
     assert res.returncode == 0, res.stderr
     d = json.loads(res.stdout)
     assert {"ratio", "T", "t1_s", "t2_s"} <= set(d)
@@ -368,11 +406,15 @@ def test_schedule_cli_json_csv_png(tmp_path, templates):
     assert out.with_suffix(".png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.mark.parametrize(("args", "fragment"), [
-    (["--ratio", "0.9", "--volume", "10"], "must lie in [0, 0.6154]"),
-    (["--ratio", "lots", "--volume", "10"], "--ratio"),
-    (["--ratio", "0.2"], "--volume"),
-    (["--ratio", "0.2", "--volume", "-5"], "must be positive")])
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["--ratio", "0.9", "--volume", "10"], "must lie in [0, 0.6154]"),
+        (["--ratio", "lots", "--volume", "10"], "--ratio"),
+        (["--ratio", "0.2"], "--volume"),
+        (["--ratio", "0.2", "--volume", "-5"], "must be positive"),
+    ],
+)
 def test_schedule_cli_bad_input(tmp_path, templates, args, fragment):
     out = tmp_path / "mix.csv"
     res = run("schedule", templates / "fluidic2x1.yaml", *args, "-o", out)
@@ -395,8 +437,17 @@ def test_design_cli_writes_a_design_that_loads_back(tmp_path, templates):
     pcr = {(c.row, c.col): c.pcr_kpa for c in predict(new)}
     assert pcr[(0, 2)] == pytest.approx(0.94, rel=1e-3) and pcr[(1, 3)] == pytest.approx(3.71, rel=1e-3)
     assert "dropped" in out.read_text()
-    res = run("design", templates / "gripper4x2.yaml", "--target", "{rows: [0.94, 3.71]}", "-o", out,
-              "--model", "sanders", "--json")
+    res = run(
+        "design",
+        templates / "gripper4x2.yaml",
+        "--target",
+        "{rows: [0.94, 3.71]}",
+        "-o",
+        out,
+        "--model",
+        "sanders",
+        "--json",
+    )
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["model"] == "sanders"
     new = load_design(out)
@@ -406,21 +457,35 @@ def test_design_cli_writes_a_design_that_loads_back(tmp_path, templates):
 def test_design_cli_bad_input_exit_2_keeps_earlier_output(tmp_path, templates):
     out = tmp_path / "keep.yaml"
     out.write_text("earlier good output\n")
-    for args in (["--target", "{rows: [0.94, 40]}"], ["--target", "[1, 2]"],
-                 ["--target", "1", "--vary", "R"], ["--target", "{rows: [1, 2]}", "--vary", "L"]):
+    for args in (
+        ["--target", "{rows: [0.94, 40]}"],
+        ["--target", "[1, 2]"],
+        ["--target", "1", "--vary", "R"],
+        ["--target", "{rows: [1, 2]}", "--vary", "L"],
+    ):
         res = run("design", templates / "gripper4x2.yaml", *args, "-o", out)
         assert_one_line_error(res, 2)
         assert out.read_text() == "earlier good output\n"
-    line = assert_one_line_error(run("design", templates / "gripper4x2.yaml", "--target",
-                                     "{rows: [0.94, 40]}", "-o", out), 2)
+    line = assert_one_line_error(
+        run("design", templates / "gripper4x2.yaml", "--target", "{rows: [0.94, 40]}", "-o", out), 2
+    )
     assert "nearest reachable 5.597 kPa" in line
 
 
 @pytest.mark.slow
 def test_design_cli_check_fe_with_the_fe_stage(tmp_path, templates):
     out = tmp_path / "fe.yaml"
-    res = run("design", templates / "fluidic2x1.yaml", "--target", "{cols: [3.17, 0.63]}", "-o", out,
-              "--check-fe", "--fe-tol", "0.05")
+    res = run(
+        "design",
+        templates / "fluidic2x1.yaml",
+        "--target",
+        "{cols: [3.17, 0.63]}",
+        "-o",
+        out,
+        "--check-fe",
+        "--fe-tol",
+        "0.05",
+    )
     assert res.returncode == 0, res.stderr
     h = load_design(out).h[0]
     # the shell FE asks for a thicker f1 wall than the analytical model's 2.5 mm (2.89 mm measured)

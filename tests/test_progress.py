@@ -17,8 +17,11 @@ def test_plain_lines_are_written_as_steps_happen():
             with progress.step("inner"):
                 pass
     lines = stream.getvalue().splitlines()
-    assert [re.sub(r"^\d\d:\d\d:\d\d  ", "", x) for x in lines][:3] == ["outer ...", "  inner ...",
-                                                                        "  inner ... done 0.0 s"]
+    assert [re.sub(r"^\d\d:\d\d:\d\d  ", "", x) for x in lines][:3] == [
+        "outer ...",
+        "  inner ...",
+        "  inner ... done 0.0 s",
+    ]
     assert re.fullmatch(r"\d\d:\d\d:\d\d  outer \.\.\. done \d+\.\d s", lines[-1])
 
 

@@ -15,6 +15,7 @@ def run_child(code: str, *args: object, root: Path = ROOT) -> dict:
     """Run ``code`` with ``args`` in a new Python from ``root`` (default: this project, so its
     sponge_fab is the one imported; another checkout benchmarks that version); return its last
     JSON line."""
-    res = subprocess.run([sys.executable, "-c", code, *map(str, args)], cwd=root,
-                         capture_output=True, text=True, check=True)
+    res = subprocess.run(
+        [sys.executable, "-c", code, *map(str, args)], cwd=root, capture_output=True, text=True, check=True
+    )
     return json.loads(res.stdout.strip().splitlines()[-1])

@@ -15,16 +15,28 @@ from sponge_fab.design import design_from_dict
 def main() -> None:
     rng = np.random.default_rng(0)
     h = np.round(rng.uniform(1.0, 2.5, size=(20, 20)), 3).tolist()
-    design = design_from_dict({
-        "name": "bench20", "material": "elite-double-8", "rows": 20, "cols": 20, "d": 30,
-        "R": 10, "L": 36, "t": 3, "a": 3, "h": h,
-    })
+    design = design_from_dict(
+        {
+            "name": "bench20",
+            "material": "elite-double-8",
+            "rows": 20,
+            "cols": 20,
+            "d": 30,
+            "R": 10,
+            "L": 36,
+            "t": 3,
+            "a": 3,
+            "h": h,
+        }
+    )
     critical_pressure.cache_clear()
     t0 = time.perf_counter()
     cells = predict(design)
     t1 = time.perf_counter()
-    print(f"predict 20x20 ({len(cells)} cells, {len({c.h_mm for c in cells})} distinct h, cold): "
-          f"{1e3 * (t1 - t0):.1f} ms")
+    print(
+        f"predict 20x20 ({len(cells)} cells, {len({c.h_mm for c in cells})} distinct h, cold): "
+        f"{1e3 * (t1 - t0):.1f} ms"
+    )
     critical_pressure.cache_clear()
     t0 = time.perf_counter()
     curves = design_space(points=500)

@@ -35,11 +35,13 @@ def main() -> None:
     print("|---|" + "---:|" * (len(stages) + 4))
     for name in args.templates:
         with tempfile.TemporaryDirectory() as tmp:
-            r = run_child(_CHILD, ROOT / "templates" / f"{name}.yaml", Path(tmp) / "out",
-                          args.fidelity)
+            r = run_child(_CHILD, ROOT / "templates" / f"{name}.yaml", Path(tmp) / "out", args.fidelity)
         cols = " | ".join(f"{r['timings'].get(s, 0.0):.1f}" for s in stages)
-        print(f"| {name} ({args.fidelity}) | {cols} | {r['total']:.1f} | {r['rss_mb']:.0f} | "
-              f"{r['dofs']} | {r['pcr']:.3f} |", flush=True)
+        print(
+            f"| {name} ({args.fidelity}) | {cols} | {r['total']:.1f} | {r['rss_mb']:.0f} | "
+            f"{r['dofs']} | {r['pcr']:.3f} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -67,15 +67,19 @@ print(json.dumps({"wall_s": wall, "cpu_s": cpu, "peak_mb": peak, "exit": code, "
 def run_case(name: str, root: Path) -> dict:
     command, template, extra = CASES[name]
     with tempfile.TemporaryDirectory() as tmp:
-        return run_child(CHILD, Path(tmp) / "out", command, str(ROOT / "templates" / template), *extra,
-                         root=root)
+        return run_child(
+            CHILD, Path(tmp) / "out", command, str(ROOT / "templates" / template), *extra, root=root
+        )
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--baseline", default="/tmp/fe-baseline", help="checkout of the baseline version")
-    ap.add_argument("--cases", default="periodic,L36,gripper-coarse,gripper",
-                    help=f"comma-separated, of {', '.join(CASES)}")
+    ap.add_argument(
+        "--cases",
+        default="periodic,L36,gripper-coarse,gripper",
+        help=f"comma-separated, of {', '.join(CASES)}",
+    )
     ap.add_argument("--dead-load", action="store_true", help="also: follower vs dead load, new code")
     args = ap.parse_args()
     base = Path(args.baseline)
@@ -85,21 +89,29 @@ def main() -> None:
         n = run_case(name, ROOT)
         rows.append((name, b, n))
         print(name, "baseline", b, "\n", name, "new", n, flush=True)
-    print("\n| case | baseline wall (s) | new wall (s) | speed-up | baseline CPU (s) | new CPU (s) "
-          "| CPU ratio | baseline peak (MB) | new peak (MB) | baseline pcr (kPa) | new pcr (kPa) | drift "
-          "| cells with FE pcr (baseline / new) | dofs |")
+    print(
+        "\n| case | baseline wall (s) | new wall (s) | speed-up | baseline CPU (s) | new CPU (s) "
+        "| CPU ratio | baseline peak (MB) | new peak (MB) | baseline pcr (kPa) | new pcr (kPa) | drift "
+        "| cells with FE pcr (baseline / new) | dofs |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name, b, n in rows:
         if b is None:
-            b = {"wall_s": float("nan"), "cpu_s": float("nan"), "peak_mb": float("nan"), "pcr_kpa": None,
-                 "covered": "-"}
-        drift = (f"{100 * (n['pcr_kpa'] / b['pcr_kpa'] - 1):+.2f} %" if b["pcr_kpa"] and n["pcr_kpa"]
-                 else "-")
+            b = {
+                "wall_s": float("nan"),
+                "cpu_s": float("nan"),
+                "peak_mb": float("nan"),
+                "pcr_kpa": None,
+                "covered": "-",
+            }
+        drift = f"{100 * (n['pcr_kpa'] / b['pcr_kpa'] - 1):+.2f} %" if b["pcr_kpa"] and n["pcr_kpa"] else "-"
         bp = f"{b['pcr_kpa']:.4f}" if b["pcr_kpa"] else "-"
-        print(f"| {name} | {b['wall_s']:.1f} | {n['wall_s']:.1f} | {b['wall_s'] / n['wall_s']:.1f}x "
-              f"| {b['cpu_s']:.1f} | {n['cpu_s']:.1f} | {b['cpu_s'] / n['cpu_s']:.1f}x | {b['peak_mb']:.0f} "
-              f"| {n['peak_mb']:.0f} | {bp} | {n['pcr_kpa']:.4f} | {drift} "
-              f"| {b['covered']} / {n['covered']} of {n['cells']} | {n['dofs']} |")
+        print(
+            f"| {name} | {b['wall_s']:.1f} | {n['wall_s']:.1f} | {b['wall_s'] / n['wall_s']:.1f}x "
+            f"| {b['cpu_s']:.1f} | {n['cpu_s']:.1f} | {b['cpu_s'] / n['cpu_s']:.1f}x | {b['peak_mb']:.0f} "
+            f"| {n['peak_mb']:.0f} | {bp} | {n['pcr_kpa']:.4f} | {drift} "
+            f"| {b['covered']} / {n['covered']} of {n['cells']} | {n['dofs']} |"
+        )
     if args.dead_load:
         for name in ("L46", "L36", "L25"):
             _, template, _ = CASES[name]
@@ -108,8 +120,10 @@ def main() -> None:
                 r = run_child(DEAD, str(ROOT / "templates" / template), load)
                 loads[load] = r["pcr_kpa"]
             change = 100 * (loads["dead"] / loads["follower"] - 1)
-            print(f"{name}: follower {loads['follower']:.4f} kPa, dead load {loads['dead']:.4f} kPa: the "
-                  f"load-stiffness term changes pcr by {change:+.1f} %")
+            print(
+                f"{name}: follower {loads['follower']:.4f} kPa, dead load {loads['dead']:.4f} kPa: the "
+                f"load-stiffness term changes pcr by {change:+.1f} %"
+            )
 
 
 DEAD = r"""

@@ -55,19 +55,22 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[2, 4, 8, 16])
     args = parser.parse_args()
     rows = [run(n) for n in args.sizes]
-    print("| design | cells | triangles | mesh (s) | solid (s) | export+checks (s) | total (s) | "
-          "peak RSS (MiB) | STL volume error |")
+    print(
+        "| design | cells | triangles | mesh (s) | solid (s) | export+checks (s) | total (s) | "
+        "peak RSS (MiB) | STL volume error |"
+    )
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
-        print(f"| {r['n']}x{r['n']} | {r['cells']} | {r['triangles']} | {r['mesh_s']:.3f} | "
-              f"{r['solid_s']:.3f} | {r['export_s']:.3f} | {r['total_s']:.3f} | "
-              f"{r['peak_mib']:.0f} | {100 * r['stl_rel_err']:+.4f} % |")
+        print(
+            f"| {r['n']}x{r['n']} | {r['cells']} | {r['triangles']} | {r['mesh_s']:.3f} | "
+            f"{r['solid_s']:.3f} | {r['export_s']:.3f} | {r['total_s']:.3f} | "
+            f"{r['peak_mib']:.0f} | {100 * r['stl_rel_err']:+.4f} % |"
+        )
     if len(rows) > 1:
         a, b = rows[0], rows[-1]
         for key in ("mesh_s", "solid_s", "export_s", "total_s"):
             slope = math.log(b[key] / a[key]) / math.log(b["cells"] / a["cells"])
-            print(f"growth of {key[:-2]} time from {a['cells']} to {b['cells']} cells: "
-                  f"~ cells^{slope:.2f}")
+            print(f"growth of {key[:-2]} time from {a['cells']} to {b['cells']} cells: ~ cells^{slope:.2f}")
         # the slope between the two largest sizes, where fixed costs no longer dominate
         a = rows[-2]
         slope = math.log(b["total_s"] / a["total_s"]) / math.log(b["cells"] / a["cells"])

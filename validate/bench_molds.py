@@ -60,13 +60,17 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[4, 8])
     args = parser.parse_args()
     rows = [run(n) for n in args.sizes]
-    print("| design | cells | triangles | build (s) | checks (s) | withdrawal rays (s) | write (s) | "
-          "total (s) | peak RSS (MiB) | failed checks | tray enclosed vs body |")
+    print(
+        "| design | cells | triangles | build (s) | checks (s) | withdrawal rays (s) | write (s) | "
+        "total (s) | peak RSS (MiB) | failed checks | tray enclosed vs body |"
+    )
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
-        print(f"| {r['n']}x{r['n']} | {r['cells']} | {r['triangles']} | {r['build_s']:.2f} | "
-              f"{r['checks_s']:.2f} | {r['withdrawal_s']:.2f} | {r['write_s']:.2f} | {r['total_s']:.2f} | "
-              f"{r['peak_mib']:.0f} | {r['fails']} | {100 * r['tray_enclosed']:+.3f} % |")
+        print(
+            f"| {r['n']}x{r['n']} | {r['cells']} | {r['triangles']} | {r['build_s']:.2f} | "
+            f"{r['checks_s']:.2f} | {r['withdrawal_s']:.2f} | {r['write_s']:.2f} | {r['total_s']:.2f} | "
+            f"{r['peak_mib']:.0f} | {r['fails']} | {100 * r['tray_enclosed']:+.3f} % |"
+        )
 
 
 if __name__ == "__main__":

@@ -3,5 +3,12 @@
 from sponge_fab.analytical.predict import CellPrediction, Group, actuation_groups, predict
 from sponge_fab.analytical.shell import MODELS, Buckling, critical_pressure
 
-__all__ = ["MODELS", "Buckling", "CellPrediction", "Group", "actuation_groups", "critical_pressure",
-           "predict"]
+__all__ = [
+    "MODELS",
+    "Buckling",
+    "CellPrediction",
+    "Group",
+    "actuation_groups",
+    "critical_pressure",
+    "predict",
+]

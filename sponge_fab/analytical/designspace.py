@@ -42,12 +42,15 @@ def design_space(
     curves = []
     for hr in h_over_r:
         res = [critical_pressure(1.0, 1.0 / rb, hr, d_over_r, 1.0, nu, model) for rb in rbar]
-        curves.append(MapCurve(
-            hr, rbar,
-            np.array([b.pcr_mpa for b in res]),
-            np.array([b.n for b in res]),
-            np.array([b.m for b in res]),
-        ))
+        curves.append(
+            MapCurve(
+                hr,
+                rbar,
+                np.array([b.pcr_mpa for b in res]),
+                np.array([b.n for b in res]),
+                np.array([b.m for b in res]),
+            )
+        )
     return curves
 
 
@@ -66,15 +69,25 @@ def lobe_changes(curve: MapCurve) -> list[tuple[float, float, int, int]]:
     between the two sampled points that differ."""
     out = []
     for i in np.flatnonzero(np.diff(curve.n)):
-        out.append((0.5 * (curve.rbar[i] + curve.rbar[i + 1]),
-                    float(np.sqrt(curve.pbar[i] * curve.pbar[i + 1])),
-                    int(curve.n[i]), int(curve.n[i + 1])))
+        out.append(
+            (
+                0.5 * (curve.rbar[i] + curve.rbar[i + 1]),
+                float(np.sqrt(curve.pbar[i] * curve.pbar[i + 1])),
+                int(curve.n[i]),
+                int(curve.n[i + 1]),
+            )
+        )
     return out
 
 
-def plot_map(curves: list[MapCurve], path: Path, design: Design | None = None,
-             model: str = DEFAULT_MODEL, points: tuple[np.ndarray, np.ndarray] | None = None,
-             points_label: str = "swept points") -> None:
+def plot_map(
+    curves: list[MapCurve],
+    path: Path,
+    design: Design | None = None,
+    model: str = DEFAULT_MODEL,
+    points: tuple[np.ndarray, np.ndarray] | None = None,
+    points_label: str = "swept points",
+) -> None:
     """Draw the map to ``path`` (PNG). Every curve carries its own lobe numbers: each stretch of
     one n is labelled on the curve and each change of n is marked on it; a design's cells are
     marked with their own (R/L, pcr/E); ``points`` adds further (R/L, pcr/E) points (a sweep's
@@ -92,8 +105,16 @@ def plot_map(curves: list[MapCurve], path: Path, design: Design | None = None,
         edges = np.r_[0, np.flatnonzero(np.diff(c.n)) + 1, len(c.n)]
         for s, e in zip(edges[:-1], edges[1:], strict=True):
             mid = (s + e - 1) // 2
-            ax.annotate(f"n={int(c.n[s])}", (c.rbar[mid], c.pbar[mid]), textcoords="offset points",
-                        xytext=(0, 6), ha="center", va="bottom", fontsize=8, color=colour)
+            ax.annotate(
+                f"n={int(c.n[s])}",
+                (c.rbar[mid], c.pbar[mid]),
+                textcoords="offset points",
+                xytext=(0, 6),
+                ha="center",
+                va="bottom",
+                fontsize=8,
+                color=colour,
+            )
         for rb, pb, _, _ in lobe_changes(c):
             ax.plot(rb, pb, marker="o", ms=6, mfc="white", mec=colour, mew=1.5, ls="none")
     ax.plot([], [], marker="o", mfc="white", mec="0.3", ls="none", label="lobe number changes")
@@ -108,8 +129,9 @@ def plot_map(curves: list[MapCurve], path: Path, design: Design | None = None,
     ax.set_xlabel("R / L")
     ax.set_ylabel("$p_{cr}$ / E")
     d_over_r = f"{design.d / design.R:g}" if design is not None else "3"
-    ax.set_title(f"Analytical design space ({model}, d/R = {d_over_r}); n = lobes in the lowest mode",
-                 fontsize=9)
+    ax.set_title(
+        f"Analytical design space ({model}, d/R = {d_over_r}); n = lobes in the lowest mode", fontsize=9
+    )
     ax.legend(fontsize=8, loc="lower right")
     ax.grid(True, which="both", alpha=0.25)
     fig.tight_layout()

@@ -27,8 +27,12 @@ class CellPrediction:
     def as_dict(self) -> dict:
         """JSON-ready record with the documented keys (pressures in kPa)."""
         return {
-            "row": self.row, "col": self.col, "h_mm": self.h_mm,
-            "pcr_kpa": round(self.pcr_kpa, 6), "n": self.buckling.n, "m": self.buckling.m,
+            "row": self.row,
+            "col": self.col,
+            "h_mm": self.h_mm,
+            "pcr_kpa": round(self.pcr_kpa, 6),
+            "n": self.buckling.n,
+            "m": self.buckling.m,
         }
 
 
@@ -48,7 +52,9 @@ def predict(design: Design, model: str | None = None) -> list[CellPrediction]:
     mat = design.material
     return [
         CellPrediction(
-            c.row, c.col, c.h,
+            c.row,
+            c.col,
+            c.h,
             critical_pressure(design.R, design.L, c.h, design.d, mat.E_mpa, mat.nu, model),
         )
         for c in design.cells

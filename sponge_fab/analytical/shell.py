@@ -89,7 +89,14 @@ def _coef(x) -> np.ndarray:
 
 
 def _matrices(
-    R: float, L: float, h: float, E: float, nu: float, alpha: float, n: np.ndarray, m: np.ndarray,
+    R: float,
+    L: float,
+    h: float,
+    E: float,
+    nu: float,
+    alpha: float,
+    n: np.ndarray,
+    m: np.ndarray,
     model: str,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Stiffness S and load matrix G (per unit pressure) for each (m, n), shapes (..., 3, 3).
@@ -147,7 +154,15 @@ def _matrices(
 
 
 def mode_pressures(
-    R: float, L: float, h: float, d: float, E: float, nu: float, n, m, model: str = "sanders",
+    R: float,
+    L: float,
+    h: float,
+    d: float,
+    E: float,
+    nu: float,
+    n,
+    m,
+    model: str = "sanders",
     axial: bool = True,
 ) -> np.ndarray:
     """Buckling pressure (MPa) of the modes (m, n) (broadcast arrays); ``inf`` where none.
@@ -168,7 +183,13 @@ def mode_pressures(
 
 @lru_cache(maxsize=4096)
 def critical_pressure(
-    R: float, L: float, h: float, d: float, E: float, nu: float, model: str = "sanders",
+    R: float,
+    L: float,
+    h: float,
+    d: float,
+    E: float,
+    nu: float,
+    model: str = "sanders",
     axial: bool = True,
 ) -> Buckling:
     """Lowest buckling pressure over m = 1..M_MAX, n = 2..16, as :class:`Buckling` (MPa)."""
@@ -183,7 +204,14 @@ def critical_pressure(
 
 
 def critical_pressures(
-    R, L, h, d, E, nu: float, model: str = "sanders", chunk: int = 2000,
+    R,
+    L,
+    h,
+    d,
+    E,
+    nu: float,
+    model: str = "sanders",
+    chunk: int = 2000,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`critical_pressure` of many cells at once: 1-D arrays (broadcast) of R, L, h, d, E in,
     arrays of pcr (MPa), n and m out (``inf``, 0, 0 where no mode buckles)."""
@@ -205,7 +233,14 @@ def critical_pressures(
 
 
 def donnell_closed_form(
-    R: float, L: float, h: float, d: float, E: float, nu: float, n: int, m: int = 1,
+    R: float,
+    L: float,
+    h: float,
+    d: float,
+    E: float,
+    nu: float,
+    n: int,
+    m: int = 1,
     axial: bool = True,
 ) -> float:
     """Textbook Donnell buckling pressure (MPa) of mode (m, n); independent of the matrices above."""

@@ -68,8 +68,16 @@ def volumes(molds: MoldSet) -> list[Check]:
         mesh = trimesh.Trimesh(mesh.vertices, mesh.faces, process=True)
         try:
             vc = check_mesh(mesh, part.solid.volume(), part.name)
-            out.append(Check("is_volume", part.name, "pass", vc.volume_mm3, 0.0,
-                             f"{vc.shells} shell(s), {len(mesh.faces)} triangles"))
+            out.append(
+                Check(
+                    "is_volume",
+                    part.name,
+                    "pass",
+                    vc.volume_mm3,
+                    0.0,
+                    f"{vc.shells} shell(s), {len(mesh.faces)} triangles",
+                )
+            )
         except StageError as exc:
             out.append(Check("is_volume", part.name, "fail", float(mesh.volume), 0.0, str(exc)))
     return out
@@ -79,8 +87,11 @@ def stages(molds: MoldSet) -> list[tuple[str, list[MoldPart], list[tuple[str, mf
     """For each pour: the mold parts that hold it and the elastomer in the mold at that time."""
     out = []
     for pour in molds.pours:
-        casts = [(p.name, p.cast) for p in molds.pours
-                 if (p.name == pour.name or p.name in pour.present) and p.cast is not None]
+        casts = [
+            (p.name, p.cast)
+            for p in molds.pours
+            if (p.name == pour.name or p.name in pour.present) and p.cast is not None
+        ]
         out.append((pour.name, molds.parts_of(pour.mold_of), casts))
     return out
 
@@ -91,7 +102,7 @@ def interference(molds: MoldSet, tol: float = INTERFERENCE_TOL_MM3) -> list[Chec
     out = []
     for pour, parts, casts in stages(molds):
         for i, a in enumerate(parts):
-            for b in parts[i + 1:]:
+            for b in parts[i + 1 :]:
                 v = (a.solid ^ b.solid).volume()
                 out.append(Check("interference", f"{pour}: {a.name} / {b.name}", _status(v < tol), v, tol))
             for name, cast in casts:
@@ -125,29 +136,59 @@ def clearance(molds: MoldSet, tol: float = INTERFERENCE_TOL_MM3) -> list[Check]:
         if molds.pour(pour).mold:
             continue  # the same mold parts as another pour
         for i, a in enumerate(parts):
-            for b in parts[i + 1:]:
-                worst = max((a.solid ^ b.solid.translate(tuple(0.9 * c * w))).volume()
-                            for w in _across(np.array(a.pull), np.array(b.pull)))
-                out.append(Check("clearance", f"{pour}: {a.name} / {b.name}", _status(worst < tol), worst,
-                                 tol, f"{b.name} shifted {0.9 * c:.3f} mm across both pull directions"))
+            for b in parts[i + 1 :]:
+                worst = max(
+                    (a.solid ^ b.solid.translate(tuple(0.9 * c * w))).volume()
+                    for w in _across(np.array(a.pull), np.array(b.pull))
+                )
+                out.append(
+                    Check(
+                        "clearance",
+                        f"{pour}: {a.name} / {b.name}",
+                        _status(worst < tol),
+                        worst,
+                        tol,
+                        f"{b.name} shifted {0.9 * c:.3f} mm across both pull directions",
+                    )
+                )
     for into in molds.pours:  # a cured piece set into another mold (the tray onto mold B's pins)
         for name in into.present:
             earlier = molds.pour(name)
             if earlier.mold_of == into.mold_of or earlier.cast is None:
                 continue
             for part in molds.parts_of(into.mold_of):
-                worst = max((earlier.cast ^ part.solid.translate(tuple(0.9 * c * w))).volume()
-                            for w in _across(np.array(part.pull), np.array(part.pull)))
-                out.append(Check("clearance", f"{into.name}: {part.name} / cast {name}", _status(worst < tol),
-                                 worst, tol, f"{part.name} shifted {0.9 * c:.3f} mm across its pull"))
+                worst = max(
+                    (earlier.cast ^ part.solid.translate(tuple(0.9 * c * w))).volume()
+                    for w in _across(np.array(part.pull), np.array(part.pull))
+                )
+                out.append(
+                    Check(
+                        "clearance",
+                        f"{into.name}: {part.name} / cast {name}",
+                        _status(worst < tol),
+                        worst,
+                        tol,
+                        f"{part.name} shifted {0.9 * c:.3f} mm across its pull",
+                    )
+                )
     names = {p.name: p for p in molds.parts}
     if "tray_lid" in names and "tray_core" in names:
         lid, core = names["tray_lid"], names["tray_core"]
         shift = 2 * c + 0.3
-        least = min((lid.solid ^ core.solid.translate((dx, dy, 0.0))).volume()
-                    for dx, dy in ((shift, 0), (-shift, 0), (0, shift), (0, -shift)))
-        out.append(Check("registration", "tray: tray_lid / tray_core", _status(least > tol), least, tol,
-                         f"overlap when the core is shifted {shift:.2f} mm (keys and pins engage)"))
+        least = min(
+            (lid.solid ^ core.solid.translate((dx, dy, 0.0))).volume()
+            for dx, dy in ((shift, 0), (-shift, 0), (0, shift), (0, -shift))
+        )
+        out.append(
+            Check(
+                "registration",
+                "tray: tray_lid / tray_core",
+                _status(least > tol),
+                least,
+                tol,
+                f"overlap when the core is shifted {shift:.2f} mm (keys and pins engage)",
+            )
+        )
     return out
 
 
@@ -162,8 +203,16 @@ def enclosed(design: Design, molds: MoldSet) -> list[Check]:
         space = enclosed_space(design, molds, pour)
         rel = space.volume() / p.nominal_volume_mm3 - 1.0
         ok = abs(rel) <= ENCLOSED_REL_TOL
-        out.append(Check("enclosed_volume", pour, _status(ok), rel, ENCLOSED_REL_TOL,
-                         f"{space.volume():.1f} mm^3 enclosed, {p.nominal_volume_mm3:.1f} mm^3 in the body"))
+        out.append(
+            Check(
+                "enclosed_volume",
+                pour,
+                _status(ok),
+                rel,
+                ENCLOSED_REL_TOL,
+                f"{space.volume():.1f} mm^3 enclosed, {p.nominal_volume_mm3:.1f} mm^3 in the body",
+            )
+        )
     return out
 
 
@@ -214,8 +263,9 @@ def _inside_length(hits: list, start: np.ndarray, direction: np.ndarray) -> floa
     return total
 
 
-def undercut_points(part: mf.Manifold, pull: np.ndarray, obstacles: mf.Manifold, reach: float,
-                    n: int = SURFACE_SAMPLES) -> int:
+def undercut_points(
+    part: mf.Manifold, pull: np.ndarray, obstacles: mf.Manifold, reach: float, n: int = SURFACE_SAMPLES
+) -> int:
     """How many sample points of ``obstacles`` the part would sweep through when moved along
     ``pull`` by up to ``reach`` mm: each point is cast back along -pull against the part, and
     counts if the ray runs inside the part for more than ``PENETRATION_MM`` (a ray that only
@@ -239,14 +289,22 @@ def withdrawal(molds: MoldSet) -> list[Check]:
         if molds.pour(pour).mold:
             continue  # the same mold parts as another pour, checked there
         for k, part in enumerate(parts):
-            later = [p.solid for p in parts[k + 1:]] + [c for _, c in casts]
+            later = [p.solid for p in parts[k + 1 :]] + [c for _, c in casts]
             obstacles = ft.union(later)
             box = np.array(part.solid.bounding_box())
             reach = float(np.linalg.norm(box[3:] - box[:3])) * 2
             pull = np.array(part.pull, dtype=float)
             hits = undercut_points(part.solid, pull, obstacles, reach)
-            out.append(Check("withdrawal", f"{pour}: {part.name} along {_fmt_dir(pull)}", _status(hits == 0),
-                             float(hits), 0.0, "sample points the part would hit on its way out"))
+            out.append(
+                Check(
+                    "withdrawal",
+                    f"{pour}: {part.name} along {_fmt_dir(pull)}",
+                    _status(hits == 0),
+                    float(hits),
+                    0.0,
+                    "sample points the part would hit on its way out",
+                )
+            )
     return out
 
 
@@ -267,10 +325,20 @@ def cast_wall(design: Design, molds: MoldSet) -> list[Check]:
     if thin:
         names = list(thin)
         more = " ..." if len(names) > 6 else ""
-        detail = (f"{len(thin)} walls thinner than the {prof.name} process's minimum of "
-                  f"{prof.min_cast_wall_mm:g} mm: " + ", ".join(names[:6]) + more)
-    return [Check("min_cast_wall", design.name, "warn" if thin else "pass", min(walls.values()),
-                  prof.min_cast_wall_mm, detail)]
+        detail = (
+            f"{len(thin)} walls thinner than the {prof.name} process's minimum of "
+            f"{prof.min_cast_wall_mm:g} mm: " + ", ".join(names[:6]) + more
+        )
+    return [
+        Check(
+            "min_cast_wall",
+            design.name,
+            "warn" if thin else "pass",
+            min(walls.values()),
+            prof.min_cast_wall_mm,
+            detail,
+        )
+    ]
 
 
 def place_on_bed(part: MoldPart, profile: ProcessProfile) -> MoldPart:
@@ -291,8 +359,14 @@ def place_on_bed(part: MoldPart, profile: ProcessProfile) -> MoldPart:
 
 def run_all(design: Design, molds: MoldSet) -> list[Check]:
     """Every check above, in a fixed order."""
-    return [*volumes(molds), *interference(molds), *clearance(molds), *enclosed(design, molds),
-            *withdrawal(molds), *cast_wall(design, molds)]
+    return [
+        *volumes(molds),
+        *interference(molds),
+        *clearance(molds),
+        *enclosed(design, molds),
+        *withdrawal(molds),
+        *cast_wall(design, molds),
+    ]
 
 
 def require_passed(design: Design, checks: list[Check]) -> None:
@@ -300,12 +374,13 @@ def require_passed(design: Design, checks: list[Check]) -> None:
     failed = [c for c in checks if c.status == "fail"]
     if failed:
         c = failed[0]
-        raise StageError(f"{design.name}: mold check {c.name} failed for {c.subject}: "
-                         f"{c.value:.4g} (limit {c.limit:g}) {c.detail}".strip())
+        raise StageError(
+            f"{design.name}: mold check {c.name} failed for {c.subject}: "
+            f"{c.value:.4g} (limit {c.limit:g}) {c.detail}".strip()
+        )
 
 
 def summary(checks: list[Check]) -> str:
     """``'41 pass, 0 warn, 0 fail'``."""
     counts = {s: sum(c.status == s for c in checks) for s in ("pass", "warn", "fail")}
     return ", ".join(f"{n} {s}" for s, n in counts.items())
-

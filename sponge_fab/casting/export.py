@@ -55,9 +55,14 @@ def mold_part(design: Design, part: MoldPart, profile: ProcessProfile | None = N
     checked by :mod:`sponge_fab.casting.checks`). With ``profile``, its 3MF carries the print
     settings (:func:`print_settings`)."""
     solid = part.print_solid()
-    return Part(name=f"{design.name}_{part.name}", role=MOLD_ROLE, mesh=to_trimesh(solid),
-                expected_volume_mm3=solid.volume(), label=part.name,
-                print_settings=print_settings(profile) if profile is not None else {})
+    return Part(
+        name=f"{design.name}_{part.name}",
+        role=MOLD_ROLE,
+        mesh=to_trimesh(solid),
+        expected_volume_mm3=solid.volume(),
+        label=part.name,
+        print_settings=print_settings(profile) if profile is not None else {},
+    )
 
 
 def _matrix(m: Any) -> list[list[float]]:
@@ -83,17 +88,19 @@ def pour_entries(design: Design, molds: MoldSet) -> list[dict[str, Any]]:
     out = []
     for pour in molds.pours:
         amounts = plan.mix(pour, design, molds.profile)
-        out.append({
-            "name": pour.name,
-            "region": pour.region,
-            "volume_mm3": pour.nominal_volume_mm3,
-            "cast_volume_mm3": pour.cast.volume() if pour.cast is not None else None,
-            "sprue_mm3": pour.sprue_mm3,
-            "mold_parts": [p.name for p in molds.parts_of(pour.mold_of)],
-            "up_direction": [float(v) for v in pour.up],
-            "density_g_cm3": design.material.density_g_cm3,
-            **amounts,
-        })
+        out.append(
+            {
+                "name": pour.name,
+                "region": pour.region,
+                "volume_mm3": pour.nominal_volume_mm3,
+                "cast_volume_mm3": pour.cast.volume() if pour.cast is not None else None,
+                "sprue_mm3": pour.sprue_mm3,
+                "mold_parts": [p.name for p in molds.parts_of(pour.mold_of)],
+                "up_direction": [float(v) for v in pour.up],
+                "density_g_cm3": design.material.density_g_cm3,
+                **amounts,
+            }
+        )
     return out
 
 
@@ -110,21 +117,26 @@ def casting_section(design: Design, molds: MoldSet, checks: list[Check]) -> dict
     }
 
 
-def write_molds(design: Design, out_dir: Path, manifest: Manifest, molds: MoldSet,
-                checks: list[Check]) -> None:
+def write_molds(
+    design: Design, out_dir: Path, manifest: Manifest, molds: MoldSet, checks: list[Check]
+) -> None:
     """Write every mold part and casting.md into ``out_dir`` (an open output folder) and add
     them to ``manifest`` (not written)."""
     for part in molds.parts:
-        record = write_part(mold_part(design, part, molds.profile), out_dir, manifest.metadata,
-                            MOLD_FORMATS)
+        record = write_part(mold_part(design, part, molds.profile), out_dir, manifest.metadata, MOLD_FORMATS)
         manifest.add_part(replace(record, extra=part_entry(part, molds.profile)))
     manifest.add_section("casting", casting_section(design, molds, checks))
     (Path(out_dir) / CASTING_TEXT).write_text(casting_text(design, molds, checks))
 
 
-def export_molds(design: Design, out: Path, process: str | None = None,
-                 strategy: str = DEFAULT_STRATEGY, body_formats: Sequence[str] = DEFAULT_FORMATS,
-                 run_checks: bool = True) -> tuple[Manifest, MoldSet, list[Check]]:
+def export_molds(
+    design: Design,
+    out: Path,
+    process: str | None = None,
+    strategy: str = DEFAULT_STRATEGY,
+    body_formats: Sequence[str] = DEFAULT_FORMATS,
+    run_checks: bool = True,
+) -> tuple[Manifest, MoldSet, list[Check]]:
     """Build and check the molds of ``design`` and write body, molds, casting.md and
     manifest.json into ``out`` atomically. Raises :class:`StageError` (nothing written) if any
     check fails, :class:`DesignError` if the design cannot be molded (e.g. a part is too large

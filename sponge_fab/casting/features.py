@@ -25,16 +25,18 @@ def box(lo: tuple[float, float, float], hi: tuple[float, float, float]) -> mf.Ma
     return mf.Manifold.cube(size).translate(lo)
 
 
-def pin(x: float, y: float, z0: float, z1: float, r0: float, r1: float | None = None,
-        n: int | None = None) -> mf.Manifold:
+def pin(
+    x: float, y: float, z0: float, z1: float, r0: float, r1: float | None = None, n: int | None = None
+) -> mf.Manifold:
     """A vertical (possibly conical) pin from z0 (radius r0) to z1 (radius r1, default r0)."""
     r1 = r0 if r1 is None else r1
     n = n or segments(max(r0, r1))
     return mf.Manifold.cylinder(z1 - z0, r0, r1, n).translate((x, y, z0))
 
 
-def drafted_block(x0: float, y0: float, x1: float, y1: float, z0: float, z1: float,
-                  draft_deg: float, narrow_at_bottom: bool) -> mf.Manifold:
+def drafted_block(
+    x0: float, y0: float, x1: float, y1: float, z0: float, z1: float, draft_deg: float, narrow_at_bottom: bool
+) -> mf.Manifold:
     """A box whose four side faces lean by ``draft_deg``, nominal size at mid-height, narrower at
     the bottom (``narrow_at_bottom``) or at the top."""
     delta = 0.5 * (z1 - z0) * math.tan(math.radians(draft_deg))
@@ -63,8 +65,9 @@ def axis_matrix(origin: tuple[float, float, float], axis: tuple[float, float, fl
     return np.column_stack((e1, e2, ax, np.array(origin, dtype=float)))
 
 
-def cone_hole(x: float, y: float, z_wide: float, z_narrow: float, r_wide: float,
-              taper_deg: float) -> mf.Manifold:
+def cone_hole(
+    x: float, y: float, z_wide: float, z_narrow: float, r_wide: float, taper_deg: float
+) -> mf.Manifold:
     """A tapered pour hole: radius ``r_wide`` at ``z_wide``, narrowing by ``taper_deg`` (half
     angle) to ``z_narrow``; returned with the radius it reaches there."""
     r_narrow = max(0.5 * r_wide, r_wide - abs(z_wide - z_narrow) * math.tan(math.radians(taper_deg)))

@@ -81,9 +81,19 @@ def tray_layout(design: Design, profile: ProcessProfile) -> TrayLayout:
     spout, spout_r = _spout(design, profile, 2 * wall)
     vents = _plate_vents(design, profile, spout)
     return TrayLayout(
-        outline=outline, ring=ring, z_bottom=-2 * wall, z_part=z_in, z_open=z_open,
-        z_top=z_open + max(2 * wall, socket + wall), socket_depth=socket, keys=keys, bolts=bolts,
-        spout=spout, spout_r=spout_r, vents=vents, fitting_vents=_fitting_vents(design, profile),
+        outline=outline,
+        ring=ring,
+        z_bottom=-2 * wall,
+        z_part=z_in,
+        z_open=z_open,
+        z_top=z_open + max(2 * wall, socket + wall),
+        socket_depth=socket,
+        keys=keys,
+        bolts=bolts,
+        spout=spout,
+        spout_r=spout_r,
+        vents=vents,
+        fitting_vents=_fitting_vents(design, profile),
         seat=min(1.0, 0.5 * _cavity_gap(design)),
     )
 
@@ -110,8 +120,10 @@ def _check_core_webs(design: Design, profile: ProcessProfile) -> None:
     for i, row in enumerate(design.h):
         for j, h in enumerate(row):
             if h <= clearance:  # the pin's socket, one clearance wider than the pin, would cut the core
-                raise DesignError(f"h[{i}][{j}] = {h:g} mm: not thicker than the clearance_mm = "
-                                  f"{clearance:g} mm of process {profile.name!r}; it cannot be molded")
+                raise DesignError(
+                    f"h[{i}][{j}] = {h:g} mm: not thicker than the clearance_mm = "
+                    f"{clearance:g} mm of process {profile.name!r}; it cannot be molded"
+                )
     half_l = design.L / 2
     grow = half_l * math.tan(math.radians(profile.pin_draft_deg))  # hole at the tip
     side = half_l * math.tan(math.radians(profile.draft_deg))  # face moves in
@@ -120,13 +132,18 @@ def _check_core_webs(design: Design, profile: ProcessProfile) -> None:
             f"a = {design.a:g} mm: the side wall is {design.a - side:.3g} mm thick where the cavity "
             f"core's {profile.draft_deg:g} deg draft widens the core over L/2, not "
             f"thicker than the clearance_mm = {clearance:g} mm of process {profile.name!r}; "
-            "it cannot be molded")
+            "it cannot be molded"
+        )
     by_cell = {(p.row, p.col): p for p in pores(design)}
     for (i, j), p in by_cell.items():
-        webs = [design.d - p.r_out - by_cell[n].r_out - 2 * grow
-                for n in ((i, j + 1), (i + 1, j)) if n in by_cell]
-        webs += [design.d / 2 - p.r_out - grow - side
-                 for edge in (j == 0, i == 0, j == design.cols - 1, i == design.rows - 1) if edge]
+        webs = [
+            design.d - p.r_out - by_cell[n].r_out - 2 * grow for n in ((i, j + 1), (i + 1, j)) if n in by_cell
+        ]
+        webs += [
+            design.d / 2 - p.r_out - grow - side
+            for edge in (j == 0, i == 0, j == design.cols - 1, i == design.rows - 1)
+            if edge
+        ]
         for web in webs:
             if web < least:
                 raise DesignError(

@@ -60,8 +60,9 @@ def steps(design: Design, molds: MoldSet) -> list[str]:
         f"{prof.layer_height_mm:g} mm layers).",
     ]
     if prof.name == "resin":
-        out.append("Post-cure the resin parts fully (or seal them) so they do not inhibit the "
-                   "silicone's cure.")
+        out.append(
+            "Post-cure the resin parts fully (or seal them) so they do not inhibit the silicone's cure."
+        )
     out += [
         "Coat every surface that touches elastomer with a thin film of mold release and let it dry.",
         "Mold A: stand tray_core on its base (cavity core up); lower tray_lid onto it, pins first, so "

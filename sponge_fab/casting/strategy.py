@@ -28,15 +28,32 @@ def two_pour(design: Design, profile: ProcessProfile) -> MoldSet:
     parts = (*tray_parts(design, profile, lay_a), plate_part(design, profile, lay_b))
     z_open = design.t + design.L
     pours = (
-        Pour("tray", f"bottom plate, side walls, cylinder walls and inlet fitting (z = 0 .. {z_open:g} mm)",
-             tray_cast(design, profile, lay_a), plan.tray_volume_mm3(design),
-             sprue_channels(profile, lay_a), up=(0.0, 0.0, -1.0)),
-        Pour("top-plate", f"top plate with its pores (z = {z_open:g} .. {z_open + design.t:g} mm)",
-             plate_cast(design, profile, lay_b), plan.top_plate_volume_mm3(design), None,
-             up=(0.0, 0.0, -1.0)),
-        Pour("bond", f"joint between the tray's open face and the top plate (z = {z_open:g} mm)",
-             None, plan.joint_area_mm2(design) * profile.bond_layer_mm, None,
-             up=(0.0, 0.0, -1.0), present=("tray", "top-plate"), mold="top-plate"),
+        Pour(
+            "tray",
+            f"bottom plate, side walls, cylinder walls and inlet fitting (z = 0 .. {z_open:g} mm)",
+            tray_cast(design, profile, lay_a),
+            plan.tray_volume_mm3(design),
+            sprue_channels(profile, lay_a),
+            up=(0.0, 0.0, -1.0),
+        ),
+        Pour(
+            "top-plate",
+            f"top plate with its pores (z = {z_open:g} .. {z_open + design.t:g} mm)",
+            plate_cast(design, profile, lay_b),
+            plan.top_plate_volume_mm3(design),
+            None,
+            up=(0.0, 0.0, -1.0),
+        ),
+        Pour(
+            "bond",
+            f"joint between the tray's open face and the top plate (z = {z_open:g} mm)",
+            None,
+            plan.joint_area_mm2(design) * profile.bond_layer_mm,
+            None,
+            up=(0.0, 0.0, -1.0),
+            present=("tray", "top-plate"),
+            mold="top-plate",
+        ),
     )
     info = {"tray": lay_a, "plate": lay_b}
     return MoldSet(DEFAULT_STRATEGY, profile, parts, pours, info)

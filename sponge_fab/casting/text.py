@@ -24,8 +24,10 @@ def casting_text(design: Design, molds: MoldSet, checks: list[Check]) -> str:
     ]
     for pour in molds.pours:
         m = plan.mix(pour, design, prof)
-        lines.append(f"| {pour.name} | {pour.region} | {pour.nominal_volume_mm3 / 1e3:.2f} cm³ | "
-                     f"{m['mix_ml']:.1f} | {m['mix_g']:.1f} |")
+        lines.append(
+            f"| {pour.name} | {pour.region} | {pour.nominal_volume_mm3 / 1e3:.2f} cm³ | "
+            f"{m['mix_ml']:.1f} | {m['mix_g']:.1f} |"
+        )
     waste = plan.mix(molds.pours[0], design, prof)["waste_margin"]
     lines += [
         "",
@@ -37,8 +39,10 @@ def casting_text(design: Design, molds: MoldSet, checks: list[Check]) -> str:
     ]
     for part in molds.parts:
         x, y, z = part.print_size_mm()
-        lines.append(f"- `{design.name}_{part.name}` ({part.pour}): {part.description}; "
-                     f"{x:.0f} x {y:.0f} x {z:.0f} mm on the bed")
+        lines.append(
+            f"- `{design.name}_{part.name}` ({part.pour}): {part.description}; "
+            f"{x:.0f} x {y:.0f} x {z:.0f} mm on the bed"
+        )
     lines += ["", "## Steps", ""]
     lines += [f"{k}. {s}" for k, s in enumerate(plan.steps(design, molds), start=1)]
     lines += [

@@ -24,8 +24,9 @@ from sponge_fab.geometry.layout import array_size, pores, segments
 from sponge_fab.profiles import ProcessProfile
 
 
-def plate_pins(design: Design, profile: ProcessProfile, lay: PlateLayout, with_alignment: bool = True
-               ) -> mf.Manifold:
+def plate_pins(
+    design: Design, profile: ProcessProfile, lay: PlateLayout, with_alignment: bool = True
+) -> mf.Manifold:
     """The pore pins of mold B (mm): drafted through the plate (narrow end down, towards the
     tray), then the alignment pins into the tray's pores."""
     k = math.tan(math.radians(profile.draft_deg))
@@ -62,8 +63,15 @@ def plate_part(design: Design, profile: ProcessProfile, lay: PlateLayout) -> Mol
     body = body - ft.box((-a, -a, lay.z_rim - 1.0), (wx + a, wy + a, lay.z_floor))
     body = body + plate_pins(design, profile, lay) + _inlet_mark(design, lay, wall)
     rot = np.diag([1.0, -1.0, -1.0, 1.0])
-    return MoldPart("top_plate", "top-plate", body, (0.0, 0.0, 1.0), 0, at_origin(body, rot),
-                    "mold B: pocket and pore pins of the top plate, alignment pins for the tray")
+    return MoldPart(
+        "top_plate",
+        "top-plate",
+        body,
+        (0.0, 0.0, 1.0),
+        0,
+        at_origin(body, rot),
+        "mold B: pocket and pore pins of the top plate, alignment pins for the tray",
+    )
 
 
 def _inlet_mark(design: Design, lay: PlateLayout, wall: float) -> mf.Manifold:

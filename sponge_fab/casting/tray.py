@@ -43,8 +43,9 @@ def envelope(design: Design) -> mf.Manifold:
     return block + fitting(design)
 
 
-def pin_radii(design: Design, profile: ProcessProfile, r_nominal: float, z0: float, z1: float
-              ) -> tuple[float, float]:
+def pin_radii(
+    design: Design, profile: ProcessProfile, r_nominal: float, z0: float, z1: float
+) -> tuple[float, float]:
     """Radii at z0 and z1 of a pore pin or core hole of nominal radius ``r_nominal`` (mm),
     narrowing upwards by ``pin_draft_deg``, nominal at the cylinders' mid-height."""
     k = math.tan(math.radians(profile.pin_draft_deg))
@@ -52,8 +53,9 @@ def pin_radii(design: Design, profile: ProcessProfile, r_nominal: float, z0: flo
     return r_nominal - k * (z0 - z_mid), r_nominal - k * (z1 - z_mid)
 
 
-def pore_pins(design: Design, profile: ProcessProfile, z0: float, z1: float, grow: float = 0.0
-              ) -> mf.Manifold:
+def pore_pins(
+    design: Design, profile: ProcessProfile, z0: float, z1: float, grow: float = 0.0
+) -> mf.Manifold:
     """One pin per pore from z0 to z1 (radius ``R - h_ij/2``, drafted), grown by ``grow`` (mm)."""
     solids = []
     for p in pores(design):
@@ -128,8 +130,10 @@ def socket_roof(design: Design, lay: TrayLayout, clearance: float) -> mf.Manifol
     # inner face, so no face of the cut lies in a face of the core.
     k = 1.01 * rho / math.sqrt(2.0)
     d = 0.1 * k
-    tri = mf.CrossSection([np.array([(0.0, 0.0), (-(k - d), -(k + d)), (-2.0 * k, 0.0), (-(k - d), k + d)])],
-                          mf.FillRule.EvenOdd)
+    tri = mf.CrossSection(
+        [np.array([(0.0, 0.0), (-(k - d), -(k + d)), (-2.0 * k, 0.0), (-(k - d), k + d)])],
+        mf.FillRule.EvenOdd,
+    )
     s0, s1 = -design.a - lay.seat - clearance - 0.05, -design.a + 0.3
     return _on_axis(design, mf.Manifold.extrude(tri, s1 - s0).translate((0.0, 0.0, s0)))
 
@@ -147,22 +151,23 @@ def tray_parts(design: Design, profile: ProcessProfile, lay: TrayLayout) -> list
     x0, y0, x1, y1 = lay.outline
     env = envelope(design)
     channel = inlet_channel(design, lay, c)
-    bolts = mf.Manifold.compose([
-        ft.pin(x, y, lay.z_bottom - 1, lay.z_top + 1, profile.bolt_diameter_mm / 2)
-        for x, y in lay.bolts
-    ])
+    bolts = mf.Manifold.compose(
+        [ft.pin(x, y, lay.z_bottom - 1, lay.z_top + 1, profile.bolt_diameter_mm / 2) for x, y in lay.bolts]
+    )
     key_r = profile.key_diameter_mm / 2
     key_h = profile.key_height_mm
     draft = profile.draft_deg
     # keys: full radius at the parting plane, drafted towards the tip
     k = math.tan(math.radians(draft))
-    keys = mf.Manifold.compose([
-        ft.pin(x, y, lay.z_part - 1.0, lay.z_part + key_h, key_r + k, key_r - k * key_h)
-        for x, y in lay.keys
-    ])
-    key_sockets = mf.Manifold.compose([
-        ft.pin(x, y, lay.z_part - 1.0, lay.z_part + key_h + c, key_r + c) for x, y in lay.keys
-    ])
+    keys = mf.Manifold.compose(
+        [
+            ft.pin(x, y, lay.z_part - 1.0, lay.z_part + key_h, key_r + k, key_r - k * key_h)
+            for x, y in lay.keys
+        ]
+    )
+    key_sockets = mf.Manifold.compose(
+        [ft.pin(x, y, lay.z_part - 1.0, lay.z_part + key_h + c, key_r + c) for x, y in lay.keys]
+    )
 
     lid = ft.box((x0, y0, lay.z_bottom), (x1, y1, lay.z_part)) - env
     lid = lid + pore_pins(design, profile, lay.z_bottom / 2, lay.z_open + lay.socket_depth)
@@ -176,12 +181,33 @@ def tray_parts(design: Design, profile: ProcessProfile, lay: TrayLayout) -> list
 
     pin = inlet_pin(design, lay)
     return [
-        MoldPart("tray_lid", "tray", lid, (0.0, 0.0, -1.0), 1, _flat(lid, flip=False),
-                 "lid of mold A: bottom face, pore pins, keys, pour spout and vents"),
-        MoldPart("tray_core", "tray", core, (0.0, 0.0, 1.0), 2, _flat(core, flip=True),
-                 "core of mold A: cavity core with a hole per cell, base and upper frame"),
-        MoldPart("inlet_pin", "tray", pin, inlet_frame(design).axis, 0, _pin_pose(design, pin),
-                 "inlet pin: forms the bore through the side wall and the fitting"),
+        MoldPart(
+            "tray_lid",
+            "tray",
+            lid,
+            (0.0, 0.0, -1.0),
+            1,
+            _flat(lid, flip=False),
+            "lid of mold A: bottom face, pore pins, keys, pour spout and vents",
+        ),
+        MoldPart(
+            "tray_core",
+            "tray",
+            core,
+            (0.0, 0.0, 1.0),
+            2,
+            _flat(core, flip=True),
+            "core of mold A: cavity core with a hole per cell, base and upper frame",
+        ),
+        MoldPart(
+            "inlet_pin",
+            "tray",
+            pin,
+            inlet_frame(design).axis,
+            0,
+            _pin_pose(design, pin),
+            "inlet pin: forms the bore through the side wall and the fitting",
+        ),
     ]
 
 

@@ -44,8 +44,9 @@ app = typer.Typer(
 
 @app.callback()
 def _root(
-    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
-                                          help="Print the version and exit.")] = False,
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+    ] = False,
 ) -> None:
     """Design, fabricate and validate inflatable soft porous metamaterials (SPoNGe)."""
 
@@ -68,18 +69,28 @@ def choice(values: Sequence[str]) -> str:
 def example(*lines: str, design: bool = True) -> str:
     """The help's closing paragraphs: what the ``DESIGN.yaml`` argument is (``design``), then example
     command lines kept as written (Click's ``\\b`` marker)."""
-    arg = ("DESIGN.yaml: a design file (YAML); `sponge-fab templates` lists the bundled ones.\n\n"
-           if design else "")
+    arg = (
+        "DESIGN.yaml: a design file (YAML); `sponge-fab templates` lists the bundled ones.\n\n"
+        if design
+        else ""
+    )
     return arg + "\b\nExample:\n" + "\n".join(f"  {line}" for line in lines)
 
 
 # Hidden from the argument list (typer would print it as ``DESIGN.yaml <path>``); the usage line
 # shows it and :func:`example` says what it is.
-DesignFile = Annotated[Path, typer.Argument(help="Design file (YAML).", metavar="DESIGN.yaml",
-                                            show_default=False, hidden=True)]
-OutputDir = Annotated[Path, typer.Option(
-    "-o", "--output", metavar="DIR", help="Output folder (replaced whole; must be new, empty, or an "
-    "earlier sponge-fab output).")]
+DesignFile = Annotated[
+    Path, typer.Argument(help="Design file (YAML).", metavar="DESIGN.yaml", show_default=False, hidden=True)
+]
+OutputDir = Annotated[
+    Path,
+    typer.Option(
+        "-o",
+        "--output",
+        metavar="DIR",
+        help="Output folder (replaced whole; must be new, empty, or an earlier sponge-fab output).",
+    ),
+]
 JsonFlag = Annotated[bool, typer.Option("--json", help="Print JSON for scripts.")]
 
 

@@ -13,19 +13,36 @@ from sponge_fab.cli.app import DesignFile, app, choice, console, example, user_e
 if TYPE_CHECKING:
     from sponge_fab.build import BuildResult
 
-FidelityOpt = Annotated[str, typer.Option(
-    "--fidelity", "--mesh", metavar=choice(FIDELITIES),
-    help="FE mesh (the next finer level is run once more for the convergence figure).")]
+FidelityOpt = Annotated[
+    str,
+    typer.Option(
+        "--fidelity",
+        "--mesh",
+        metavar=choice(FIDELITIES),
+        help="FE mesh (the next finer level is run once more for the convergence figure).",
+    ),
+]
 
 
-@app.command("build", epilog=example("sponge-fab build templates/gripper4x2.yaml -o build/gripper4x2",
-                                     "sponge-fab build my.yaml --no-fe   # about 10 s, no FE"))
+@app.command(
+    "build",
+    epilog=example(
+        "sponge-fab build templates/gripper4x2.yaml -o build/gripper4x2",
+        "sponge-fab build my.yaml --no-fe   # about 10 s, no FE",
+    ),
+)
 @user_errors
 def build_cmd(
     design_file: DesignFile,
-    output: Annotated[Path | None, typer.Option(
-        "-o", "--output", metavar="DIR", help="Output folder (default build/<design name>); replaced "
-        "only when the whole build succeeded.")] = None,
+    output: Annotated[
+        Path | None,
+        typer.Option(
+            "-o",
+            "--output",
+            metavar="DIR",
+            help="Output folder (default build/<design name>); replaced only when the whole build succeeded.",
+        ),
+    ] = None,
     no_fe: Annotated[bool, typer.Option("--no-fe", help="Skip the FE stage (quick look).")] = False,
     fidelity: FidelityOpt = "default",
 ) -> None:
@@ -50,17 +67,37 @@ def _summary(result: BuildResult, out: Path) -> bool:
     """Print the cell table, checks and warnings; True if a check failed."""
     from rich.table import Table
 
-    table = Table(title=f"{result.design.name}: predictions per cell (FE columns: the lowest FE mode "
-                        "that moves the cell)")
-    for col in ("row", "col", "h (mm)", "analytical pcr (kPa)", "analytical n", "FE mode", "FE pcr (kPa)",
-                "FE n", "FE share", "FE mode 1: n"):
+    table = Table(
+        title=f"{result.design.name}: predictions per cell (FE columns: the lowest FE mode "
+        "that moves the cell)"
+    )
+    for col in (
+        "row",
+        "col",
+        "h (mm)",
+        "analytical pcr (kPa)",
+        "analytical n",
+        "FE mode",
+        "FE pcr (kPa)",
+        "FE n",
+        "FE share",
+        "FE mode 1: n",
+    ):
         table.add_column(col, justify="right")
     fe_cells = {(c.row, c.col): c for c in result.fe.cells} if result.fe is not None else {}
     for a in result.analytical:
         fe = fe_cells.get((a.row, a.col))
-        values = ("-",) * 5 if fe is None else (
-            _val(fe.mode, "d"), _val(fe.pcr_kpa, ".3f"), _val(fe.n, "d"), _val(fe.share, ".2f"),
-            _val(fe.n_mode1, "d"))
+        values = (
+            ("-",) * 5
+            if fe is None
+            else (
+                _val(fe.mode, "d"),
+                _val(fe.pcr_kpa, ".3f"),
+                _val(fe.n, "d"),
+                _val(fe.share, ".2f"),
+                _val(fe.n_mode1, "d"),
+            )
+        )
         table.add_row(str(a.row), str(a.col), f"{a.h_mm:g}", f"{a.pcr_kpa:.3f}", str(a.buckling.n), *values)
     # piped output has no width limit: keep every number whole (a terminal wraps as usual)
     console.print(table, width=None if console.is_terminal else 170)
@@ -73,6 +110,9 @@ def _summary(result: BuildResult, out: Path) -> bool:
     for w in result.warnings:
         console.print(f"[yellow]warning:[/] {w}", highlight=False)
     parts = len(result.manifest["parts"])
-    console.print(f"wrote {parts} parts and {len(result.files)} files, {out / 'manifest.json'} and "
-                  f"{out / result.report_path.name}", highlight=False)
+    console.print(
+        f"wrote {parts} parts and {len(result.files)} files, {out / 'manifest.json'} and "
+        f"{out / result.report_path.name}",
+        highlight=False,
+    )
     return bool(fails)

@@ -50,9 +50,7 @@ def material_cards() -> dict[str, Material]:
     cards = {}
     for key, card in yaml.safe_load(text).items():
         if card["model"] == "neo-hookean":
-            cards[key] = from_neo_hookean(
-                key, card["C10_MPa"], card["D1_per_MPa"], card["density_g_cm3"]
-            )
+            cards[key] = from_neo_hookean(key, card["C10_MPa"], card["D1_per_MPa"], card["density_g_cm3"])
         else:  # a linear card: E and nu given directly
             cards[key] = Material(
                 name=key, E_mpa=card["E_MPa"], nu=card["nu"], density_g_cm3=card["density_g_cm3"]

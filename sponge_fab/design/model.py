@@ -376,8 +376,7 @@ def expand_cell_field(
                 raise ValueError(f"{key}: matrix has {len(value)} rows, the design has rows = {rows}")
             return tuple(tuple(_list(r, cols, f"{key}[{i}]", "cols", parse)) for i, r in enumerate(value))
         raise ValueError(
-            f"{key}: a flat list is ambiguous; write {{rows: [...]}}, {{cols: [...]}} or a "
-            "rows x cols matrix"
+            f"{key}: a flat list is ambiguous; write {{rows: [...]}}, {{cols: [...]}} or a rows x cols matrix"
         )
     try:
         single = parse(value)

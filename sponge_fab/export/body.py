@@ -31,16 +31,18 @@ def body_part(design: Design, with_solid: bool = True) -> Part:
     )
 
 
-def write_body(design: Design, out_dir: Path, manifest: Manifest,
-               formats: Sequence[str] = DEFAULT_FORMATS) -> None:
+def write_body(
+    design: Design, out_dir: Path, manifest: Manifest, formats: Sequence[str] = DEFAULT_FORMATS
+) -> None:
     """Build, check and write the body into ``out_dir`` (an already open output folder) and list
     it in ``manifest`` (the manifest itself is not written)."""
     part = body_part(design, with_solid="step" in formats)
     manifest.add_part(write_part(part, out_dir, manifest.metadata, formats))
 
 
-def export_body(design: Design, out: Path, cell_data: CellData | None = None,
-                formats: Sequence[str] = DEFAULT_FORMATS) -> Manifest:
+def export_body(
+    design: Design, out: Path, cell_data: CellData | None = None, formats: Sequence[str] = DEFAULT_FORMATS
+) -> Manifest:
     """Write the body of ``design`` (STL, STEP, 3MF) and ``manifest.json`` into ``out``,
     atomically: on any failure an earlier ``out`` is left untouched. Returns the manifest."""
     manifest = Manifest.for_design(design, cell_data)

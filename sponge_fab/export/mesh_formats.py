@@ -56,9 +56,12 @@ def write_stl(part: Part, path: Path, meta: Metadata) -> None:
 
 def write_3mf(part: Part, path: Path, meta: Metadata) -> None:
     """3MF (core spec, unit mm) of ``part.mesh`` with the metadata listed in the module doc."""
-    entries = [("[Content_Types].xml", _CONTENT_TYPES), ("_rels/.rels", _RELS),
-               ("3D/3dmodel.model", _model_xml(part, meta)),
-               ("Metadata/Slic3r_PE_model.config", _slicer_model_config(part))]
+    entries = [
+        ("[Content_Types].xml", _CONTENT_TYPES),
+        ("_rels/.rels", _RELS),
+        ("3D/3dmodel.model", _model_xml(part, meta)),
+        ("Metadata/Slic3r_PE_model.config", _slicer_model_config(part)),
+    ]
     if part.print_settings:
         entries.append(("Metadata/Slic3r_PE.config", slicer_config(part.print_settings)))
     with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=6) as zf:
@@ -151,8 +154,10 @@ def _read_3mf(path: Path) -> trimesh.Trimesh:
     faces: list[np.ndarray] = []
     for mesh in root.iter(f"{{{_CORE}}}mesh"):
         v = np.array([[float(e.get(k, "nan")) for k in "xyz"] for e in mesh.iter(f"{{{_CORE}}}vertex")])
-        f = np.array([[int(e.get(k, "-1")) for k in ("v1", "v2", "v3")]
-                      for e in mesh.iter(f"{{{_CORE}}}triangle")], dtype=np.int64)
+        f = np.array(
+            [[int(e.get(k, "-1")) for k in ("v1", "v2", "v3")] for e in mesh.iter(f"{{{_CORE}}}triangle")],
+            dtype=np.int64,
+        )
         faces.append(f.reshape(-1, 3) + sum(len(x) for x in verts))
         verts.append(v.reshape(-1, 3))
     if not faces:

@@ -95,7 +95,7 @@ def read_step_cells(path: Path) -> list[dict[str, Any]]:
     Writers wrap long strings over lines; ISO 10303-21 says the line breaks are not part of the
     string, so they are dropped before the JSON is parsed."""
     text = Path(path).read_text(errors="replace")
-    header = text[text.index("FILE_DESCRIPTION"):text.index("FILE_NAME")]
+    header = text[text.index("FILE_DESCRIPTION") : text.index("FILE_NAME")]
     strings = [re.sub(r"[\r\n]", "", s).replace("''", "'") for s in re.findall(r"'((?:[^']|'')*)'", header)]
     return [json.loads(s) for s in strings if s.startswith("{")]
 

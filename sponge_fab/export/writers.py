@@ -48,8 +48,10 @@ def _step_volume(path: Path, part: Part) -> float:
     if n_in != n_out:
         raise StageError(f"{what}: {n_out} faces, the written solid has {n_in}")
     if part.solid is not None and abs(check.volume_mm3 / part.solid.Volume() - 1) > 1e-6:
-        raise StageError(f"{what}: volume {check.volume_mm3:.6g} mm^3 differs from the written "
-                         f"solid's {part.solid.Volume():.6g} mm^3")
+        raise StageError(
+            f"{what}: volume {check.volume_mm3:.6g} mm^3 differs from the written "
+            f"solid's {part.solid.Volume():.6g} mm^3"
+        )
     return check.volume_mm3
 
 

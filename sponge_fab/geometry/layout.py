@@ -46,9 +46,7 @@ class InletFrame:
 
 def pores(design: Design) -> list[Pore]:
     """Every cell's cylinder, row by row (radii R -/+ h_ij/2, mm)."""
-    return [
-        Pore(c.row, c.col, c.x, c.y, design.R - c.h / 2, design.R + c.h / 2) for c in design.cells
-    ]
+    return [Pore(c.row, c.col, c.x, c.y, design.R - c.h / 2, design.R + c.h / 2) for c in design.cells]
 
 
 def array_size(design: Design) -> tuple[float, float]:

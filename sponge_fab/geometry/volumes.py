@@ -35,10 +35,7 @@ def body_volume_mm3(design: Design) -> float:
     height = design.L + 2 * design.t
     pore_vol = sum(math.pi * p.r_in**2 * height for p in pores(design))
     bore_vol = math.pi * (design.inlet.bore_d / 2) ** 2 * design.a
-    return (
-        block_volume_mm3(design) - cavity_volume_mm3(design) - pore_vol - bore_vol
-        + fitting_volume(design)
-    )
+    return block_volume_mm3(design) - cavity_volume_mm3(design) - pore_vol - bore_vol + fitting_volume(design)
 
 
 def derived(design: Design) -> dict[str, float]:

@@ -4,6 +4,14 @@ from sponge_fab.mesh.meshing import FIDELITIES, ShellMesh, fidelity_table, maxh_
 from sponge_fab.mesh.surfaces import REGION_PATTERNS, MidSurface, cavity_surface, cell_name, tube_surface
 
 __all__ = [
-    "FIDELITIES", "REGION_PATTERNS", "MidSurface", "ShellMesh", "cavity_surface", "cell_name",
-    "fidelity_table", "maxh_for", "mesh_surface", "tube_surface",
+    "FIDELITIES",
+    "REGION_PATTERNS",
+    "MidSurface",
+    "ShellMesh",
+    "cavity_surface",
+    "cell_name",
+    "fidelity_table",
+    "maxh_for",
+    "mesh_surface",
+    "tube_surface",
 ]

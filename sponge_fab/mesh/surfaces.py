@@ -62,7 +62,8 @@ def cavity_surface(design: Design, periodic: bool = False) -> MidSurface:
     box = occ.Box(occ.Pnt(lo[0], lo[1], z0), occ.Pnt(hi[0], hi[1], z1))
     holes = [
         occ.Cylinder(occ.Pnt((j + 0.5) * d, (i + 0.5) * d, z0 - 1.0), occ.Z, r=R, h=z1 - z0 + 2.0)
-        for i in range(rows) for j in range(cols)
+        for i in range(rows)
+        for j in range(cols)
     ]
     cavity = box - (occ.Glue(holes) if len(holes) > 1 else holes[0])
     thickness: dict[str, float] = {"plate_bottom": t, "plate_top": t}

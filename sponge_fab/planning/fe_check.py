@@ -42,14 +42,24 @@ class FeCheck:
     tol: float
 
     def as_dict(self) -> dict:
-        return {"converged": self.converged, "tol": self.tol, "steps": [
-            {"fe_kpa": {k: round(v, 6) for k, v in s.fe_kpa.items()},
-             "analytical_target_kpa": {k: round(v, 6) for k, v in s.analytical_target_kpa.items()}}
-            for s in self.steps]}
+        return {
+            "converged": self.converged,
+            "tol": self.tol,
+            "steps": [
+                {
+                    "fe_kpa": {k: round(v, 6) for k, v in s.fe_kpa.items()},
+                    "analytical_target_kpa": {k: round(v, 6) for k, v in s.analytical_target_kpa.items()},
+                }
+                for s in self.steps
+            ],
+        }
 
 
 def fe_corrected(
-    solve: Callable[[Targets], Inverse], targets: Targets, fe_pcr: FePcr, tol: float = 0.02,
+    solve: Callable[[Targets], Inverse],
+    targets: Targets,
+    fe_pcr: FePcr,
+    tol: float = 0.02,
     max_steps: int = 4,
 ) -> FeCheck:
     """Correct an analytical inverse design with an FE model until FE hits the targets.
@@ -70,8 +80,10 @@ def fe_corrected(
         for g in targets.groups:
             known = [fe[rc] for rc in g.cells if fe.get(rc) is not None]
             if not known:
-                raise StageError(f"--check-fe: none of the computed FE modes moves group {g.label}; "
-                                 "its FE pcr is above the modes computed")
+                raise StageError(
+                    f"--check-fe: none of the computed FE modes moves group {g.label}; "
+                    "its FE pcr is above the modes computed"
+                )
             fe_g[g.label] = min(known)
         steps.append(FeStep(fe_g, {g.label: g.pcr_kpa for g in current.groups}))
         done = all(abs(fe_g[g.label] / g.pcr_kpa - 1) <= tol for g in targets.groups)
@@ -81,8 +93,10 @@ def fe_corrected(
         try:
             result = solve(current)
         except DesignError as exc:
-            raise DesignError(f"after the FE correction (FE pcr {_fe_text(fe_g)}), the analytical "
-                              f"target moved out of reach: {exc}") from None
+            raise DesignError(
+                f"after the FE correction (FE pcr {_fe_text(fe_g)}), the analytical "
+                f"target moved out of reach: {exc}"
+            ) from None
 
 
 def _fe_text(fe_g: dict[str, float]) -> str:
@@ -99,8 +113,10 @@ def solve_fe_pcr() -> FePcr:
         module = importlib.import_module(FE_MODULE)
     except ModuleNotFoundError as exc:
         if exc.name and FE_MODULE.startswith(exc.name):
-            raise StageError(f"--check-fe: the FE stage ({FE_MODULE}) is not part of this build; "
-                             "run without --check-fe for the analytical result") from None
+            raise StageError(
+                f"--check-fe: the FE stage ({FE_MODULE}) is not part of this build; "
+                "run without --check-fe for the analytical result"
+            ) from None
         raise StageError(f"--check-fe: the FE stage could not be loaded: {exc}") from None
     fn = getattr(module, FE_FUNCTION, None)
     if not callable(fn):

@@ -55,8 +55,10 @@ class Targets:
 
     def scaled(self, factors: dict[str, float]) -> Targets:
         """The same targets with group ``label`` multiplied by ``factors[label]``."""
-        return Targets(self.form, tuple(
-            TargetGroup(g.label, g.cells, g.pcr_kpa * factors.get(g.label, 1.0)) for g in self.groups))
+        return Targets(
+            self.form,
+            tuple(TargetGroup(g.label, g.cells, g.pcr_kpa * factors.get(g.label, 1.0)) for g in self.groups),
+        )
 
 
 @dataclass(frozen=True)
@@ -70,11 +72,17 @@ class Inverse:
 
     def as_dict(self) -> dict:
         return {
-            "vary": self.vary, "form": self.targets.form, "L_mm": self.design.L,
+            "vary": self.vary,
+            "form": self.targets.form,
+            "L_mm": self.design.L,
             "groups": [
-                {"label": g.label, "cells": [list(rc) for rc in g.cells], "target_kpa": round(g.pcr_kpa, 6),
-                 "h_mm": self.design.h[g.cells[0][0]][g.cells[0][1]],
-                 "pcr_kpa": round(self.achieved_kpa[g.label], 6)}
+                {
+                    "label": g.label,
+                    "cells": [list(rc) for rc in g.cells],
+                    "target_kpa": round(g.pcr_kpa, 6),
+                    "h_mm": self.design.h[g.cells[0][0]][g.cells[0][1]],
+                    "pcr_kpa": round(self.achieved_kpa[g.label], 6),
+                }
                 for g in self.targets.groups
             ],
         }
@@ -89,8 +97,9 @@ def parse_targets(value: Any, design: Design) -> Targets:
         try:
             value = yaml.safe_load(value)
         except yaml.YAMLError:
-            raise DesignError(f"--target = {value!r}: not a number, {{rows: [...]}}, {{cols: [...]}} "
-                              "or a matrix") from None
+            raise DesignError(
+                f"--target = {value!r}: not a number, {{rows: [...]}}, {{cols: [...]}} or a matrix"
+            ) from None
     rows, cols = design.rows, design.cols
     try:
         pcr = expand_cell_field(value, rows, cols, "--target", _target_kpa)
@@ -103,8 +112,12 @@ def parse_targets(value: Any, design: Design) -> Targets:
         groups = [TargetGroup(f"col {j}", tuple((i, j) for i in range(rows)), pcr[0][j]) for j in range(cols)]
         return Targets("cols", tuple(groups))
     if isinstance(value, list | tuple):
-        return Targets("cells", tuple(TargetGroup(f"cell ({i},{j})", ((i, j),), pcr[i][j])
-                                      for i in range(rows) for j in range(cols)))
+        return Targets(
+            "cells",
+            tuple(
+                TargetGroup(f"cell ({i},{j})", ((i, j),), pcr[i][j]) for i in range(rows) for j in range(cols)
+            ),
+        )
     everything = tuple((i, j) for i in range(rows) for j in range(cols))
     return Targets("all", (TargetGroup("all cells", everything, pcr[0][0]),))
 
@@ -122,12 +135,16 @@ def h_range(design: Design) -> tuple[float, float, str]:
     thin = THIN_SHELL_MAX_H_OVER_R * design.R
     overlap = math.nextafter(design.d - 2 * design.R, 0.0)
     hi = min(thin, overlap)
-    why_hi = (f"thin shell h/R <= {THIN_SHELL_MAX_H_OVER_R}" if thin <= overlap
-              else f"no overlap 2R + h < d = {design.d:g} mm")
+    why_hi = (
+        f"thin shell h/R <= {THIN_SHELL_MAX_H_OVER_R}"
+        if thin <= overlap
+        else f"no overlap 2R + h < d = {design.d:g} mm"
+    )
     if hi <= cast:
         raise DesignError(
             f"h: no printable thin wall for R = {design.R:g} mm, d = {design.d:g} mm: process "
-            f"{design.process} casts walls from {cast:g} mm, {why_hi} allows at most {hi:g} mm")
+            f"{design.process} casts walls from {cast:g} mm, {why_hi} allows at most {hi:g} mm"
+        )
     return cast, hi, f"from min_cast_wall_mm = {cast:g} mm of process {design.process} to {why_hi}"
 
 
@@ -142,8 +159,16 @@ def _pcr_kpa(design: Design, h: float, L: float, model: str) -> float:
     return critical_pressure(design.R, L, h, design.d, mat.E_mpa, mat.nu, model).pcr_kpa
 
 
-def _solve(f: Callable[[float], float], lo: float, hi: float, target: float, label: str, what: str,
-           unit_limits: str, increasing: bool) -> float:
+def _solve(
+    f: Callable[[float], float],
+    lo: float,
+    hi: float,
+    target: float,
+    label: str,
+    what: str,
+    unit_limits: str,
+    increasing: bool,
+) -> float:
     """Root of f(x) = target on [lo, hi]; DesignError naming the nearest reachable value if none."""
     f_lo, f_hi = f(lo), f(hi)
     p_min, p_max = (f_lo, f_hi) if increasing else (f_hi, f_lo)
@@ -155,7 +180,8 @@ def _solve(f: Callable[[float], float], lo: float, hi: float, target: float, lab
         raise DesignError(
             f"target pcr for {label} = {target:g} kPa is out of reach: {what} in [{lo:.4g}, {hi:.4g}] mm "
             f"({unit_limits}) gives {p_min:.4g}-{p_max:.4g} kPa; nearest reachable {near:.4g} kPa "
-            f"({what} = {x_near:.4g} mm)")
+            f"({what} = {x_near:.4g} mm)"
+        )
     if target in (f_lo, f_hi):
         return lo if target == f_lo else hi
     return brentq(lambda x: f(x) - target, lo, hi, xtol=XTOL_MM, rtol=1e-12)
@@ -167,8 +193,16 @@ def inverse_h(design: Design, targets: Targets, model: str | None = None) -> Inv
     lo, hi, limits = h_range(design)
     h = [list(row) for row in design.h]
     for g in targets.groups:
-        x = _solve(lambda v: _pcr_kpa(design, v, design.L, model), lo, hi, g.pcr_kpa, g.label, "h",
-                   limits, increasing=True)
+        x = _solve(
+            lambda v: _pcr_kpa(design, v, design.L, model),
+            lo,
+            hi,
+            g.pcr_kpa,
+            g.label,
+            "h",
+            limits,
+            increasing=True,
+        )
         x = min(max(round(x, H_DECIMALS), lo), hi)
         for i, j in g.cells:
             h[i][j] = x
@@ -179,17 +213,28 @@ def inverse_h(design: Design, targets: Targets, model: str | None = None) -> Inv
 def inverse_L(design: Design, targets: Targets, model: str | None = None) -> Inverse:
     """Solve one common length L so that the first cells to buckle do so at the single target."""
     if targets.form != "all":
-        raise DesignError("--vary L: one L serves all cells, so give one target (e.g. --target 1.2); "
-                          f"got targets per {targets.form}")
+        raise DesignError(
+            "--vary L: one L serves all cells, so give one target (e.g. --target 1.2); "
+            f"got targets per {targets.form}"
+        )
     model = model or design.model
     lo, hi, limits = L_range(design)
     h_first = min(min(row) for row in design.h)  # the thinnest wall buckles first
     g = targets.groups[0]
-    x = _solve(lambda v: _pcr_kpa(design, h_first, v, model), lo, hi, g.pcr_kpa, "the first cells", "L",
-               limits, increasing=False)
+    x = _solve(
+        lambda v: _pcr_kpa(design, h_first, v, model),
+        lo,
+        hi,
+        g.pcr_kpa,
+        "the first cells",
+        "L",
+        limits,
+        increasing=False,
+    )
     new = _rebuild(design, {"L": round(x, H_DECIMALS)})
-    return Inverse(new, targets, "L", {g.label: min(_pcr_kpa(new, v, new.L, model)
-                                                    for row in new.h for v in row)})
+    return Inverse(
+        new, targets, "L", {g.label: min(_pcr_kpa(new, v, new.L, model) for row in new.h for v in row)}
+    )
 
 
 def _rebuild(design: Design, changes: dict) -> Design:
@@ -238,5 +283,7 @@ def design_mapping(base: dict, result: Inverse, name: str | None = None) -> dict
 
 
 def _achieved(design: Design, targets: Targets, model: str) -> dict[str, float]:
-    return {g.label: _pcr_kpa(design, design.h[g.cells[0][0]][g.cells[0][1]], design.L, model)
-            for g in targets.groups}
+    return {
+        g.label: _pcr_kpa(design, design.h[g.cells[0][0]][g.cells[0][1]], design.L, model)
+        for g in targets.groups
+    }

@@ -42,12 +42,18 @@ class Margin:
     def source(self) -> str:
         """One line naming where the margin comes from."""
         errs = ", ".join(f"{sid} {100 * e:+.1f} %" for sid, e in self.errors)
-        return (f"largest error of the {self.model} model against the published measured pcr "
-                f"({errs}; sponge_fab/{PUBLISHED})")
+        return (
+            f"largest error of the {self.model} model against the published measured pcr "
+            f"({errs}; sponge_fab/{PUBLISHED})"
+        )
 
     def as_dict(self) -> dict:
-        return {"model": self.model, "rel": round(self.rel, 6), "source": self.source,
-                "errors": {sid: round(e, 6) for sid, e in self.errors}}
+        return {
+            "model": self.model,
+            "rel": round(self.rel, 6),
+            "source": self.source,
+            "errors": {sid: round(e, 6) for sid, e in self.errors},
+        }
 
 
 @cache
@@ -56,15 +62,27 @@ def model_margin(model: str) -> Margin:
     try:
         published = yaml.safe_load((resources.files("sponge_fab") / PUBLISHED).read_text())
     except OSError as exc:
-        raise StageError(f"sponge_fab/{PUBLISHED}: cannot read the published reference values "
-                         f"({exc.strerror})") from None
+        raise StageError(
+            f"sponge_fab/{PUBLISHED}: cannot read the published reference values ({exc.strerror})"
+        ) from None
     errors = []
     for s in published["samples"]:
-        design = design_from_dict({
-            "name": s["id"], "rows": 1, "cols": 1, "R": s["R"], "L": s["L"], "h": s["h"],
-            "d": s["d"], "t": s["t"], "a": s["a"], "model": model,
-            "material": "elite-double-8",  # the card built from the published C10, D1 (tested)
-        }, source=f"sponge_fab/{PUBLISHED}")
+        design = design_from_dict(
+            {
+                "name": s["id"],
+                "rows": 1,
+                "cols": 1,
+                "R": s["R"],
+                "L": s["L"],
+                "h": s["h"],
+                "d": s["d"],
+                "t": s["t"],
+                "a": s["a"],
+                "model": model,
+                "material": "elite-double-8",  # the card built from the published C10, D1 (tested)
+            },
+            source=f"sponge_fab/{PUBLISHED}",
+        )
         pcr = predict(design)[0].pcr_kpa
         errors.append((s["id"], pcr / s["pcr_experiment"] - 1.0))
     return Margin(model, max(abs(e) for _, e in errors), tuple(errors))

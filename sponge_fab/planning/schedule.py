@@ -39,7 +39,8 @@ def time_ratio(eta: float, q1: float, q2: float) -> float:
     if not (0.0 <= eta <= top * (1 + 1e-12)) or math.isnan(eta):
         raise DesignError(
             f"--ratio = {eta:g}: must lie in [0, {top:.4g}] for q1 = {q1:g} and q2 = {q2:g} mL/s "
-            "(q2 / (q1 + q2) is reached with both tubes open all the time)")
+            "(q2 / (q1 + q2) is reached with both tubes open all the time)"
+        )
     return min(eta * q1 / (q2 * (1.0 - eta)), 1.0) if eta < top else 1.0
 
 
@@ -111,16 +112,24 @@ class Schedule:
         v1, v2 = self.volumes_ml
         sp = self.setpoints
         return {
-            "ratio": self.ratio, "T": self.T, "t1_s": self.t1_s, "t2_s": self.t2_s,
-            "total_time_s": self.total_time_s, "volume_f1_ml": v1, "volume_f2_ml": v2,
-            "q1_ml_s": self.ch1.flow_ml_s, "q2_ml_s": self.ch2.flow_ml_s,
+            "ratio": self.ratio,
+            "T": self.T,
+            "t1_s": self.t1_s,
+            "t2_s": self.t2_s,
+            "total_time_s": self.total_time_s,
+            "volume_f1_ml": v1,
+            "volume_f2_ml": v2,
+            "q1_ml_s": self.ch1.flow_ml_s,
+            "q2_ml_s": self.ch2.flow_ml_s,
             "ratio_max": max_ratio(self.ch1.flow_ml_s, self.ch2.flow_ml_s),
             "channel_1": {"row": self.ch1.row, "col": self.ch1.col, "pinch_kpa": self.ch1.pinch.kpa},
             "channel_2": {"row": self.ch2.row, "col": self.ch2.col, "pinch_kpa": self.ch2.pinch.kpa},
             "pinch_source": self.ch1.pinch.source,
-            "setpoints_kpa": {"both_closed": round(sp.closed_kpa, 6),
-                              "fluid_1_only": round(sp.f1_only_kpa, 6),
-                              "both_open": round(sp.both_open_kpa, 6)},
+            "setpoints_kpa": {
+                "both_closed": round(sp.closed_kpa, 6),
+                "fluid_1_only": round(sp.f1_only_kpa, 6),
+                "both_open": round(sp.both_open_kpa, 6),
+            },
             "program": [{"time_s": t, "pressure_kpa": round(p, 6), "state": s} for t, p, s in self.program()],
             "warnings": list(self.warnings),
         }
@@ -134,14 +143,20 @@ def channels(design: Design, margin: Margin, model: str | None = None) -> tuple[
     cells = predict(design, model)
     pinch = cell_grasp(design, cells, margin)
     if pinch is None:
-        raise DesignError("actuation.grasp: a mixing schedule needs each tube's pinch pressure "
-                          "(actuation.grasp, measured, or actuation.grasp_ratio)")
+        raise DesignError(
+            "actuation.grasp: a mixing schedule needs each tube's pinch pressure "
+            "(actuation.grasp, measured, or actuation.grasp_ratio)"
+        )
     tubed = [c for c in cells if (act.flow_ml_s(c.row, c.col) or 0.0) > 0]
     if len(tubed) != 2:
-        raise DesignError(f"actuation.flow: a two-fluid schedule needs exactly two cells with a flow > 0; "
-                          f"this design has {len(tubed)}")
-    ch = sorted((Channel(c.row, c.col, act.flow_ml_s(c.row, c.col) or 0.0, pinch[(c.row, c.col)])
-                 for c in tubed), key=lambda c: -c.pinch.kpa)
+        raise DesignError(
+            f"actuation.flow: a two-fluid schedule needs exactly two cells with a flow > 0; "
+            f"this design has {len(tubed)}"
+        )
+    ch = sorted(
+        (Channel(c.row, c.col, act.flow_ml_s(c.row, c.col) or 0.0, pinch[(c.row, c.col)]) for c in tubed),
+        key=lambda c: -c.pinch.kpa,
+    )
     return ch[0], ch[1]
 
 
@@ -152,7 +167,8 @@ def setpoints(ch1: Channel, ch2: Channel) -> Setpoints:
         raise DesignError(
             f"actuation.grasp: the pinch pressures of cell ({ch2.row},{ch2.col}) (up to "
             f"{band.lo_kpa:.3g} kPa) and cell ({ch1.row},{ch1.col}) (from {band.hi_kpa:.3g} kPa) overlap: "
-            "no pressure closes one tube and leaves the other open")
+            "no pressure closes one tube and leaves the other open"
+        )
     return Setpoints(
         closed_kpa=ch1.pinch.band.hi_kpa * (1 + CLOSE_HEADROOM),
         f1_only_kpa=0.5 * (band.lo_kpa + band.hi_kpa),
@@ -164,7 +180,10 @@ def setpoints(ch1: Channel, ch2: Channel) -> Setpoints:
 
 
 def mixing_schedule(
-    design: Design, ratio: float, volume_ml: float | None = None, total_time_s: float | None = None,
+    design: Design,
+    ratio: float,
+    volume_ml: float | None = None,
+    total_time_s: float | None = None,
     model: str | None = None,
 ) -> Schedule:
     """The schedule giving concentration ``ratio`` of fluid 2, for a total dispensed volume (mL) or a
@@ -183,8 +202,10 @@ def mixing_schedule(
     sp = setpoints(ch1, ch2)
     warnings = []
     if not sp.f1_only_band.selective:
-        warnings.append(f"state (ii) band {sp.f1_only_band.lo_kpa:.3f}-{sp.f1_only_band.hi_kpa:.3f} kPa is "
-                        f"narrow (upper < {1 + MIN_WINDOW_REL:g} x lower): hold the pressure tightly")
+        warnings.append(
+            f"state (ii) band {sp.f1_only_band.lo_kpa:.3f}-{sp.f1_only_band.hi_kpa:.3f} kPa is "
+            f"narrow (upper < {1 + MIN_WINDOW_REL:g} x lower): hold the pressure tightly"
+        )
     return Schedule(ratio, T, total - t2, t2, ch1, ch2, sp, margin, tuple(warnings))
 
 
@@ -206,13 +227,18 @@ def plot_program(schedule: Schedule, path: Path, title: str = "") -> None:
     ax = fig.subplots()
     ax.plot([t for t, _, _ in prog], [p for _, p, _ in prog], lw=2, color="k", label="set-point")
     for ch, style in ((schedule.ch1, "--"), (schedule.ch2, ":")):
-        ax.axhline(ch.pinch.kpa, ls=style, color="tab:red",
-                   label=f"pinch of cell ({ch.row},{ch.col}), {ch.flow_ml_s:g} mL/s: {ch.pinch.kpa:.2f} kPa")
+        ax.axhline(
+            ch.pinch.kpa,
+            ls=style,
+            color="tab:red",
+            label=f"pinch of cell ({ch.row},{ch.col}), {ch.flow_ml_s:g} mL/s: {ch.pinch.kpa:.2f} kPa",
+        )
     ax.set_xlabel("time (s)")
     ax.set_ylabel("pressure (kPa)")
     ax.set_ylim(bottom=0)
-    ax.set_title(title or f"mixing schedule: eta = {100 * schedule.ratio:.3g} %, T = {schedule.T:.3f}",
-                 fontsize=9)
+    ax.set_title(
+        title or f"mixing schedule: eta = {100 * schedule.ratio:.3g} %, T = {schedule.T:.3f}", fontsize=9
+    )
     ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
     fig.savefig(path)

@@ -67,8 +67,10 @@ class Window:
 
     def as_dict(self) -> dict:
         return {
-            "lower_group": self.lower, "upper_group": self.lower + 1,
-            "predicted_kpa": self.predicted.as_list(), "with_margin_kpa": self.buckling.as_list(),
+            "lower_group": self.lower,
+            "upper_group": self.lower + 1,
+            "predicted_kpa": self.predicted.as_list(),
+            "with_margin_kpa": self.buckling.as_list(),
             "selective": self.buckling.selective,
             "grasp_kpa": self.grasp.as_list() if self.grasp else None,
             "grasp_selective": self.grasp.selective if self.grasp else None,
@@ -104,7 +106,9 @@ class WindowPlan:
             "all_buckled_above_kpa": round(self.all_buckled_above_kpa, 6),
             "windows": [w.as_dict() for w in self.windows],
             "grasp_source": self.grasp_source,
-            "grasp": None if self.grasp is None else [
+            "grasp": None
+            if self.grasp is None
+            else [
                 {"row": r, "col": c, "grasp_kpa": round(g.kpa, 6), "band_kpa": g.band.as_list()}
                 for (r, c), g in sorted(self.grasp.items())
             ],
@@ -136,7 +140,9 @@ def cell_grasp(
 
 
 def pressure_windows(
-    design: Design, model: str | None = None, cells: list[CellPrediction] | None = None,
+    design: Design,
+    model: str | None = None,
+    cells: list[CellPrediction] | None = None,
     margin: Margin | None = None,
 ) -> WindowPlan:
     """Group the cells by predicted pcr and give the window between each consecutive pair.
@@ -153,27 +159,35 @@ def pressure_windows(
     for k, (lo, hi) in enumerate(zip(groups, groups[1:], strict=False)):
         g_band = None
         if grasp is not None:
-            g_band = Band(max(grasp[rc].band.hi_kpa for rc in lo.cells),
-                          min(grasp[rc].band.lo_kpa for rc in hi.cells))
-        w = Window(k, Band(lo.pcr_max_kpa, hi.pcr_min_kpa),
-                   Band(lo.pcr_max_kpa * (1 + margin.rel), hi.pcr_min_kpa * (1 - margin.rel)), g_band)
+            g_band = Band(
+                max(grasp[rc].band.hi_kpa for rc in lo.cells), min(grasp[rc].band.lo_kpa for rc in hi.cells)
+            )
+        w = Window(
+            k,
+            Band(lo.pcr_max_kpa, hi.pcr_min_kpa),
+            Band(lo.pcr_max_kpa * (1 + margin.rel), hi.pcr_min_kpa * (1 - margin.rel)),
+            g_band,
+        )
         windows.append(w)
         if not w.buckling.selective:
             warnings.append(
                 f"window {k + 1}-{k + 2} is too narrow for selective actuation: "
                 f"{_band_text(w.buckling)} after the +-{100 * margin.rel:.1f} % model margin "
-                f"(needs upper >= {1 + MIN_WINDOW_REL:g} x lower)")
+                f"(needs upper >= {1 + MIN_WINDOW_REL:g} x lower)"
+            )
         if g_band is not None and not g_band.selective:
             warnings.append(
                 f"grasp window {k + 1}-{k + 2} is too narrow for selective grasping: "
-                f"{_band_text(g_band)} (needs upper >= {1 + MIN_WINDOW_REL:g} x lower)")
+                f"{_band_text(g_band)} (needs upper >= {1 + MIN_WINDOW_REL:g} x lower)"
+            )
     if grasp is not None:
         for c in cells:
             g = grasp[(c.row, c.col)]
             if g.source == MEASURED and g.kpa < c.pcr_kpa * (1 - margin.rel):
                 warnings.append(
                     f"actuation.grasp of cell ({c.row},{c.col}) = {g.kpa:.3g} kPa lies below its "
-                    f"predicted pcr {c.pcr_kpa:.3g} kPa even after the margin: check the measurement")
+                    f"predicted pcr {c.pcr_kpa:.3g} kPa even after the margin: check the measurement"
+                )
     source = None if grasp is None else next(iter(grasp.values())).source
     return WindowPlan(margin, tuple(groups), tuple(windows), grasp, source, tuple(warnings))
 

@@ -65,9 +65,9 @@ def png_size(data: bytes) -> tuple[int, int, float]:
     dpi = 96.0
     pos = 8
     while pos + 8 <= len(data):
-        length, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        length, kind = struct.unpack(">I4s", data[pos : pos + 8])
         if kind == b"pHYs":
-            ppx, _, unit = struct.unpack(">IIB", data[pos + 8:pos + 17])
+            ppx, _, unit = struct.unpack(">IIB", data[pos + 8 : pos + 17])
             if unit == 1:
                 dpi = ppx * 0.0254
             break
@@ -87,8 +87,10 @@ def _img(path: Path | None, alt: str, caption: str = "") -> str:
     css_w = round(w * 96 / dpi)
     data = base64.b64encode(raw).decode("ascii")
     cap = f"<figcaption>{caption}</figcaption>" if caption else ""
-    return (f"<figure class='pic' style='max-width:{css_w}px'><img alt='{html.escape(alt)}' "
-            f"width='{w}' height='{h}' src='data:image/png;base64,{data}'>{cap}</figure>")
+    return (
+        f"<figure class='pic' style='max-width:{css_w}px'><img alt='{html.escape(alt)}' "
+        f"width='{w}' height='{h}' src='data:image/png;base64,{data}'>{cap}</figure>"
+    )
 
 
 def _e(x: object) -> str:
@@ -96,25 +98,33 @@ def _e(x: object) -> str:
 
 
 def _cell_table(cells: list[dict]) -> str:
-    head = ("<tr><th>row</th><th>col</th><th>h (mm)</th><th>analytical p<sub>cr</sub> (kPa)</th>"
-            "<th>n</th><th>FE mode</th><th>FE p<sub>cr</sub> (kPa)</th><th>FE n</th><th>FE share</th>"
-            "<th>FE / analytical</th></tr>")
+    head = (
+        "<tr><th>row</th><th>col</th><th>h (mm)</th><th>analytical p<sub>cr</sub> (kPa)</th>"
+        "<th>n</th><th>FE mode</th><th>FE p<sub>cr</sub> (kPa)</th><th>FE n</th><th>FE share</th>"
+        "<th>FE / analytical</th></tr>"
+    )
     rows = []
     for c in cells:
         a, fe = c["analytical"], c.get("fe")
         if fe:
             ratio = fe["pcr_kpa"] / a["pcr_kpa"]
             agree = "agree" if c.get("agree", True) else "disagree"
-            fe_cols = (f"<td>{fe['mode']}</td><td>{fe['pcr_kpa']:.3f}</td><td>{fe['n']}</td>"
-                       f"<td>{fe.get('share', float('nan')):.2f}</td>"
-                       f"<td class='{agree}'>{ratio:.2f}</td>")
+            fe_cols = (
+                f"<td>{fe['mode']}</td><td>{fe['pcr_kpa']:.3f}</td><td>{fe['n']}</td>"
+                f"<td>{fe.get('share', float('nan')):.2f}</td>"
+                f"<td class='{agree}'>{ratio:.2f}</td>"
+            )
         elif c.get("fe_reached") is False:
-            fe_cols = (f"<td colspan='5' class='disagree'>FE found no buckling pressure: "
-                       f"{_e(c.get('fe_reason', ''))}</td>")
+            fe_cols = (
+                f"<td colspan='5' class='disagree'>FE found no buckling pressure: "
+                f"{_e(c.get('fe_reason', ''))}</td>"
+            )
         else:
             fe_cols = "<td colspan='5' class='muted'>FE not run</td>"
-        rows.append(f"<tr><td>{c['row']}</td><td>{c['col']}</td><td>{c['h_mm']:g}</td>"
-                    f"<td>{a['pcr_kpa']:.3f}</td><td>{a['n']}</td>{fe_cols}</tr>")
+        rows.append(
+            f"<tr><td>{c['row']}</td><td>{c['col']}</td><td>{c['h_mm']:g}</td>"
+            f"<td>{a['pcr_kpa']:.3f}</td><td>{a['n']}</td>{fe_cols}</tr>"
+        )
     return f"<table>{head}{''.join(rows)}</table>"
 
 
@@ -124,8 +134,10 @@ def _windows(windows: list[dict]) -> str:
     items = []
     for w in windows:
         cls = "pass" if w.get("ok", True) else "fail"
-        items.append(f"<li class='{cls}'><b>{_e(w['label'])}</b>: {w['lo_kpa']:.2f} – "
-                     f"{w['hi_kpa']:.2f} kPa. {_e(w.get('note', ''))}</li>")
+        items.append(
+            f"<li class='{cls}'><b>{_e(w['label'])}</b>: {w['lo_kpa']:.2f} – "
+            f"{w['hi_kpa']:.2f} kPa. {_e(w.get('note', ''))}</li>"
+        )
     return f"<ol>{''.join(items)}</ol>"
 
 
@@ -137,20 +149,29 @@ def _fe(data: ReportData) -> str:
     m1 = r.modes[0]
     modes = "".join(
         f"<tr><td>{k + 1}</td><td>{m.pcr_kpa:.3f}</td><td>{_e(m.pattern)}</td><td>{m.n}</td>"
-        f"<td>{len(m.cells)}</td></tr>" for k, m in enumerate(r.modes[:6]))
+        f"<td>{len(m.cells)}</td></tr>"
+        for k, m in enumerate(r.modes[:6])
+    )
     levels = sorted(data.convergence)
     if len(levels) >= 2:
         (n0, p0), (n1, p1) = levels[-2], levels[-1]
-        conv_txt = (f"<p>Mesh convergence: mode 1 at {len(levels)} meshes; between the last two "
-                    f"({n0} and {n1} DOFs) p<sub>cr</sub> goes from {p0:.4f} to {p1:.4f} kPa "
-                    f"({100 * (p0 - p1) / p1:+.2f} %).")
-        conv_txt += (" Two meshes show the size of the last change but not an observed rate of "
-                     "convergence; that needs three.</p>" if len(levels) < 3 else "</p>")
+        conv_txt = (
+            f"<p>Mesh convergence: mode 1 at {len(levels)} meshes; between the last two "
+            f"({n0} and {n1} DOFs) p<sub>cr</sub> goes from {p0:.4f} to {p1:.4f} kPa "
+            f"({100 * (p0 - p1) / p1:+.2f} %)."
+        )
+        conv_txt += (
+            " Two meshes show the size of the last change but not an observed rate of "
+            "convergence; that needs three.</p>"
+            if len(levels) < 3
+            else "</p>"
+        )
     else:
         conv_txt = "<p class='muted'>No mesh-convergence study in this build.</p>"
     inflation = data.views.get("inflation") or (
         "<p class='muted'>Nonlinear inflation states: this build has no nonlinear stage. When one "
-        "runs, its states appear here in the same viewer as the mode shapes.</p>")
+        "runs, its states appear here in the same viewer as the mode shapes.</p>"
+    )
     return (
         f"<p>Model: {_e(r.model)} ({_e(r.supports)}), {_e(r.fidelity)} mesh, {r.dofs} degrees of "
         f"freedom.</p><p>Mode 1 buckles at <b>{m1.pcr_kpa:.3f} kPa</b>: pattern <b>{_e(m1.pattern)}"
@@ -170,7 +191,8 @@ def _casting(data: ReportData) -> str:
     parts = "".join(f"<li>{_e(p['name'])} (pour: {_e(p.get('pour', ''))})</li>" for p in c["parts"])
     pours = "".join(
         f"<tr><td>{_e(p['pour'])}</td><td>{_e(p.get('region', ''))}</td><td>{p['volume_ml']:.1f}</td>"
-        f"<td>{p['mix_ml']:.1f}</td><td>{p['mix_g']:.1f}</td></tr>" for p in c["pours"]
+        f"<td>{p['mix_ml']:.1f}</td><td>{p['mix_g']:.1f}</td></tr>"
+        for p in c["pours"]
     )
     steps = "".join(f"<li>{_e(s)}</li>" for s in c["steps"])
     return (
@@ -187,7 +209,8 @@ def _casting(data: ReportData) -> str:
 def _checks(checks: list[Check]) -> str:
     rows = "".join(
         f"<tr><td>{_e(c.name)}</td><td class='status' style='color:{STATUS_COLOURS.get(c.status, '#000')}'>"
-        f"<b>{_e(c.status)}</b></td><td class='text'>{_e(c.detail)}</td></tr>" for c in checks
+        f"<b>{_e(c.status)}</b></td><td class='text'>{_e(c.detail)}</td></tr>"
+        for c in checks
     )
     return f"<table><tr><th>check</th><th>result</th><th>detail</th></tr>{rows}</table>"
 
@@ -200,10 +223,13 @@ def _advice(items: list[Advice]) -> str:
         out.append(
             f"<div class='advice {a.level}'><p class='advice-title'><b>{_e(a.title)}</b></p>"
             f"<p><i>Why it matters:</i> {_e(a.why)}</p><p><i>What to do:</i> {_e(a.todo)}</p>"
-            f"<details><summary>technical detail</summary><p>{_e(a.detail)}</p></details></div>")
+            f"<details><summary>technical detail</summary><p>{_e(a.detail)}</p></details></div>"
+        )
     n_warn = sum(a.level == "warning" for a in items)
-    head = (f"<p><b>Before you print:</b> {n_warn} warning{'s' if n_warn != 1 else ''}, "
-            f"{len(items) - n_warn} note{'s' if len(items) - n_warn != 1 else ''}.</p>")
+    head = (
+        f"<p><b>Before you print:</b> {n_warn} warning{'s' if n_warn != 1 else ''}, "
+        f"{len(items) - n_warn} note{'s' if len(items) - n_warn != 1 else ''}.</p>"
+    )
     return head + "".join(out)
 
 
@@ -255,12 +281,12 @@ def render_report(data: ReportData) -> str:
 <h1>{_e(d.name)}</h1><p class="muted">{_e(d.description)} — sponge-fab pre-fabrication report</p>
 <h2>Warnings</h2>{warn_block}
 <h2>Design</h2>{summary}
-<div class="figrow">{_img(data.images.get('body'), 'body cut-away')}
-{_img(data.images.get('lattice'), 'cell map')}</div>{data.views.get('body', '')}
+<div class="figrow">{_img(data.images.get("body"), "body cut-away")}
+{_img(data.images.get("lattice"), "cell map")}</div>{data.views.get("body", "")}
 <h2>Cells</h2>{_cell_table(data.cells)}
 <h2>Actuation sequence</h2>{_windows(data.windows)}
 <h2>Finite-element check</h2>{_fe(data)}
-<h2>Design space</h2>{_img(data.images.get('map'), 'design-space map')}
+<h2>Design space</h2>{_img(data.images.get("map"), "design-space map")}
 <h2>Casting plan</h2>{_casting(data)}
 <h2>Checks</h2>{_checks(data.checks)}
 <p class="muted">Versions: {versions}</p>

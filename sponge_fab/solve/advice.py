@@ -26,7 +26,8 @@ def fe_warnings(result: FEResult) -> list[str]:
             "cylinder between rigid plates, the FE model lets the plates bend with the cylinders "
             "and couples neighbouring cells. Lobe counts close in pressure swap with small "
             "changes; if the pattern matters, change h (or L) of these cells and validate again, "
-            "and see the notes for the lowest mode of each lobe count.")
+            "and see the notes for the lowest mode of each lobe count."
+        )
     for high in (True, False):
         cells = [c for c in result.flagged if c.ratio is not None and (c.ratio > 1.0) == high]
         ratios = [c.ratio for c in cells if c.ratio is not None]
@@ -41,9 +42,12 @@ def fe_warnings(result: FEResult) -> list[str]:
             "analytical formula is for one cell and sat up to ~20 % above the measured published "
             "samples. Pressure windows planned from the analytical model are "
             f"{'too low' if high else 'too high'} for these cells: rescale them by the FE/analytical "
-            "ratio (plan --check-fe), or change h of these cells to move their FE pressure.")
+            "ratio (plan --check-fe), or change h of these cells to move their FE pressure."
+        )
     for c in result.unreached:
-        out.append(f"cell ({c.row},{c.col}): no FE buckling pressure: {c.unreached}. The analytical "
-                   f"value ({c.analytical_kpa:.3f} kPa) is then unchecked; raise --max-pcr-kpa "
-                   "or validate at another fidelity.")
+        out.append(
+            f"cell ({c.row},{c.col}): no FE buckling pressure: {c.unreached}. The analytical "
+            f"value ({c.analytical_kpa:.3f} kPa) is then unchecked; raise --max-pcr-kpa "
+            "or validate at another fidelity."
+        )
     return out

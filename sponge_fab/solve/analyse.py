@@ -54,8 +54,13 @@ REFINE_MODES = 2
 
 
 def analyse(
-    design: Design, fidelity: str = "default", periodic: bool = False, convergence: bool = True,
-    load: str = "follower", max_pcr_kpa: float | None = None, model: str = "shell",
+    design: Design,
+    fidelity: str = "default",
+    periodic: bool = False,
+    convergence: bool = True,
+    load: str = "follower",
+    max_pcr_kpa: float | None = None,
+    model: str = "shell",
 ) -> tuple[FEResult, ModelRun]:
     """FE buckling of ``design``; returns the result and the solved run (for the output files).
 
@@ -82,8 +87,10 @@ def analyse(
     follower = load == "follower"
     groups = _groups(predictions, periodic)
     if max_pcr_kpa is not None and groups[0][0] > max_pcr_kpa:
-        raise DesignError(f"--max-pcr-kpa = {max_pcr_kpa:g}: below the lowest analytical pcr "
-                          f"({groups[0][0]:.3f} kPa); nothing would be searched")
+        raise DesignError(
+            f"--max-pcr-kpa = {max_pcr_kpa:g}: below the lowest analytical pcr "
+            f"({groups[0][0]:.3f} kPa); nothing would be searched"
+        )
     run = build_model(design, fidelity, periodic, follower)
     windows, unreached = _solve_windows(run, groups, max_pcr_kpa)
     run.forms.release()  # before the refined model is built: the peak memory is one model's
@@ -98,19 +105,29 @@ def analyse(
         with progress.step(f"refinement: mode 1 at the {finer} mesh"):
             ref = build_model(design, finer, periodic, follower)
             ref.first_window(REFINE_SHIFT * run.pcr_mpa[0], REFINE_MODES)
-        conv = Convergence(fidelity, pcr_kpa[0], run.ndof, finer, float(ref.pcr_mpa[0]) * 1000.0,
-                           ref.ndof)
+        conv = Convergence(fidelity, pcr_kpa[0], run.ndof, finer, float(ref.pcr_mpa[0]) * 1000.0, ref.ndof)
         timings["refined_total"] = time.perf_counter() - t1
     notes = _notes(modes, len(cells))
     if periodic and len({h for row in design.h for h in row}) > 1:
-        notes = (f"periodic supercell: all four cells use h = {design.h[0][0]:g} mm of cell (0, 0); "
-                 "the design's other wall thicknesses are not in this model",) + notes
+        notes = (
+            f"periodic supercell: all four cells use h = {design.h[0][0]:g} mm of cell (0, 0); "
+            "the design's other wall thicknesses are not in this model",
+        ) + notes
     group, array_pattern = first_group(modes, run.readings, len(cells))
     result = FEResult(
-        design=design.name, model="shell",
+        design=design.name,
+        model="shell",
         supports="periodic 2x2" if periodic else "side walls fixed",
-        fidelity=fidelity, dofs=run.ndof, modes=modes, cells=cells, timings_s=timings,
-        convergence=conv, notes=notes, group_modes=group, array_pattern=array_pattern, load=load,
+        fidelity=fidelity,
+        dofs=run.ndof,
+        modes=modes,
+        cells=cells,
+        timings_s=timings,
+        convergence=conv,
+        notes=notes,
+        group_modes=group,
+        array_pattern=array_pattern,
+        load=load,
         windows=windows,
     )
     return result, run
@@ -130,9 +147,12 @@ def _analyse_solid(design: Design, fidelity: str, periodic: bool, convergence: b
     modes = tuple(_mode(p, r) for p, r in zip(pcr_kpa, run.readings, strict=True))
     moved = {(c.row, c.col) for reading in run.readings for c in participating(reading)}
     unreached = {
-        (c.row, c.col): (f"none of the {len(modes)} computed solid modes ({pcr_kpa[0]:.3f}-{pcr_kpa[-1]:.3f} "
-                         "kPa) moves it; the solid model solves one window")
-        for c in run.readings[0] if (c.row, c.col) not in moved
+        (c.row, c.col): (
+            f"none of the {len(modes)} computed solid modes ({pcr_kpa[0]:.3f}-{pcr_kpa[-1]:.3f} "
+            "kPa) moves it; the solid model solves one window"
+        )
+        for c in run.readings[0]
+        if (c.row, c.col) not in moved
     }
     cells = _cells(predictions, run.readings, pcr_kpa, periodic, unreached)
     timings = {**run.seconds, "total": time.perf_counter() - t0}
@@ -142,18 +162,39 @@ def _analyse_solid(design: Design, fidelity: str, periodic: bool, convergence: b
         t1 = time.perf_counter()
         with progress.step(f"refinement: the solid model at the {finer} mesh"):
             ref = run_solid(design, finer, periodic, 4, follower=follower)
-        conv = Convergence(fidelity, pcr_kpa[0], run.solution.ndof, finer,
-                           float(ref.solution.pcr_mpa[0]) * 1000.0, ref.solution.ndof)
+        conv = Convergence(
+            fidelity,
+            pcr_kpa[0],
+            run.solution.ndof,
+            finer,
+            float(ref.solution.pcr_mpa[0]) * 1000.0,
+            ref.solution.ndof,
+        )
         timings["refined_total"] = time.perf_counter() - t1
     group, array_pattern = first_group(modes, run.readings, len(cells))
     result = FEResult(
-        design=design.name, model="solid", supports="periodic 2x2" if periodic else "side walls fixed",
-        fidelity=fidelity, dofs=run.solution.ndof, modes=modes, cells=cells, timings_s=timings,
-        convergence=conv, notes=((run.fallback,) if run.fallback else ()) + _notes(modes, len(cells)),
+        design=design.name,
+        model="solid",
+        supports="periodic 2x2" if periodic else "side walls fixed",
+        fidelity=fidelity,
+        dofs=run.solution.ndof,
+        modes=modes,
+        cells=cells,
+        timings_s=timings,
+        convergence=conv,
+        notes=((run.fallback,) if run.fallback else ()) + _notes(modes, len(cells)),
         group_modes=group,
-        array_pattern=array_pattern, load=load,
-        windows=(Window(1000.0 * run.shift_mpa, pcr_kpa[0], pcr_kpa[-1], tuple(range(1, len(modes) + 1)),
-                        tuple(predictions)),),
+        array_pattern=array_pattern,
+        load=load,
+        windows=(
+            Window(
+                1000.0 * run.shift_mpa,
+                pcr_kpa[0],
+                pcr_kpa[-1],
+                tuple(range(1, len(modes) + 1)),
+                tuple(predictions),
+            ),
+        ),
     )
     return result, run
 
@@ -180,8 +221,10 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
             continue
         if max_pcr_kpa is not None and pcr_kpa > max_pcr_kpa:
             for key in cells:
-                unreached[key] = (f"the analytical pcr of its group, {pcr_kpa:.3f} kPa, lies above the FE "
-                                  f"search limit of {max_pcr_kpa:g} kPa; no window was solved")
+                unreached[key] = (
+                    f"the analytical pcr of its group, {pcr_kpa:.3f} kPa, lies above the FE "
+                    f"search limit of {max_pcr_kpa:g} kPa; no window was solved"
+                )
             continue
         if not run.windows:
             shift = run.first_window(FIRST_SHIFT * pcr_kpa / 1000.0, FIRST_WINDOW_MODES)
@@ -209,8 +252,10 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
         for key in cells:
             if key not in moved and key not in unreached:
                 lo, hi = (1000.0 * min(w[1] for w in run.windows), 1000.0 * max(w[2] for w in run.windows))
-                unreached[key] = (f"no computed mode moves it: the windows found pressures from {lo:.3f} "
-                                  f"to {hi:.3f} kPa (its analytical pcr {pcr_kpa:.3f} kPa)")
+                unreached[key] = (
+                    f"no computed mode moves it: the windows found pressures from {lo:.3f} "
+                    f"to {hi:.3f} kPa (its analytical pcr {pcr_kpa:.3f} kPa)"
+                )
     numbered = []
     for w in windows:
         nums = tuple(sorted(int(_index(run, p)) + 1 for p in w.modes))
@@ -248,15 +293,46 @@ def _cells(predictions, readings, pcr_kpa, periodic: bool, unreached) -> tuple[F
         ana = predictions[(0, 0)] if periodic else predictions[key]
         k = next((k for k, r in enumerate(readings) if r[pos] in participating(r)), None)
         if k is None:
-            out.append(FECell(c1.row, c1.col, None, None, None, None, None, ana.pcr_kpa, ana.buckling.n,
-                              None, False, c1.n, c1.share, key in mode1,
-                              unreached.get(key, "no computed mode moves it")))
+            out.append(
+                FECell(
+                    c1.row,
+                    c1.col,
+                    None,
+                    None,
+                    None,
+                    None,
+                    None,
+                    ana.pcr_kpa,
+                    ana.buckling.n,
+                    None,
+                    False,
+                    c1.n,
+                    c1.share,
+                    key in mode1,
+                    unreached.get(key, "no computed mode moves it"),
+                )
+            )
             continue
         c = readings[k][pos]
         ratio = pcr_kpa[k] / ana.pcr_kpa
-        out.append(FECell(c.row, c.col, pcr_kpa[k], k + 1, c.n, c.share, c.orientation_deg, ana.pcr_kpa,
-                          ana.buckling.n, ratio, abs(ratio - 1.0) > RATIO_FLAG, c1.n, c1.share,
-                          key in mode1))
+        out.append(
+            FECell(
+                c.row,
+                c.col,
+                pcr_kpa[k],
+                k + 1,
+                c.n,
+                c.share,
+                c.orientation_deg,
+                ana.pcr_kpa,
+                ana.buckling.n,
+                ratio,
+                abs(ratio - 1.0) > RATIO_FLAG,
+                c1.n,
+                c1.share,
+                key in mode1,
+            )
+        )
     return tuple(out)
 
 
@@ -265,19 +341,25 @@ def _notes(modes: tuple[FEMode, ...], n_cells: int) -> tuple[str, ...]:
     m1 = modes[0]
     close = [m for m in modes[1:] if m.pcr_kpa <= m1.pcr_kpa * 1.02]
     if close:
-        notes.append(f"{len(close) + 1} modes lie within 2 % of mode 1 ({m1.pcr_kpa:.3f}-"
-                     f"{close[-1].pcr_kpa:.3f} kPa): the cells buckle almost together and the "
-                     "pattern is chosen by small differences (or after buckling)")
+        notes.append(
+            f"{len(close) + 1} modes lie within 2 % of mode 1 ({m1.pcr_kpa:.3f}-"
+            f"{close[-1].pcr_kpa:.3f} kPa): the cells buckle almost together and the "
+            "pattern is chosen by small differences (or after buckling)"
+        )
     collective = next((m for m in modes if len(m.cells) >= COLLECTIVE * n_cells), None)
     if collective is not None:
-        notes.append(f"first collective mode (>= {COLLECTIVE:.0%} of cells): {collective.pcr_kpa:.3f} "
-                     f"kPa, {collective.pattern}, n = {collective.n}")
+        notes.append(
+            f"first collective mode (>= {COLLECTIVE:.0%} of cells): {collective.pcr_kpa:.3f} "
+            f"kPa, {collective.pattern}, n = {collective.n}"
+        )
     by_n: dict[int, FEMode] = {}
     for m in modes:
         by_n.setdefault(m.n, m)
     if len(by_n) > 1:
-        notes.append("lowest mode per lobe count: " + ", ".join(
-            f"n = {n}: {m.pcr_kpa:.3f} kPa ({m.pattern})" for n, m in sorted(by_n.items())))
+        notes.append(
+            "lowest mode per lobe count: "
+            + ", ".join(f"n = {n}: {m.pcr_kpa:.3f} kPa ({m.pattern})" for n, m in sorted(by_n.items()))
+        )
     return tuple(notes)
 
 

@@ -102,8 +102,11 @@ class Factor:
 
 
 def assemble_forms(
-    space: ShellSpace, sign: float = 1.0, follower: bool = True,
-    spring: tuple[str, float] | None = None, extra_fixed: list[int] | None = None,
+    space: ShellSpace,
+    sign: float = 1.0,
+    follower: bool = True,
+    spring: tuple[str, float] | None = None,
+    extra_fixed: list[int] | None = None,
 ) -> Forms:
     """Assemble K0, solve the pre-buckling state under unit pressure and assemble A, once.
 
@@ -153,8 +156,12 @@ def _free_block(mat, idx: np.ndarray, n: int) -> sp.csr_matrix:
     return m[idx][:, idx].tocsr()
 
 
-def window(forms: Forms, shift_mpa: float, k: int, tol: float = EIG_TOL,
-           ) -> tuple[np.ndarray, np.ndarray]:
+def window(
+    forms: Forms,
+    shift_mpa: float,
+    k: int,
+    tol: float = EIG_TOL,
+) -> tuple[np.ndarray, np.ndarray]:
     """The ``k`` buckling pressures (MPa, ascending) nearest ``shift_mpa`` and their free-dof
     vectors (columns). Raises StageError if ARPACK does not converge."""
     fac = forms.factor(shift_mpa)
@@ -163,8 +170,15 @@ def window(forms: Forms, shift_mpa: float, k: int, tol: float = EIG_TOL,
     try:
         with threadpool_limits(BLAS_THREADS):
             lam, vecs = sla.eigsh(
-                forms.K, k=k, M=-forms.A, sigma=shift_mpa, mode="buckling", OPinv=fac.operator(),
-                which="LM", tol=tol, ncv=min(max(2 * k + 1, 20), nf - 1),
+                forms.K,
+                k=k,
+                M=-forms.A,
+                sigma=shift_mpa,
+                mode="buckling",
+                OPinv=fac.operator(),
+                which="LM",
+                tol=tol,
+                ncv=min(max(2 * k + 1, 20), nf - 1),
                 v0=np.random.default_rng(0).standard_normal(nf),  # same design, same modes
             )
     except sla.ArpackNoConvergence as exc:
@@ -239,5 +253,6 @@ def checked_shift(forms: Forms, shift_mpa: float) -> float:
         if below is None:
             return shift_mpa
         shift_mpa = SHIFT_BELOW * below
-    raise ShiftTooHigh(f"FE: buckling pressures keep appearing below the Lanczos shift (last "
-                       f"{1000 * shift_mpa:.4g} kPa)")
+    raise ShiftTooHigh(
+        f"FE: buckling pressures keep appearing below the Lanczos shift (last {1000 * shift_mpa:.4g} kPa)"
+    )

@@ -106,8 +106,9 @@ class ModelRun:
         return shift_mpa
 
 
-def build_model(design: Design, fidelity: str = "default", periodic: bool = False,
-                follower: bool = True) -> ModelRun:
+def build_model(
+    design: Design, fidelity: str = "default", periodic: bool = False, follower: bool = True
+) -> ModelRun:
     """Mesh ``design`` at ``fidelity`` and assemble its forms (no eigen-solve yet)."""
     t0 = time.perf_counter()
     cfg = fidelity_table()[fidelity]
@@ -115,8 +116,7 @@ def build_model(design: Design, fidelity: str = "default", periodic: bool = Fals
         surface = cavity_surface(design, periodic)
         shell = mesh_surface(surface, maxh_for(surface, design.R, fidelity), cfg["order"])
     mat = design.material
-    space = shell_space(shell, mat.E_mpa, mat.nu, clamped=None if periodic else "wall_.*",
-                        periodic=periodic)
+    space = shell_space(shell, mat.E_mpa, mat.nu, clamped=None if periodic else "wall_.*", periodic=periodic)
     fixed = _pin_one_vertex(space) if periodic else None
     try:
         forms = assemble_forms(space, sign=1.0, follower=follower, extra_fixed=fixed)
@@ -127,8 +127,14 @@ def build_model(design: Design, fidelity: str = "default", periodic: bool = Fals
     mesh = shell.mesh
     points = np.array([p.p for p in mesh.ngmesh.Points()])
     cells = _cell_vertices(mesh, design, periodic, points)
-    run = ModelRun(shell, forms, points, cells, 0.5 * (surface.z_bottom + surface.z_top),
-                   surface.z_top - surface.z_bottom)
+    run = ModelRun(
+        shell,
+        forms,
+        points,
+        cells,
+        0.5 * (surface.z_bottom + surface.z_top),
+        surface.z_top - surface.z_bottom,
+    )
     run.seconds = {"mesh": shell.seconds, **forms.seconds, "model": time.perf_counter() - t0}
     return run
 

@@ -39,7 +39,7 @@ class CellMode:
 
 def vertex_displacement(vec: np.ndarray, n_scalar: int, n_vertices: int) -> np.ndarray:
     """(n_vertices, 3) nodal displacement from a VectorH1 coefficient vector (component-blocked)."""
-    return np.stack([vec[k * n_scalar: k * n_scalar + n_vertices] for k in range(3)], axis=1)
+    return np.stack([vec[k * n_scalar : k * n_scalar + n_vertices] for k in range(3)], axis=1)
 
 
 def ring_fourier(
@@ -64,8 +64,11 @@ def ring_fourier(
 
 
 def cell_modes(
-    points: np.ndarray, disp: np.ndarray, cells: list[tuple[int, int, float, float, np.ndarray]],
-    z_mid: float, length: float,
+    points: np.ndarray,
+    disp: np.ndarray,
+    cells: list[tuple[int, int, float, float, np.ndarray]],
+    z_mid: float,
+    length: float,
 ) -> list[CellMode]:
     """Per-cell reading of one mode. ``cells`` holds (row, col, x, y, vertex mask) per cylinder."""
     fits = []
@@ -78,8 +81,18 @@ def cell_modes(
     out = []
     for row, col, n, rms, amp, an, bn in fits:
         phase = math.degrees(math.atan2(bn, an)) / n  # w ~ cos(n (theta - phase))
-        out.append(CellMode(row, col, n, rms, rms**2 / total, phase % (360.0 / n),
-                            tuple(float(v) for v in amp), (float(an), float(bn))))
+        out.append(
+            CellMode(
+                row,
+                col,
+                n,
+                rms,
+                rms**2 / total,
+                phase % (360.0 / n),
+                tuple(float(v) for v in amp),
+                (float(an), float(bn)),
+            )
+        )
     return out
 
 

@@ -52,7 +52,8 @@ def to_meshio(run: ModelRun, n_modes: int | None = None, result: FEResult | None
     tris, region, thick = _triangles(run)
     point_data = {}
     field_data: dict[str, np.ndarray] = {
-        name: np.array([idx, 2]) for idx, name in enumerate(run.shell.mesh.GetBoundaries())
+        name: np.array([idx, 2])
+        for idx, name in enumerate(run.shell.mesh.GetBoundaries())
         if idx in set(region.tolist())
     }
     for k in range(min(n_modes or len(run.modes), len(run.modes))):
@@ -63,8 +64,13 @@ def to_meshio(run: ModelRun, n_modes: int | None = None, result: FEResult | None
             m = result.modes[k]
             field_data[f"mode_{k + 1:02d}_n"] = np.array([m.n])
             field_data[f"mode_{k + 1:02d}_pattern_{m.pattern}"] = np.array([1])
-    return meshio.Mesh(run.points, [("triangle", tris)], point_data=point_data,
-                       cell_data={"region": [region], "thickness_mm": [thick]}, field_data=field_data)
+    return meshio.Mesh(
+        run.points,
+        [("triangle", tris)],
+        point_data=point_data,
+        cell_data={"region": [region], "thickness_mm": [thick]},
+        field_data=field_data,
+    )
 
 
 def write_vtu(path: Path, mesh: meshio.Mesh) -> None:
@@ -79,8 +85,10 @@ def write_vtu(path: Path, mesh: meshio.Mesh) -> None:
         arr = np.asarray(values).ravel()
         kind, fmt = ("Float64", "{:.17g}") if arr.dtype.kind == "f" else ("Int64", "{:d}")
         text = " ".join(fmt.format(v.item()) for v in arr)
-        arrays.append(f'<DataArray type="{kind}" Name={quoteattr(name)} NumberOfTuples="{arr.size}" '
-                      f'format="ascii">{text}</DataArray>')
+        arrays.append(
+            f'<DataArray type="{kind}" Name={quoteattr(name)} NumberOfTuples="{arr.size}" '
+            f'format="ascii">{text}</DataArray>'
+        )
     xml = path.read_text()
     at = xml.index("<Piece")
     path.write_text(xml[:at] + "<FieldData>\n" + "\n".join(arrays) + "\n</FieldData>\n" + xml[at:])
@@ -96,16 +104,27 @@ def write_mode_series(run: ModelRun, result: FEResult, pvd: Path) -> list[Path]:
     entries: list[str] = []
     for k in range(len(run.modes)):
         one = to_meshio(run, n_modes=k + 1, result=result)
-        fields = {n: v for n, v in one.field_data.items() if not n.startswith("mode_") or
-                  n.startswith(f"mode_{k + 1:02d}_")}
-        mesh = meshio.Mesh(run.points, [("triangle", tris)], point_data={"u": unit_mode(run, k)},
-                           cell_data={"region": [region], "thickness_mm": [thick]}, field_data=fields)
+        fields = {
+            n: v
+            for n, v in one.field_data.items()
+            if not n.startswith("mode_") or n.startswith(f"mode_{k + 1:02d}_")
+        }
+        mesh = meshio.Mesh(
+            run.points,
+            [("triangle", tris)],
+            point_data={"u": unit_mode(run, k)},
+            cell_data={"region": [region], "thickness_mm": [thick]},
+            field_data=fields,
+        )
         path = folder / f"mode_{k + 1:02d}.vtu"
         _atomic(path, partial(write_vtu, mesh=mesh))
         paths.append(path)
         entries.append(f'    <DataSet timestep="{k + 1}" part="0" file="{folder.name}/{path.name}"/>')
-    text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
-            + "\n".join(entries) + "\n  </Collection>\n</VTKFile>\n")
+    text = (
+        '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
+        + "\n".join(entries)
+        + "\n  </Collection>\n</VTKFile>\n"
+    )
     _atomic(pvd, lambda p: p.write_text(text))
     return [*paths, pvd]
 
@@ -181,8 +200,9 @@ def plot_mode(run: ModelRun, result: FEResult, path: Path, k: int = 0) -> None:
     ax = fig.add_axes(box(0.5 * (width - w3), t_h + 0.22, w3, h3))
     ax.imshow(image, interpolation="lanczos")
     ax.set_axis_off()
-    ax.set_title(f"cylinders, deformed (plates hidden; largest displacement drawn as {scale:.1f} mm)",
-                 fontsize=9)
+    ax.set_title(
+        f"cylinders, deformed (plates hidden; largest displacement drawn as {scale:.1f} mm)", fontsize=9
+    )
     ax2 = fig.add_axes(box(0.5 * (width - ws) + 0.25, t_h + h3 + gap + 0.22, ws, hs))
     ax2.set_xlim(lo[0], hi[0])
     ax2.set_ylim(lo[1], hi[1])
@@ -195,8 +215,9 @@ def plot_mode(run: ModelRun, result: FEResult, path: Path, k: int = 0) -> None:
         order = np.argsort(np.arctan2(p0[:, 1] - cy, p0[:, 0] - cx))
         ax2.plot(*np.vstack([p0[order], p0[order][:1]])[:, :2].T, color="0.7", lw=0.8)
         ax2.plot(*np.vstack([p1[order], p1[order][:1]])[:, :2].T, color="0.35", lw=0.5)
-        sc = ax2.scatter(p1[order, 0], p1[order, 1], c=mag[sel][order], s=7, cmap="viridis", vmin=0,
-                         vmax=1, zorder=3)
+        sc = ax2.scatter(
+            p1[order, 0], p1[order, 1], c=mag[sel][order], s=7, cmap="viridis", vmin=0, vmax=1, zorder=3
+        )
     ax2.set_aspect("equal")
     ax2.set_xlabel("x (mm)")
     ax2.set_ylabel("y (mm)")
@@ -205,9 +226,13 @@ def plot_mode(run: ModelRun, result: FEResult, path: Path, k: int = 0) -> None:
     cax = fig.add_axes(box(0.25 * width, total - cb_h + 0.05, 0.5 * width, 0.14))
     fig.colorbar(sc, cax=cax, orientation="horizontal", label="|u| (normalised to 1), both panels")
     m = result.modes[k]
-    fig.suptitle(f"{result.design}: mode {k + 1}, p = {m.pcr_kpa:.3f} kPa, {m.pattern}, n = {m.n}\n"
-                 f"{result.model}, {result.supports}, {result.dofs} DOFs", fontsize=10,
-                 y=1 - 0.06 / total, va="top")
+    fig.suptitle(
+        f"{result.design}: mode {k + 1}, p = {m.pcr_kpa:.3f} kPa, {m.pattern}, n = {m.n}\n"
+        f"{result.model}, {result.supports}, {result.dofs} DOFs",
+        fontsize=10,
+        y=1 - 0.06 / total,
+        va="top",
+    )
     _atomic(path, lambda p: fig.savefig(p, dpi=150, format="png"))
     plt.close(fig)
 
@@ -238,11 +263,12 @@ def observed_rate(levels: Sequence[tuple[int, float]]) -> float | None:
     d1, d2 = p1 - p0, p2 - p1
     if d1 * d2 <= 0:  # no change, or an oscillating sequence: no order to observe
         return None
-    h0, h1, h2 = (n ** -0.5 for n in (n0, n1, n2))
+    h0, h1, h2 = (n**-0.5 for n in (n0, n1, n2))
     ratio = d1 / d2
+
     # d1 / d2 = (h0^p - h1^p) / (h1^p - h2^p); solve for p by bisection (monotone in p > 0)
     def f(p: float) -> float:
-        return (h0 ** p - h1 ** p) / (h1 ** p - h2 ** p) - ratio
+        return (h0**p - h1**p) / (h1**p - h2**p) - ratio
 
     lo, hi = 0.05, 12.0
     if f(lo) * f(hi) > 0:  # the differences do not shrink like any power of h in that range
@@ -268,8 +294,9 @@ def plot_convergence(levels: Sequence[tuple[int, float]], path: Path, title: str
     fig, ax = plt.subplots(figsize=(6.0, 4.0), dpi=150)
     ax.plot(dofs, pcr, "o-", color="#4c78a8")
     for n, p in zip(dofs, pcr, strict=True):
-        ax.annotate(f"{p:.4f} kPa", (n, p), textcoords="offset points", xytext=(0, 9), ha="center",
-                    fontsize=8)
+        ax.annotate(
+            f"{p:.4f} kPa", (n, p), textcoords="offset points", xytext=(0, 9), ha="center", fontsize=8
+        )
     span = pcr.max() - pcr.min() or abs(pcr.max()) * 0.01
     ax.set_ylim(pcr.min() - 0.35 * span, pcr.max() + 0.45 * span)  # room for the point labels
     ax.set_xlim(dofs.min() / 1.35, dofs.max() * 1.35)

@@ -116,30 +116,46 @@ class FEResult:
     def as_dict(self) -> dict:
         """JSON-ready record (pressures in kPa)."""
         out = {
-            "design": self.design, "model": self.model, "supports": self.supports,
-            "load": self.load, "fidelity": self.fidelity, "dofs": self.dofs,
-            "pcr_kpa": round(self.pcr_kpa, 6), "pattern": self.pattern,
-            "array_pattern": self.array_pattern, "group_modes": self.group_modes,
+            "design": self.design,
+            "model": self.model,
+            "supports": self.supports,
+            "load": self.load,
+            "fidelity": self.fidelity,
+            "dofs": self.dofs,
+            "pcr_kpa": round(self.pcr_kpa, 6),
+            "pattern": self.pattern,
+            "array_pattern": self.array_pattern,
+            "group_modes": self.group_modes,
             "modes": [
-                {"pcr_kpa": round(m.pcr_kpa, 6), "pattern": m.pattern, "n": m.n,
-                 "cells": [list(rc) for rc in m.cells]}
+                {
+                    "pcr_kpa": round(m.pcr_kpa, 6),
+                    "pattern": m.pattern,
+                    "n": m.n,
+                    "cells": [list(rc) for rc in m.cells],
+                }
                 for m in self.modes
             ],
             "cells": [_rounded(asdict(c)) for c in self.cells],
             "ratio_flag_threshold": RATIO_FLAG,
             "flagged_cells": [[c.row, c.col] for c in self.flagged],
             "unreached_cells": [[c.row, c.col] for c in self.unreached],
-            "windows": [_rounded({**asdict(w), "modes": list(w.modes), "group": [list(g) for g in w.group]})
-                        for w in self.windows],
+            "windows": [
+                _rounded({**asdict(w), "modes": list(w.modes), "group": [list(g) for g in w.group]})
+                for w in self.windows
+            ],
             "timings_s": {k: round(v, 3) for k, v in self.timings_s.items()},
             "notes": list(self.notes),
         }
         if self.convergence is not None:
             c = self.convergence
             out["convergence"] = {
-                "fidelity": c.fidelity, "pcr_kpa": round(c.pcr_kpa, 6), "dofs": c.dofs,
-                "refined_fidelity": c.refined_fidelity, "refined_pcr_kpa": round(c.refined_pcr_kpa, 6),
-                "refined_dofs": c.refined_dofs, "rel_diff": round(c.rel_diff, 6),
+                "fidelity": c.fidelity,
+                "pcr_kpa": round(c.pcr_kpa, 6),
+                "dofs": c.dofs,
+                "refined_fidelity": c.refined_fidelity,
+                "refined_pcr_kpa": round(c.refined_pcr_kpa, 6),
+                "refined_dofs": c.refined_dofs,
+                "rel_diff": round(c.rel_diff, 6),
             }
         return out
 

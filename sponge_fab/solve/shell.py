@@ -52,8 +52,12 @@ class ShellSpace:
 
 
 def shell_space(
-    shell: ShellMesh, E: float, nu: float, clamped: str | None = None,
-    fix_xy_bbnd: str | None = None, periodic: bool = False,
+    shell: ShellMesh,
+    E: float,
+    nu: float,
+    clamped: str | None = None,
+    fix_xy_bbnd: str | None = None,
+    periodic: bool = False,
 ) -> ShellSpace:
     """Build the HHJ space on ``shell``.
 
@@ -101,7 +105,8 @@ def _compliance(s, P, E: float, nu: float):
 
 
 def stiffness(
-    space: ShellSpace, spring: tuple[str, float] | None = None,
+    space: ShellSpace,
+    spring: tuple[str, float] | None = None,
     shifted: tuple[float, ngs.CoefficientFunction, float, bool] | None = None,
 ) -> ngs.BilinearForm:
     """Assembled, statically condensed linear shell stiffness K0 (N/mm).
@@ -187,5 +192,12 @@ def _load_integrand(space: ShellSpace, u0, sign: float, follower: bool, u, v):
     return form
 
 
-__all__ = ["BND", "ShellSpace", "load_stiffness", "membrane_force", "pressure_load", "shell_space",
-           "stiffness"]
+__all__ = [
+    "BND",
+    "ShellSpace",
+    "load_stiffness",
+    "membrane_force",
+    "pressure_load",
+    "shell_space",
+    "stiffness",
+]

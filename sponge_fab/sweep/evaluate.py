@@ -185,8 +185,10 @@ def _fe(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict) -> No
         )
     missing = [c for c in result.cells if c.pcr_kpa is None]
     if missing:
-        raise RuntimeError("FE reached no mode moving cell " + "; ".join(
-            f"({c.row},{c.col}): {c.unreached}" for c in missing))
+        raise RuntimeError(
+            "FE reached no mode moving cell "
+            + "; ".join(f"({c.row},{c.col}): {c.unreached}" for c in missing)
+        )
 
 
 def _molds(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict) -> None:
