@@ -83,7 +83,7 @@ def dask_client(
 
     memory = int(psutil.virtual_memory().total / n)
     # the workers import the same sponge_fab as this process (a worktree or an installed copy)
-    here = str(Path(sponge_fab.__file__).resolve().parents[1])
+    here = str(Path(sponge_fab.__path__[0]).resolve().parent)  # the folder that holds the package
     path = os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH", "")) if p)
     with dask.config.set({"distributed.nanny.pre-spawn-environ": {**ONE_THREAD_ENV, "PYTHONPATH": path}}):
         cluster = LocalCluster(
