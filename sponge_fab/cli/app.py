@@ -51,7 +51,9 @@ def _root(
     """Design, fabricate and validate inflatable soft porous metamaterials (SPoNGe)."""
 
 
-console = Console()
+# Piped or logged output has no terminal width; rich would wrap at 80 columns and cut the numbers
+# in wide tables, so it gets a wide page instead (a terminal keeps its own width).
+console = Console(width=None if sys.stdout.isatty() else 200)
 err_console = Console(stderr=True)
 
 
