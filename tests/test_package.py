@@ -45,6 +45,10 @@ PROVIDERS = {
     "netgen": "ngsolve",
     "meshio": "meshio",
     "gmsh": "gmsh",
+    "vtk": "vtk",
+    "vtkmodules": "vtk",
+    "plotly": "plotly",
+    "threadpoolctl": "threadpoolctl",
 }
 
 
@@ -99,8 +103,7 @@ def test_dependencies_are_what_the_code_imports():
     declared = {re.split(r"[<>=\[ ]", d)[0].lower() for d in PYPROJECT["project"]["dependencies"]}
     used = {PROVIDERS[n] for n in _imported_top_level()}
     assert "lxml" not in declared and "networkx" not in declared
-    # gmsh is declared ahead of its use by the FE deck export / solid meshing (issue 12)
-    assert declared - {"gmsh"} == used - {"gmsh"}
+    assert declared == used  # gmsh too: netgen meshes the FE decks, so nothing imports gmsh
     assert all(re.search(r">=\d", d) for d in PYPROJECT["project"]["dependencies"])  # lower bounds
 
 

@@ -110,14 +110,15 @@ def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        before = len(committed())
+        before, seen = len(committed()), len(signals.received())
         try:
             return fn(*args, **kwargs)
         except KeyboardInterrupt as exc:
             _interrupted(before, getattr(exc, "signum", signal.SIGINT))
         except Exception as exc:
-            if signals.received():  # e.g. Ctrl-C inside a C extension's import: an ImportError
-                _interrupted(before, signals.received()[-1])
+            during = signals.received()[seen:]  # signals that arrived while this command ran
+            if during:  # e.g. Ctrl-C inside a C extension's import: an ImportError
+                _interrupted(before, during[-1])
             if not isinstance(exc, SpongeError):
                 raise
             err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
