@@ -11,19 +11,25 @@ loaded on first use.
 from __future__ import annotations
 
 import sys
-import types
-from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"  # the one version source (pyproject reads it)
 
-from sponge_fab.api import build, load_design, predict, validate  # noqa: E402
-
+# Nothing is imported here beyond sys: the command line installs its Ctrl-C / SIGTERM handlers
+# right after this package loads (sponge_fab.cli.signals), so the window before them stays tiny.
+TYPE_CHECKING = False
 if TYPE_CHECKING:
+    from typing import Any
+
+    from sponge_fab.api import build, load_design, predict, validate
     from sponge_fab.build import BuildOptions, BuildResult
     from sponge_fab.design import Design
     from sponge_fab.solve import FEResult
 
 _LAZY = {
+    "build": "sponge_fab.api",
+    "load_design": "sponge_fab.api",
+    "predict": "sponge_fab.api",
+    "validate": "sponge_fab.api",
     "BuildOptions": "sponge_fab.build",
     "BuildResult": "sponge_fab.build",
     "Design": "sponge_fab.design",
@@ -39,13 +45,13 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module 'sponge_fab' has no attribute {name!r}")
 
 
-class _Package(types.ModuleType):
+class _Package(type(sys)):  # type: ignore[misc]  # the module type
     """Keeps ``sponge_fab.build`` the function: importing the submodule ``sponge_fab.build`` (the
     pipeline's module) would otherwise set the package's attribute to that module. Code that wants
     the module uses ``importlib.import_module("sponge_fab.build")`` or ``from sponge_fab.build import``."""
 
     def __setattr__(self, name: str, value: Any) -> None:
-        if name == "build" and isinstance(value, types.ModuleType):
+        if name == "build" and isinstance(value, type(sys)):
             return
         super().__setattr__(name, value)
 
