@@ -114,6 +114,7 @@ class BuildContext:
     molds: Any = None  # (MoldSet, mold checks)
     fe: Any = None  # FEResult
     fe_run: Any = None  # the FE stage's ModelRun (mesh and mode shapes), for the report's 3-D view
+    tolerance: Any = None  # sweep.tolerance.ToleranceResult (None when the profile gives no tolerances)
     checks: list[Check] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     images: dict[str, Path] = field(default_factory=dict)
@@ -168,6 +169,7 @@ def _analytical(ctx: BuildContext) -> None:
     ctx.windows = pressure_windows(ctx.design, cells=ctx.analytical)
     ctx.warnings.extend(ctx.design.warnings())
     ctx.warnings.extend(ctx.windows.warnings)
+    _tolerance(ctx)
     # Walls thinner than the process casts: the molds stage's min_cast_wall check warns (one rule).
     ctx.manifest.add_cell_data(
         {
@@ -177,6 +179,26 @@ def _analytical(ctx: BuildContext) -> None:
             for c in ctx.analytical
         }
     )
+
+
+# Monte Carlo samples of the report's fabrication-tolerance section (analytical model, fixed seed:
+# the same design gives the same numbers); about 1-2 s for a 4 x 4 design.
+TOLERANCE_SAMPLES = 1000
+
+
+def _tolerance(ctx: BuildContext) -> None:
+    """Probability that each pressure window stays open under the process's fabrication errors."""
+    from sponge_fab.profiles import load_profile
+    from sponge_fab.sweep.tolerance import tolerance_summary
+
+    if load_profile(ctx.design.process).tolerances is None:
+        ctx.warnings.append(
+            f"no fabrication-tolerance section: process profile {ctx.design.process!r} has no "
+            "'tolerances' block (see molds/fdm-0.4.yaml for one)"
+        )
+        return
+    ctx.tolerance = tolerance_summary(ctx.design, samples=TOLERANCE_SAMPLES, seed=0)
+    ctx.manifest.add_section("tolerance", ctx.tolerance.as_dict())
 
 
 def _fe(ctx: BuildContext) -> None:
@@ -511,6 +533,7 @@ def report_data(ctx: BuildContext, views: dict[str, str] | None = None) -> Repor
         views=dict(views or {}),
         versions=library_versions(),
         fe_skipped_reason="--no-fe was given" if not ctx.options.fe else None,
+        tolerance_html=ctx.tolerance.html_fragment() if ctx.tolerance is not None else "",
     )
 
 

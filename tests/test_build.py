@@ -284,3 +284,21 @@ def test_bad_fidelity_refused(templates, tmp_path):
     res = run_cli("build", templates / "gripper4x2.yaml", "-o", tmp_path / "o", "--fidelity", "ultra")
     assert res.returncode == 2 and "--fidelity = 'ultra'" in res.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_report_and_manifest_hold_the_tolerance_section(fe_build, templates):
+    """Issue 15: the build report's fabrication-tolerance section, the same numbers as the
+    tolerance Monte Carlo run directly (fixed seed) and as the manifest's ``tolerance``."""
+    from sponge_fab.sweep.tolerance import tolerance_summary
+
+    b = importlib.import_module("sponge_fab.build")
+    out, _ = fe_build
+    html = (out / "report.html").read_text()
+    m = json.loads((out / "manifest.json").read_text())
+    direct = tolerance_summary(
+        load_design(templates / "fluidic2x1.yaml"), samples=b.TOLERANCE_SAMPLES, seed=0
+    )
+    assert m["tolerance"] == json.loads(json.dumps(direct.as_dict()))
+    assert "<section id='tolerance'>" in html and direct.html_fragment() in html
+    (w,) = m["tolerance"]["windows"]
+    assert 0.0 <= w["p_open"] <= 1.0 and w["lower_group"] == 0 and w["upper_group"] == 1

@@ -55,6 +55,7 @@ class ReportData:
     views: dict[str, str] = field(default_factory=dict)
     versions: dict[str, str] = field(default_factory=dict)
     fe_skipped_reason: str | None = None
+    tolerance_html: str = ""  # the fabrication-tolerance section (sweep.tolerance), its own <h2>
 
 
 def png_size(data: bytes) -> tuple[int, int, float]:
@@ -285,6 +286,7 @@ def render_report(data: ReportData) -> str:
 {_img(data.images.get("lattice"), "cell map")}</div>{data.views.get("body", "")}
 <h2>Cells</h2>{_cell_table(data.cells)}
 <h2>Actuation sequence</h2>{_windows(data.windows)}
+{data.tolerance_html}
 <h2>Finite-element check</h2>{_fe(data)}
 <h2>Design space</h2>{_img(data.images.get("map"), "design-space map")}
 <h2>Casting plan</h2>{_casting(data)}
