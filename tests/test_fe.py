@@ -167,7 +167,7 @@ def test_uniform_design_buckles_over_the_array(report):
     mode 1 (the lowest modes form a near-degenerate cluster)."""
     design = design_from_dict({**SMALL, "name": "uniform3x3", "rows": 3, "cols": 3})
     res, _ = analyse(design, fidelity="coarse", convergence=False)
-    part1 = sum(c.participates for c in res.cells) / len(res.cells)
+    part1 = sum(c.participates_mode1 for c in res.cells) / len(res.cells)
     report(
         f"uniform 3x3: mode 1 {res.pcr_kpa:.3f} kPa, {part1:.0%} of cells take part in mode 1; "
         f"per-cell first pcr {sorted(round(c.pcr_kpa, 3) for c in res.cells if c.pcr_kpa)}"
