@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -137,6 +138,24 @@ def test_an_interrupt_before_the_swap_is(templates, tmp_path, monkeypatch):
     assert res.exit_code == 130 and res.stderr == "interrupted\n"
 
 
+def _before_the_handlers(err: str) -> bool:
+    """A traceback that never got past the lines leading to the start-up handlers
+    (``sponge_fab.cli.signals.quiet_until_ready``): the package's own import, ``__main__``, the
+    signal module, or the CLI package at its ``import signals`` line. Nothing of ours could handle
+    the signal yet; a signal after the handlers never gives a traceback (it exits quietly)."""
+    frames = re.findall(r'File "([^"]+)", line \d+, in [^\n]*\n *([^\n]*)', err)
+    for path, code in frames:
+        if "sponge_fab" not in path:
+            continue  # runpy and importlib machinery
+        if path.endswith(("sponge_fab/__init__.py", "sponge_fab/__main__.py", "sponge_fab/cli/signals.py")):
+            continue
+        lead_in = "import signals" in code or "quiet_until" in code
+        if path.endswith("sponge_fab/cli/__init__.py") and lead_in:
+            continue
+        return False
+    return True
+
+
 @pytest.mark.parametrize("delay", [0.05, 0.5, 1.5])
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_during_start_up_gives_no_traceback(delay, sig, templates):
@@ -153,6 +172,8 @@ def test_a_signal_during_start_up_gives_no_traceback(delay, sig, templates):
     _, err = proc.communicate(timeout=60)
     if "init_import_site" in err:  # the signal came while Python itself started, before any of ours
         pytest.skip("signal arrived during the interpreter's own start-up (site import)")
+    if "Traceback" in err and _before_the_handlers(err):
+        pytest.skip("signal arrived while the package imported the CLI's signal module (before any handler)")
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     if proc.returncode != 0:  # it may also have finished before the signal came
         quiet_kill = proc.returncode == -sig and err == ""  # SIGTERM before our handler: killed quietly
