@@ -12,9 +12,10 @@ from sponge_fab.geometry.render import Shape, render
 from sponge_fab.report.advice import RULES, advise
 from sponge_fab.report.figures import exploded_layout
 from sponge_fab.report.html import png_size
+from sponge_fab.solve.advice import fe_warnings
 from sponge_fab.solve.analyse import _notes
 from sponge_fab.solve.output import observed_rate, plot_convergence
-from sponge_fab.solve.result import FEMode
+from sponge_fab.solve.result import FECell, FEMode, FEResult
 
 
 def test_flat_faces_render_flat():
@@ -82,7 +83,16 @@ def test_every_stage_warning_gets_plain_advice(templates):
         "3 cell walls are thinner than the fdm-0.4 process's minimum of 1.2 mm: [(0, 0)]",
         "h/R = 0.30 exceeds 0.25: thin-shell predictions are less reliable (trust the FE result)",
     ]
-    assert len(texts) == 7
+    # the FE stage's own advice (solve.advice), from a result with every kind of disagreement
+    cells = (
+        FECell(0, 0, 0.70, 1, 3, 0.5, 0.0, 0.927, 2, 0.755, True, 3, 0.5, True),  # lobes and pcr
+        FECell(0, 1, None, None, None, None, None, 3.39, 2, None, False, 2, 0.0, False, "no mode"),
+    )
+    fe = FEResult("g", "shell", "side walls fixed", "coarse", 100, modes, cells, {"total": 1.0})
+    fe_texts = fe_warnings(fe)
+    assert len(fe_texts) == 3  # lobe count, pressure ratio, unreached
+    texts += fe_texts
+    assert len(texts) == 10
     for text in texts:
         a = advise(text)
         assert any(p.search(text) for p, _ in RULES), text

@@ -70,6 +70,39 @@ def _fe_vs_formula(m: re.Match, text: str) -> Advice:
     )
 
 
+def _fe_lobes(m: re.Match, text: str) -> Advice:
+    return Advice(
+        f"Cells {m['cells']}: the FE predicts {m['fe']} lobes where the formula predicts {m['ana']}",
+        "The pores of these cells will buckle into a different shape than the simple formula says: "
+        f"{m['fe']} bumps around each pore instead of {m['ana']}. That changes how a buckled pore "
+        "closes on an object or a tube.",
+        "Expect the FE lobe count. If the shape matters, change h (or L) of these cells and run "
+        "the build again; count the lobes on the first cast part.",
+        text,
+    )
+
+
+def _fe_ratio(m: re.Match, text: str) -> Advice:
+    return Advice(
+        f"Cells {m['cells']}: the FE buckling pressure is {m['lo']} to {m['hi']} % from the formula's",
+        "The actuation windows above are planned with the formula, so their pressures are off for "
+        "these cells by about that much.",
+        "Plan the pressures with the FE values (sponge-fab design --check-fe rescales the walls "
+        "for you), or change h of these cells.",
+        text,
+    )
+
+
+def _fe_unreached(m: re.Match, text: str) -> Advice:
+    return Advice(
+        f"Cell ({m['cell']}): no FE buckling pressure",
+        "The finite-element check found no buckling shape that moves this cell, so its pressure "
+        "comes from the formula alone and is unchecked.",
+        "Validate again at another fidelity or with a higher --max-pcr-kpa before you rely on it.",
+        text,
+    )
+
+
 def _narrow_window(m: re.Match, text: str) -> Advice:
     kind = "grasp" if m["grasp"] else "buckle"
     return Advice(
@@ -131,6 +164,20 @@ RULES: tuple[Rule, ...] = (
         ),
         _fe_vs_formula,
     ),
+    (
+        re.compile(
+            r"^cells (?P<cells>.+?): FE buckles them with n = (?P<fe>\d+) lobes, the analytical model "
+            r"predicts n = (?P<ana>\d+)"
+        ),
+        _fe_lobes,
+    ),
+    (
+        re.compile(
+            r"^cells (?P<cells>.+?): the FE buckling pressure is (?P<lo>[+-]\d+) to (?P<hi>[+-]\d+) %"
+        ),
+        _fe_ratio,
+    ),
+    (re.compile(r"^cell \((?P<cell>\d+,\d+)\): no FE buckling pressure"), _fe_unreached),
     (re.compile(r"^(?P<grasp>grasp )?window (?P<a>\d+)-(?P<b>\d+) is too narrow"), _narrow_window),
     (re.compile(r"^actuation\.grasp of cell \((?P<cell>\d+,\d+)\)"), _grasp_low),
     (
