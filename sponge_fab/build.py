@@ -114,6 +114,7 @@ class BuildContext:
     molds: Any = None  # (MoldSet, mold checks)
     fe: Any = None  # FEResult
     fe_run: Any = None  # the FE stage's ModelRun (mesh and mode shapes), for the report's 3-D view
+    model_uncertainty: str = ""  # the shell-solid line (solve.uncertainty), when the FE stage ran
     tolerance: Any = None  # sweep.tolerance.ToleranceResult (None when the profile gives no tolerances)
     checks: list[Check] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
@@ -206,11 +207,13 @@ def _fe(ctx: BuildContext) -> None:
         return
     from sponge_fab.solve import analyse, write_outputs
     from sponge_fab.solve.advice import fe_warnings
+    from sponge_fab.solve.uncertainty import model_uncertainty
 
     result, run = analyse(ctx.design, fidelity=ctx.options.fidelity)
     fe_dir = ctx.out / "fe"
     paths = write_outputs(result, run, fe_dir)
     ctx.fe, ctx.fe_run = result, run
+    ctx.model_uncertainty = model_uncertainty(ctx.design, result)
     for p in paths:
         if p.name.endswith(".png") and "conv" in p.name:
             ctx.images["fe_convergence"] = p
@@ -441,7 +444,8 @@ def _finish(ctx: BuildContext) -> dict:
                     "ratio_flag_threshold",
                 )
                 if k in fe
-            },
+            }
+            | {"model_uncertainty": ctx.model_uncertainty},
         )
     return json.loads(m.write(ctx.out).read_text())
 
@@ -534,6 +538,7 @@ def report_data(ctx: BuildContext, views: dict[str, str] | None = None) -> Repor
         versions=library_versions(),
         fe_skipped_reason="--no-fe was given" if not ctx.options.fe else None,
         tolerance_html=ctx.tolerance.html_fragment() if ctx.tolerance is not None else "",
+        model_uncertainty=ctx.model_uncertainty,
     )
 
 

@@ -302,3 +302,22 @@ def test_report_and_manifest_hold_the_tolerance_section(fe_build, templates):
     assert "<section id='tolerance'>" in html and direct.html_fragment() in html
     (w,) = m["tolerance"]["windows"]
     assert 0.0 <= w["p_open"] <= 1.0 and w["lower_group"] == 0 and w["upper_group"] == 1
+
+
+def test_report_and_manifest_hold_the_model_uncertainty(fe_build, templates):
+    """Issue 12: the build (shell model only) reads the shell-solid difference off the stored h/R
+    sweep at the design's wall thicknesses; the line is in the manifest's fe section and in the
+    report, and it names the values the sweep gives there."""
+    from sponge_fab.solve.uncertainty import model_uncertainty, shell_over_solid
+
+    design = load_design(templates / "fluidic2x1.yaml")
+    out, _ = fe_build
+    m = json.loads((out / "manifest.json").read_text())
+    line = m["fe"]["model_uncertainty"]
+    assert line == model_uncertainty(design)
+    hs = sorted({h for row in design.h for h in row})
+    for h in (hs[0], hs[-1]):
+        ratio, _ = shell_over_solid(h / design.R)
+        assert f"{100 * (ratio - 1):+.1f} % at h/R = {h / design.R:.3f}" in line
+    html = (out / "report.html").read_text()
+    assert "Model uncertainty (from the h/R sweep" in html

@@ -21,7 +21,7 @@ from sponge_fab.cli import app
 from sponge_fab.design import design_from_dict, load_design
 from sponge_fab.mesh import mesh_surface, tube_surface
 from sponge_fab.solve import analyse
-from sponge_fab.solve.buckling import assemble_forms, checked_shift, window
+from sponge_fab.solve.buckling import NotDefinite, assemble_forms, definite_shift, window
 from sponge_fab.solve.modes import CellMode, classify, participating, ring_fourier, vertex_displacement
 from sponge_fab.solve.shell import shell_space
 
@@ -49,8 +49,8 @@ def tube_buckling(length: float, maxh: float, n_modes: int = 6, follower: bool =
     space = shell_space(shell, E, NU, fix_xy_bbnd="end_bottom|end_top")
     # the tube's face normals point outwards; the "cavity" is outside, so its normal is -n
     forms = assemble_forms(space, sign=-1.0, follower=follower, spring=("end_bottom", 1e-4 * E * H))
-    # start the checked shift at half the long-tube ring limit (it moves down if needed)
-    shift = checked_shift(forms, 0.5 * ring_limit(R, H, E, NU, 2, "sanders"))
+    # shifts from half the long-tube ring limit downwards; the first that factorises by Cholesky
+    shift = definite_shift(forms, [f * ring_limit(R, H, E, NU, 2, "sanders") for f in (0.5, 0.3, 0.1)])
     pcr, vecs = window(forms, shift, n_modes)
     pts = np.array([p.p for p in shell.mesh.ngmesh.Points()])
     nsc = space.fes.components[0].ndof // 3
@@ -353,24 +353,26 @@ def test_published_sample(sample_id, published, templates, report):
         assert res.array_pattern == s["pattern"]
 
 
-def test_lanczos_shift_above_a_buckling_pressure_is_caught(report):
-    """The shift-invert window only sees pressures near its shift. A shift put above mode 1 on
-    purpose must be detected (a negative Ritz value of (K0 + s A)^-1 K0), moved below the pressure
-    found, and the window there must return the same mode 1 as a shift well below it."""
-    from sponge_fab.solve.buckling import modes_below
+def test_shift_above_a_buckling_pressure_is_caught(report):
+    """The shift-invert window only sees pressures near its shift, so the first window's shift
+    must lie below mode 1. K0 + sA factorises by Cholesky exactly when no buckling pressure lies at
+    or below s: just below mode 1 it must factorise, just above it must not, and the shift chain
+    must step past the shifts above mode 1 to one below it, where the window returns the same
+    mode 1 as a shift far below it."""
     from sponge_fab.solve.model import build_model
 
     design = design_from_dict(SMALL)
     run = build_model(design, "coarse")
-    low = checked_shift(run.forms, 0.4e-3)
+    low = definite_shift(run.forms, [0.4e-3])
     good = window(run.forms, low, 2)[0][0]
-    above = modes_below(run.forms, 1.5 * good)
-    assert above is not None and above < 1.5 * good
-    moved = checked_shift(run.forms, 1.5 * good)
+    run.forms.cholesky(0.999 * good)  # just below mode 1: positive definite
+    with pytest.raises(NotDefinite):
+        run.forms.cholesky(1.001 * good)  # just above it: not
+    moved = definite_shift(run.forms, [1.5 * good, 1.2 * good, 0.9 * good])
     again = window(run.forms, moved, 2)[0][0]
     report(
-        f"shift check: mode 1 {1000 * good:.4f} kPa; a shift at {1500 * good:.4f} kPa found a "
-        f"pressure below it ({1000 * above:.4f} kPa), moved to {1000 * moved:.4f} kPa, mode 1 there "
-        f"{1000 * again:.4f} kPa"
+        f"shift check: mode 1 {1000 * good:.4f} kPa; Cholesky of K0 + sA succeeds at 0.999 x and "
+        f"fails at 1.001 x mode 1; the chain 1.5x, 1.2x, 0.9x stopped at {1000 * moved:.4f} kPa, "
+        f"mode 1 there {1000 * again:.4f} kPa"
     )
-    assert moved < good and again == pytest.approx(good, rel=1e-6)
+    assert moved == pytest.approx(0.9 * good) and again == pytest.approx(good, rel=1e-6)

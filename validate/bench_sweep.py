@@ -3,7 +3,8 @@
 1. a 10,000-point analytical sweep (Latin hypercube over L, both rows' h and E of the gripper) on
    the default LocalCluster (one worker per core), wall time from SPEC to results.parquet;
 2. a 16-point coarse-FE sweep (fluidic2x1, L varied) on 1 worker and on 2 workers, in the same run,
-   and the speed-up;
+   and the speed-up, of the whole sweep and of its work once the cluster is up (the LocalCluster's
+   start-up is the same for 1 and 2 workers, so it only dilutes the ratio);
 3. the peak resident memory of each worker, and the machine's load average before and after
    (the machine may be shared: ratios within one run are what count).
 
@@ -31,14 +32,28 @@ def _spec(folder: Path, body: dict) -> Path:
     return path
 
 
-def _run(body: dict, workers: int | None) -> tuple[float, object]:
+def _run(body: dict, workers: int | None) -> tuple[float, float, object]:
+    """Wall time of the whole sweep and of its work alone (from the moment the cluster is up to the
+    end: the cluster's start-up, the same for any worker count, left out), and the result."""
     with tempfile.TemporaryDirectory() as tmp:
         spec = load_spec(_spec(Path(tmp), body))
+        up: list[float] = []
         t0, c0 = time.perf_counter(), time.process_time()
-        res = run_sweep(spec, Path(tmp) / "out", workers=workers, plots=False)
-        wall = time.perf_counter() - t0
-        print(f"  (client CPU {time.process_time() - c0:.1f} s, load average {os.getloadavg()})", flush=True)
-        return wall, res
+        res = run_sweep(
+            spec,
+            Path(tmp) / "out",
+            workers=workers,
+            plots=False,
+            on_cluster=lambda _i: up.append(time.perf_counter()),
+        )
+        end = time.perf_counter()
+        wall, work = end - t0, end - (up[0] if up else t0)
+        print(
+            f"  (cluster start {wall - work:.1f} s; client CPU {time.process_time() - c0:.1f} s, load "
+            f"average {os.getloadavg()})",
+            flush=True,
+        )
+        return wall, work, res
 
 
 def _mib(res) -> str:
@@ -63,7 +78,7 @@ def main() -> None:
         "sampling": {"method": "lhs", "n": args.points, "seed": 1},
         "stages": ["analytical"],
     }
-    wall, res = _run(analytical, None)
+    wall, _, res = _run(analytical, None)
     p = res.progress
     print(
         f"analytical sweep: {p.done} points ({p.failed} failed) x 8 cells on {res.cluster.workers} "
@@ -79,17 +94,21 @@ def main() -> None:
         "vary": {"L": lengths},
         "stages": ["analytical", {"fe": {"fidelity": "coarse"}}],
     }
-    times = {}
+    times, works = {}, {}
     for workers in (1, 2):
-        wall, res = _run(fe, workers)
-        times[workers] = wall
+        wall, work, res = _run(fe, workers)
+        times[workers], works[workers] = wall, work
         print(
-            f"FE sweep ({args.fe_points} points, coarse) on {workers} worker(s): {wall:.1f} s wall, "
-            f"{res.progress.failed} failed; peak memory per worker {_mib(res)}; load average now "
-            f"{os.getloadavg()}",
+            f"FE sweep ({args.fe_points} points, coarse) on {workers} worker(s): {wall:.1f} s wall "
+            f"({work:.1f} s after the cluster is up), {res.progress.failed} failed; peak memory per "
+            f"worker {_mib(res)}; load average now {os.getloadavg()}",
             flush=True,
         )
-    print(f"FE speed-up 2 workers vs 1: {times[1] / times[2]:.2f}x (target >= 1.7x)", flush=True)
+    print(
+        f"FE speed-up 2 workers vs 1: {times[1] / times[2]:.2f}x whole sweep, "
+        f"{works[1] / works[2]:.2f}x once the cluster is up (target >= 1.7x)",
+        flush=True,
+    )
 
 
 if __name__ == "__main__":

@@ -56,6 +56,7 @@ class ReportData:
     versions: dict[str, str] = field(default_factory=dict)
     fe_skipped_reason: str | None = None
     tolerance_html: str = ""  # the fabrication-tolerance section (sweep.tolerance), its own <h2>
+    model_uncertainty: str = ""  # shell vs solid pcr (solve.uncertainty.model_uncertainty)
 
 
 def png_size(data: bytes) -> tuple[int, int, float]:
@@ -169,6 +170,13 @@ def _fe(data: ReportData) -> str:
         )
     else:
         conv_txt = "<p class='muted'>No mesh-convergence study in this build.</p>"
+    if data.model_uncertainty:
+        conv_txt += (
+            f"<p>{_e(data.model_uncertainty[0].upper() + data.model_uncertainty[1:])}. The shell is a "
+            "mid-surface model of walls that are thick for a shell; this is how far it may sit from a "
+            "3-D solid model of the same body (<code>validate --model solid</code> measures it on "
+            "this design).</p>"
+        )
     inflation = data.views.get("inflation") or (
         "<p class='muted'>Nonlinear inflation states: this build has no nonlinear stage. When one "
         "runs, its states appear here in the same viewer as the mode shapes.</p>"

@@ -39,17 +39,20 @@ SOLID_MODES = 12  # the solid model's one window (its cost grows fast with the m
 FIRST_WINDOW_MODES = 12
 WINDOW_MODES = 8
 # Shifts as fractions of a group's analytical pcr. The analytical model has stayed within 25 % of
-# FE and the measurements on every published sample; the first shift is checked (no pressure
-# below it), a group window sits a little below its group so that its lowest modes are inside.
-FIRST_SHIFT = 0.75
+# FE and the measurements on every published sample. The first window's shift must lie below
+# mode 1: the trial shifts are tried downwards until K0 + sA factorises by Cholesky (the proof);
+# the nearer the shift to mode 1, the fewer Lanczos steps. A group window sits a little below its
+# group so that its lowest modes are inside.
+FIRST_SHIFTS = (0.9, 0.75, 0.6, 0.45, 0.3, 0.15)
 GROUP_SHIFT = 0.9
 # A window that reaches no cell of its group is tried once more, lower and wider; while some cells
 # of a group are still unmoved, further windows follow at these fractions of its analytical pcr.
 RETRY_SHIFT = 0.7
 RETRY_MODES = 16
 UPPER_SHIFTS = (1.05, 1.2, 1.4)
-# The refinement solves mode 1 only, from a shift just below the chosen mesh's mode 1.
-REFINE_SHIFT = 0.97
+# The refinement solves mode 1 only, from a shift just below the chosen mesh's mode 1 (lower ones
+# if the finer mesh's mode 1 lies below it).
+REFINE_SHIFTS = (0.97, 0.9, 0.75, 0.5)
 REFINE_MODES = 2
 
 
@@ -104,7 +107,7 @@ def analyse(
         t1 = time.perf_counter()
         with progress.step(f"refinement: mode 1 at the {finer} mesh"):
             ref = build_model(design, finer, periodic, follower)
-            ref.first_window(REFINE_SHIFT * run.pcr_mpa[0], REFINE_MODES)
+            ref.first_window([f * run.pcr_mpa[0] for f in REFINE_SHIFTS], REFINE_MODES)
         conv = Convergence(fidelity, pcr_kpa[0], run.ndof, finer, float(ref.pcr_mpa[0]) * 1000.0, ref.ndof)
         timings["refined_total"] = time.perf_counter() - t1
     notes = _notes(modes, len(cells))
@@ -227,7 +230,7 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
                 )
             continue
         if not run.windows:
-            shift = run.first_window(FIRST_SHIFT * pcr_kpa / 1000.0, FIRST_WINDOW_MODES)
+            shift = run.first_window([f * pcr_kpa / 1000.0 for f in FIRST_SHIFTS], FIRST_WINDOW_MODES)
             found = list(range(len(run.pcr_mpa)))
         else:
             shift = GROUP_SHIFT * pcr_kpa / 1000.0

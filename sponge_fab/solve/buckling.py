@@ -6,15 +6,22 @@ the load stiffness A (displacement dofs only, never condensed) and the pre-buckl
 spectral window is then a shift-invert Lanczos run (ARPACK ``eigsh`` in ``buckling`` mode, K0's
 inner product) around its own shift ``s``: the operator ``(K0 + s A)^-1 K0`` has eigenvalues
 ``p / (p - s)``, largest in magnitude for the pressures nearest ``s``. ``K0 + s A`` is built by
-adding the two assembled matrices (no re-assembly) and factorised with NGSolve's sparse LDL^T
-(the probe measured it ~500x faster than scipy's splu); factorisations are kept per shift.
-Pressures below the shift show up as negative ``p / (p - s)``: :func:`modes_below` looks for them.
+adding the two assembled matrices (no re-assembly); factorisations are kept per shift.
+
+A window whose shift lies below every buckling pressure (the first window, holding mode 1, and the
+refinement's) is factorised by CHOLMOD's Cholesky (cholespy): that factorisation exists only if
+``K0 + s A`` is positive definite, i.e. only if no buckling pressure lies at or below ``s``, so it
+is the proof that the window misses no lower mode (:func:`definite_shift` tries shifts downwards
+until one factorises), and its solves are 2-3x faster than NGSolve's. A window above lower modes
+(a stiffer group's) is indefinite and uses NGSolve's sparse LDL^T.
 """
 
 from __future__ import annotations
 
 import os
 import time
+from collections.abc import Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import ngsolve as ngs
@@ -27,9 +34,6 @@ from sponge_fab.errors import StageError
 from sponge_fab.solve.shell import ShellSpace, load_stiffness, pressure_load, stiffness
 
 EIG_TOL = 1e-6  # ARPACK relative tolerance on p / (p - s)
-# A Ritz value of (K0 + s A)^-1 K0 below this proves a buckling pressure under the shift (p = 0.01 s
-# gives -0.0101); values nearer zero are left to rounding.
-BELOW_SHIFT = -0.01
 # BLAS threads for factorisations, solves and ARPACK (see the module docstring); SPONGE_BLAS_THREADS
 # overrides it.
 BLAS_THREADS = int(os.environ.get("SPONGE_BLAS_THREADS", "1"))
@@ -48,14 +52,15 @@ class Forms:
     prebuckling: ngs.GridFunction
     follower: bool
     seconds: dict[str, float] = field(default_factory=dict)
-    _factors: dict[float, Factor] = field(default_factory=dict)
+    _factors: dict[float, Factor | Cholesky] = field(default_factory=dict)
 
     @property
     def ndof(self) -> int:
         return len(self.idx)
 
-    def factor(self, shift_mpa: float) -> Factor:
-        """The factorised ``K0 + shift A`` (kept, so windows with the same shift share it)."""
+    def factor(self, shift_mpa: float) -> Factor | Cholesky:
+        """The factorised ``K0 + shift A``: the Cholesky factor if :meth:`cholesky` made one at this
+        shift, else an LDL^T factor (kept, so windows with the same shift share it)."""
         if shift_mpa not in self._factors:
             t0 = time.perf_counter()
             with threadpool_limits(BLAS_THREADS):
@@ -63,9 +68,27 @@ class Forms:
             self.seconds["factorise"] = self.seconds.get("factorise", 0.0) + time.perf_counter() - t0
         return self._factors[shift_mpa]
 
+    def cholesky(self, shift_mpa: float) -> Cholesky:
+        """The Cholesky factor of ``K0 + shift A`` (kept); raises :class:`NotDefinite` if a
+        buckling pressure lies at or below the shift."""
+        fac = self._factors.get(shift_mpa)
+        if isinstance(fac, Cholesky):
+            return fac
+        t0 = time.perf_counter()
+        try:
+            with threadpool_limits(BLAS_THREADS):
+                fac = Cholesky(self, shift_mpa)
+        finally:
+            self.seconds["factorise"] = self.seconds.get("factorise", 0.0) + time.perf_counter() - t0
+        self._factors[shift_mpa] = fac
+        return fac
+
     def release(self) -> None:
-        """Drop the kept factorisations (their memory) once no further window will be solved."""
+        """Drop the kept factorisations and the assembled matrices (their memory) once no further
+        window will be solved on this mesh; the space and the pre-buckling state stay."""
         self._factors.clear()
+        empty = sp.csr_matrix((self.ndof, self.ndof))
+        self.K, self.A = empty, empty
 
     def full(self, vec: np.ndarray) -> np.ndarray:
         """A free-dof vector as a full coefficient vector of the compound space."""
@@ -140,20 +163,29 @@ def assemble_forms(
         times["assemble_KG"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     K = _free_block(a.mat, idx, n)
-    A = _free_block(b.mat, idx, n)
-    A = (0.5 * (A + A.T)).tocsr()
+    A = _free_block(b.mat, idx, n)  # symmetric: the form is (see load_stiffness)
     del a, b
     times["to_scipy"] = time.perf_counter() - t0
     return Forms(space, free, idx, K, A, gf0, follower, times)
 
 
 def _free_block(mat, idx: np.ndarray, n: int) -> sp.csr_matrix:
-    rows, cols, vals = mat.COO()
-    rows, cols, vals = np.asarray(rows), np.asarray(cols), np.asarray(vals)
-    m = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+    """The free-dof block ``mat[idx][:, idx]`` of an assembled NGSolve matrix, read from its CSR
+    arrays in place (no COO copy) and filtered in one pass: the peak memory of the conversion is
+    a few index arrays of the matrix's size, not several copies of the matrix."""
+    vals, cols, rowptr = mat.CSR()  # ``mat`` may cover the first dofs only (A: the displacements)
+    vals, cols = np.asarray(vals), np.asarray(cols)
+    rows = np.repeat(np.arange(mat.height, dtype=np.int32), np.diff(np.asarray(rowptr).astype(np.int64)))
+    new = np.full(n, -1, dtype=np.int32)
+    new[idx] = np.arange(len(idx), dtype=np.int32)
+    rows, cols = new[rows], new[cols]
+    keep = (rows >= 0) & (cols >= 0)
+    rows, cols, vals = rows[keep], cols[keep], vals[keep]
+    del keep
+    m = sp.csr_matrix((vals, (rows, cols)), shape=(len(idx), len(idx)))
     if mat.__class__.__name__.startswith("SparseMatrixSymmetric") and not np.any(rows < cols):
-        m = m + sp.tril(m, -1).T  # one triangle stored
-    return m[idx][:, idx].tocsr()
+        m = (m + sp.tril(m, -1).T).tocsr()  # one triangle stored
+    return m
 
 
 def window(
@@ -187,72 +219,81 @@ def window(
     return lam[order], vecs[:, order]
 
 
-# Lanczos steps of the check below: a pressure under the shift is a well separated negative end
-# of the spectrum of (K0 + s A)^-1 K0, found in a few steps.
-CHECK_STEPS = 16
-
-
-def modes_below(forms: Forms, shift_mpa: float, steps: int = CHECK_STEPS) -> float | None:
-    """A buckling pressure (MPa) in (0, shift), or None if the check finds none.
-
-    With ``K0 + s A`` factorised, a pressure p below s gives a negative eigenvalue ``p / (p - s)``
-    of ``(K0 + s A)^-1 K0``, while every p above s gives one above 1 (and every negative p one in
-    (0, 1)). A short Lanczos run in K0's inner product (full reorthogonalisation) gives Ritz
-    values that never lie below the smallest eigenvalue, so a negative Ritz value proves a
-    pressure below the shift; the pressure returned is that Ritz value's (an estimate, near the
-    highest pressure under the shift). No negative Ritz value after ``steps`` steps: none found.
-    """
-    fac = forms.factor(shift_mpa)
-    with threadpool_limits(BLAS_THREADS):
-        return _negative_ritz(fac, forms.K, forms.ndof, shift_mpa, steps)
-
-
-def _negative_ritz(fac: Factor, K: sp.csr_matrix, nf: int, shift_mpa: float, steps: int) -> float | None:
-    q = np.random.default_rng(1).standard_normal(nf)
-    kq = K @ q
-    q, kq = q / np.sqrt(q @ kq), kq / np.sqrt(q @ kq)
-    Q, KQ, alpha, beta = [q], [kq], [], []
-    for _ in range(min(steps, nf - 1)):
-        w = fac.solve(KQ[-1])
-        alpha.append(float(w @ KQ[-1]))
-        for _ in range(2):  # full reorthogonalisation, twice is enough
-            w -= np.column_stack(Q) @ (np.column_stack(KQ).T @ w)
-        kw = K @ w
-        b = float(np.sqrt(max(w @ kw, 0.0)))
-        if b < 1e-12:
-            break
-        beta.append(b)
-        Q.append(w / b)
-        KQ.append(kw / b)
-    m = len(alpha)
-    T = np.diag(alpha) + np.diag(beta[: m - 1], 1) + np.diag(beta[: m - 1], -1)
-    theta = float(np.linalg.eigvalsh(T)[0])
-    if theta < BELOW_SHIFT:
-        return shift_mpa * theta / (theta - 1.0)
-    return None
-
-
 class ShiftTooHigh(StageError):
-    """Buckling pressures keep appearing below the Lanczos shift of the first window."""
+    """Every trial shift of the first window lies above a buckling pressure."""
 
 
-# When a pressure is found below the shift, the shift is moved below it (this fraction of it) and
-# checked again, at most MAX_SHIFT_MOVES times.
-SHIFT_BELOW = 0.8
-MAX_SHIFT_MOVES = 4
+class Cholesky:
+    """``K0 + s A`` factorised by CHOLMOD (cholespy), which succeeds only if the matrix is positive
+    definite: with K0 positive definite (supported), that holds exactly when no buckling pressure
+    lies in (0, s] (Sylvester's law of inertia). Raises :class:`NotDefinite` otherwise."""
+
+    def __init__(self, forms: Forms, shift_mpa: float) -> None:
+        import cholespy
+
+        m = (forms.K + shift_mpa * forms.A).tocsr()
+        m.sort_indices()
+        self.shift_mpa = shift_mpa
+        try:
+            with _quiet_stderr():  # CHOLMOD prints its own warning on an indefinite matrix
+                self._chol = cholespy.CholeskySolverD(
+                    m.shape[0],
+                    m.indptr.astype(np.int32),
+                    m.indices.astype(np.int32),
+                    m.data,
+                    cholespy.MatrixType.CSR,
+                )
+        except ValueError:  # "Matrix is not positive definite!"
+            raise NotDefinite(shift_mpa) from None
+        self._n = m.shape[0]
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        b = np.ascontiguousarray(rhs, dtype=float).reshape(self._n, -1).squeeze(axis=1)
+        x = np.zeros_like(b)
+        self._chol.solve(b, x)
+        return x
+
+    def operator(self) -> sla.LinearOperator:
+        return sla.LinearOperator((self._n, self._n), matvec=self.solve, dtype=float)
 
 
-def checked_shift(forms: Forms, shift_mpa: float) -> float:
-    """A shift (MPa) with no buckling pressure below it (:func:`modes_below`), starting from
-    ``shift_mpa`` and moving below every pressure found; a window there holds mode 1."""
+class NotDefinite(StageError):
+    """``K0 + s A`` is not positive definite: a buckling pressure lies at or below ``s``."""
+
+    def __init__(self, shift_mpa: float) -> None:
+        super().__init__(f"a buckling pressure lies below {1000 * shift_mpa:.4g} kPa")
+        self.shift_mpa = shift_mpa
+
+
+@contextmanager
+def _quiet_stderr():
+    """Silence C-level writes to stderr (file descriptor 2) for the duration."""
+    import sys
+
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+def definite_shift(forms: Forms, shifts: Sequence[float]) -> float:
+    """The first of ``shifts`` (MPa, descending) with no buckling pressure at or below it, proved
+    by a successful Cholesky factorisation of ``K0 + s A`` (kept for the window there)."""
     from sponge_fab import progress
 
-    for _ in range(MAX_SHIFT_MOVES + 1):
-        with progress.step(f"check: no buckling pressure below {1000 * shift_mpa:.3f} kPa"):
-            below = modes_below(forms, shift_mpa)
-        if below is None:
-            return shift_mpa
-        shift_mpa = SHIFT_BELOW * below
+    for shift_mpa in shifts:
+        with progress.step(f"factorise K0 + sA at {1000 * shift_mpa:.3f} kPa (Cholesky: none below?)"):
+            try:
+                forms.cholesky(shift_mpa)
+            except NotDefinite:
+                continue
+        return shift_mpa
     raise ShiftTooHigh(
-        f"FE: buckling pressures keep appearing below the Lanczos shift (last {1000 * shift_mpa:.4g} kPa)"
+        f"FE: buckling pressures lie below every trial shift of the first window "
+        f"(lowest {1000 * shifts[-1]:.4g} kPa)"
     )

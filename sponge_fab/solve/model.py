@@ -10,6 +10,7 @@ follower (or dead) load on every face, side walls clamped (as in the published e
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import ngsolve as ngs
@@ -19,7 +20,7 @@ from sponge_fab import progress
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
 from sponge_fab.mesh import ShellMesh, cavity_surface, fidelity_table, maxh_for, mesh_surface
-from sponge_fab.solve.buckling import Forms, assemble_forms, checked_shift, window
+from sponge_fab.solve.buckling import Forms, assemble_forms, definite_shift, window
 from sponge_fab.solve.modes import CellMode, cell_modes, vertex_displacement
 from sponge_fab.solve.shell import shell_space
 
@@ -95,12 +96,12 @@ class ModelRun:
         self.readings.insert(pos, cell_modes(self.points, disp, self.cells, self.z_mid, self.length))
         return pos
 
-    def first_window(self, shift_mpa: float, k: int) -> float:
-        """The window holding mode 1: check that no buckling pressure lies below the shift (move
-        the shift below any found, :func:`checked_shift`), then solve it. Returns the
-        shift used (MPa)."""
+    def first_window(self, shifts_mpa: Sequence[float], k: int) -> float:
+        """The window holding mode 1, at the first of ``shifts_mpa`` (descending) below which no
+        buckling pressure lies (a Cholesky factorisation proves it, :func:`definite_shift`).
+        Returns the shift used (MPa)."""
         t0 = time.perf_counter()
-        shift_mpa = checked_shift(self.forms, shift_mpa)
+        shift_mpa = definite_shift(self.forms, shifts_mpa)
         self.seconds["shift_check"] = self.seconds.get("shift_check", 0.0) + time.perf_counter() - t0
         self.solve_window(shift_mpa, k, " 1")
         return shift_mpa

@@ -167,13 +167,16 @@ def membrane_force(space: ShellSpace, u0) -> ngs.CoefficientFunction:
 
 
 def load_stiffness(space: ShellSpace, u0, sign: float = 1.0, follower: bool = True) -> ngs.BilinearForm:
-    """Assembled ``A = KG - d2V`` per unit pressure (full, non-symmetric storage, not condensed).
+    """Assembled ``A = KG - d2V`` per unit pressure (not condensed), on the displacement space alone
+    (the compound space's first block: the same dof numbers). The form is symmetric by
+    construction (N0 is symmetric, the follower term is written symmetrised), so it is assembled as
+    symmetric: each element matrix once, and the global matrix exactly symmetric.
 
     ``sign`` orients the face normal as the cavity's outward normal; ``follower=False`` drops the
     load-stiffness term (pressure that keeps its direction) for comparison.
     """
-    u, v = space.fes.TrialFunction()[0], space.fes.TestFunction()[0]
-    b = ngs.BilinearForm(space.fes, symmetric=False)
+    u, v = space.fes.components[0].TnT()
+    b = ngs.BilinearForm(space.fes.components[0], symmetric=True)
     b += _load_integrand(space, u0, sign, follower, u, v) * ngs.ds
     b.Assemble()
     return b
