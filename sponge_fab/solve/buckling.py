@@ -175,7 +175,9 @@ def _free_block(mat, idx: np.ndarray, n: int) -> sp.csr_matrix:
     a few index arrays of the matrix's size, not several copies of the matrix."""
     vals, cols, rowptr = mat.CSR()  # ``mat`` may cover the first dofs only (A: the displacements)
     vals, cols = np.asarray(vals), np.asarray(cols)
-    rows = np.repeat(np.arange(mat.height, dtype=np.int32), np.diff(np.asarray(rowptr).astype(np.int64)))
+    ptr: np.ndarray = np.asarray(rowptr, dtype=np.int64)
+    counts = ptr[1:] - ptr[:-1]
+    rows = np.repeat(np.arange(mat.height, dtype=np.int32), counts)
     new = np.full(n, -1, dtype=np.int32)
     new[idx] = np.arange(len(idx), dtype=np.int32)
     rows, cols = new[rows], new[cols]
