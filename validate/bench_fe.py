@@ -81,11 +81,13 @@ def main() -> None:
         help=f"comma-separated, of {', '.join(CASES)}",
     )
     ap.add_argument("--dead-load", action="store_true", help="also: follower vs dead load, new code")
+    ap.add_argument("--new-only", default="", help="comma-separated cases run with this code only")
     args = ap.parse_args()
     base = Path(args.baseline)
     rows = []
     for name in args.cases.split(","):
-        b = run_case(name, base) if (base / "sponge_fab").is_dir() else None
+        new_only = name in args.new_only.split(",")
+        b = run_case(name, base) if (base / "sponge_fab").is_dir() and not new_only else None
         n = run_case(name, ROOT)
         rows.append((name, b, n))
         print(name, "baseline", b, "\n", name, "new", n, flush=True)
