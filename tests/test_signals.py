@@ -198,3 +198,29 @@ def test_an_interrupt_that_surfaces_as_another_error_is_reported_as_interrupted(
     res = CliRunner().invoke(app, ["body", str(templates / "fluidic2x1.yaml"), "-o", str(tmp_path / "o")])
     assert res.exit_code == 130 and res.stderr == "interrupted\n"
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_during_argument_parsing_is_reported(sig, monkeypatch, capsys):
+    """Typer turns a KeyboardInterrupt outside a command (while it parses the arguments) into a
+    silent exit 130, whatever the signal. The entry point reports it as any other interrupt:
+    ``interrupted`` on stderr and exit 128 + the signal's number (143 for SIGTERM, not 130)."""
+    import sponge_fab.cli as cli
+
+    def typer_parsing() -> None:  # what typer.core does around its parser
+        try:
+            os.kill(os.getpid(), sig)
+            time.sleep(5)  # the handler raises at once
+        except KeyboardInterrupt:
+            raise SystemExit(130) from None
+
+    previous = {s: signal.getsignal(s) for s in signals.HANDLED}
+    monkeypatch.setattr(cli, "app", typer_parsing)
+    try:
+        with pytest.raises(SystemExit) as exc:
+            cli.main()
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+    assert exc.value.code == 128 + sig
+    assert capsys.readouterr().err == "interrupted\n"

@@ -6,6 +6,7 @@ are imported inside the commands so that ``--help`` and ``predict`` start fast.
 # ruff: noqa: E402  (the signal handlers go in before the other imports)
 
 import sys
+from typing import NoReturn
 
 from sponge_fab.cli import signals as _signals
 
@@ -23,16 +24,25 @@ from sponge_fab.cli import validate as _validate  # noqa: F401  (validate)
 from sponge_fab.cli.app import app, committed
 
 
+def _outside_a_command(signum: int) -> NoReturn:
+    _signals.ignore()
+    done = committed()
+    if not done:
+        sys.stderr.write("interrupted\n")
+    sys.exit(0 if done else 128 + signum)
+
+
 def main() -> None:
     """Entry point of the ``sponge-fab`` console script."""
     _signals.ready()
     try:
         app()
     except KeyboardInterrupt as exc:  # outside a command (argument parsing, or after it returned)
-        _signals.ignore()
-        done = committed()
-        if not done:
-            sys.stderr.write("interrupted\n")
-        sys.exit(0 if done else 128 + getattr(exc, "signum", 2))
+        _outside_a_command(getattr(exc, "signum", 2))
+    except SystemExit as exc:
+        late = _signals.unreported()
+        if late and exc.code == 130:  # Typer turned a signal during its parsing into a silent exit 130
+            _outside_a_command(late[-1])
+        raise
     finally:
         _signals.ignore()  # the command is over: a late signal during shutdown changes nothing

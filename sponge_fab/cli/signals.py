@@ -29,12 +29,24 @@ def _quit_now(signum: int, frame: FrameType | None) -> None:
 
 
 _received: list[int] = []
+_reported: list[int] = []  # signals a command has already reported ("interrupted" / "stopped after")
 
 
 def received() -> list[int]:
     """The signals that arrived since :func:`ready` (an interrupt may surface as another error,
     e.g. an ImportError from a C extension interrupted while it loads)."""
     return list(_received)
+
+
+def mark_reported(signum: int) -> None:
+    """A command has reported this signal to the user (and chosen the exit code)."""
+    _reported.append(signum)
+
+
+def unreported() -> list[int]:
+    """Signals received since :func:`ready` that no command reported: one that landed outside a
+    command (Typer's argument parsing turns it into a silent exit 130)."""
+    return list(_received[len(_reported) :]) if len(_received) > len(_reported) else []
 
 
 def _raise(signum: int, frame: FrameType | None) -> None:
