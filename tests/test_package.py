@@ -29,7 +29,7 @@ PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
 COMMANDS = ["predict", "map", "body", "build", "molds", "design", "schedule", "validate", "templates", "new"]
 # import name -> distribution that provides it
 PROVIDERS = {
-    "cholespy": "cholespy",
+    "cvxopt": "cvxopt",
     "numpy": "numpy",
     "scipy": "scipy",
     "pydantic": "pydantic",

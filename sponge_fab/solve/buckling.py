@@ -9,7 +9,7 @@ inner product) around its own shift ``s``: the operator ``(K0 + s A)^-1 K0`` has
 adding the two assembled matrices (no re-assembly); factorisations are kept per shift.
 
 A window whose shift lies below every buckling pressure (the first window, holding mode 1, and the
-refinement's) is factorised by CHOLMOD's Cholesky (cholespy): that factorisation exists only if
+refinement's) is factorised by CHOLMOD's Cholesky (through cvxopt): that factorisation exists only if
 ``K0 + s A`` is positive definite, i.e. only if no buckling pressure lies at or below ``s``, so it
 is the proof that the window misses no lower mode (:func:`definite_shift` tries shifts downwards
 until one factorises), and its solves are 2-3x faster than NGSolve's. A window above lower modes
@@ -21,7 +21,6 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Sequence
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import ngsolve as ngs
@@ -77,7 +76,7 @@ class Forms:
         t0 = time.perf_counter()
         try:
             with threadpool_limits(BLAS_THREADS):
-                fac = Cholesky(self, shift_mpa)
+                fac = Cholesky.shifted(self, shift_mpa)
         finally:
             self.seconds["factorise"] = self.seconds.get("factorise", 0.0) + time.perf_counter() - t0
         self._factors[shift_mpa] = fac
@@ -149,23 +148,32 @@ def assemble_forms(
         t0 = time.perf_counter()
         a = stiffness(space, spring)
         times["assemble_K0"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    K = _free_block(a.mat, idx, n)
+    del a
+    times["to_scipy"] = time.perf_counter() - t0
     with progress.step("pre-buckling state (factorise K0, solve)"), threadpool_limits(BLAS_THREADS):
         t0 = time.perf_counter()
-        inv = a.mat.Inverse(free, inverse="sparsecholesky")
+        try:
+            k0 = Cholesky(K)
+        except NotDefinite:
+            raise StageError(
+                "FE: the stiffness K0 is not positive definite: the supports do not hold the "
+                "structure (a rigid motion is free)"
+            ) from None
         f = pressure_load(space, sign)
         gf0 = ngs.GridFunction(space.fes)
-        gf0.vec.data = inv * f.vec
-        del inv
+        gf0.vec.FV().NumPy()[idx] = k0.solve(f.vec.FV().NumPy()[idx])  # the moments are not needed
+        del k0
         times["prebuckling"] = time.perf_counter() - t0
     with progress.step("assemble load stiffness KG - d2V"), ngs.TaskManager():
         t0 = time.perf_counter()
         b = load_stiffness(space, gf0.components[0], sign, follower)
         times["assemble_KG"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    K = _free_block(a.mat, idx, n)
     A = _free_block(b.mat, idx, n)  # symmetric: the form is (see load_stiffness)
-    del a, b
-    times["to_scipy"] = time.perf_counter() - t0
+    del b
+    times["to_scipy"] += time.perf_counter() - t0
     return Forms(space, free, idx, K, A, gf0, follower, times)
 
 
@@ -226,34 +234,39 @@ class ShiftTooHigh(StageError):
 
 
 class Cholesky:
-    """``K0 + s A`` factorised by CHOLMOD (cholespy), which succeeds only if the matrix is positive
-    definite: with K0 positive definite (supported), that holds exactly when no buckling pressure
-    lies in (0, s] (Sylvester's law of inertia). Raises :class:`NotDefinite` otherwise."""
+    """A symmetric positive definite sparse matrix factorised by CHOLMOD's supernodal Cholesky
+    (through cvxopt's ``cholmod`` module: 3-4x faster to factorise than NGSolve's sparsecholesky
+    here, and 2-3x faster to solve with). Raises :class:`NotDefinite` if the matrix is not
+    positive definite (CHOLMOD stops at the first non-positive pivot)."""
 
-    def __init__(self, forms: Forms, shift_mpa: float) -> None:
-        import cholespy
+    def __init__(self, m: sp.spmatrix, shift_mpa: float = 0.0) -> None:
+        from cvxopt import cholmod, spmatrix
 
-        m = (forms.K + shift_mpa * forms.A).tocsr()
-        m.sort_indices()
+        low = sp.tril(m, format="coo")
+        n = m.shape[0]
+        mat = spmatrix(low.data, low.row.astype(int), low.col.astype(int), (n, n))
+        del low
+        cholmod.options["supernodal"] = 2  # always supernodal
         self.shift_mpa = shift_mpa
+        self._n = n
+        self._factor = cholmod.symbolic(mat)
         try:
-            with _quiet_stderr():  # CHOLMOD prints its own warning on an indefinite matrix
-                self._chol = cholespy.CholeskySolverD(
-                    m.shape[0],
-                    m.indptr.astype(np.int32),
-                    m.indices.astype(np.int32),
-                    m.data,
-                    cholespy.MatrixType.CSR,
-                )
-        except ValueError:  # "Matrix is not positive definite!"
+            cholmod.numeric(mat, self._factor)
+        except ArithmeticError:  # the pivot at which the matrix stopped being positive definite
             raise NotDefinite(shift_mpa) from None
-        self._n = m.shape[0]
+
+    @classmethod
+    def shifted(cls, forms: Forms, shift_mpa: float) -> Cholesky:
+        """``K0 + s A``: with K0 positive definite (supported), positive definite exactly when no
+        buckling pressure lies in (0, s] (Sylvester's law of inertia)."""
+        return cls(forms.K + shift_mpa * forms.A, shift_mpa)
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
-        b = np.ascontiguousarray(rhs, dtype=float).reshape(self._n, -1).squeeze(axis=1)
-        x = np.zeros_like(b)
-        self._chol.solve(b, x)
-        return x
+        from cvxopt import cholmod, matrix
+
+        x = matrix(np.ascontiguousarray(rhs, dtype=float).reshape(self._n))
+        cholmod.solve(self._factor, x)
+        return np.asarray(x).reshape(self._n)
 
     def operator(self) -> sla.LinearOperator:
         return sla.LinearOperator((self._n, self._n), matvec=self.solve, dtype=float)
@@ -265,22 +278,6 @@ class NotDefinite(StageError):
     def __init__(self, shift_mpa: float) -> None:
         super().__init__(f"a buckling pressure lies below {1000 * shift_mpa:.4g} kPa")
         self.shift_mpa = shift_mpa
-
-
-@contextmanager
-def _quiet_stderr():
-    """Silence C-level writes to stderr (file descriptor 2) for the duration."""
-    import sys
-
-    sys.stderr.flush()
-    saved = os.dup(2)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 2)
-            yield
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
 
 
 def definite_shift(forms: Forms, shifts: Sequence[float]) -> float:
