@@ -376,3 +376,15 @@ def test_shift_above_a_buckling_pressure_is_caught(report):
         f"mode 1 there {1000 * again:.4f} kPa"
     )
     assert moved == pytest.approx(0.9 * good) and again == pytest.approx(good, rel=1e-6)
+
+
+def test_vertex_modes_are_scaled_by_the_longest_displacement_vector():
+    """The mode picture draws the largest displacement as a quarter of R: the vertex modes are
+    scaled by the longest displacement vector, not by the largest single component."""
+    from sponge_fab.solve.model import build_model
+
+    run = build_model(design_from_dict(SMALL), "coarse")
+    run.first_window([0.8e-3, 0.5e-3], 2)
+    disp = run.vertex_modes(0)
+    assert np.linalg.norm(disp, axis=1).max() == pytest.approx(1.0, abs=1e-12)
+    assert np.abs(disp).max() < 1.0 - 1e-6  # a real 3-D mode: no single component carries it all

@@ -54,10 +54,11 @@ class ModelRun:
         return self.forms.ndof
 
     def vertex_modes(self, k: int) -> np.ndarray:
-        """Nodal displacement (nv, 3) of mode ``k`` (max |u| scaled to 1)."""
+        """Nodal displacement (nv, 3) of mode ``k``, scaled so that the longest vertex
+        displacement vector has length 1."""
         fes_u = self.forms.space.fes.components[0]
         disp = vertex_displacement(self.modes[k], fes_u.ndof // 3, len(self.points))
-        return disp / (np.abs(disp).max() or 1.0)
+        return disp / (float(np.linalg.norm(disp, axis=1).max()) or 1.0)
 
     def solve_window(self, shift_mpa: float, k: int, label: str = "") -> list[int]:
         """Compute the ``k`` modes nearest ``shift_mpa``, merge them into the run; returns the

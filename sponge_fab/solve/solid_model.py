@@ -49,9 +49,10 @@ class SolidRun:
         return self.body
 
     def vertex_modes(self, k: int) -> np.ndarray:
-        """Nodal displacement (nv, 3) of mode ``k`` (max |u| scaled to 1)."""
+        """Nodal displacement (nv, 3) of mode ``k``, scaled so that the longest vertex
+        displacement vector has length 1."""
         disp = self.solution.modes[k][self.solution.space.vertex_dofs]
-        return disp / (np.abs(disp).max() or 1.0)
+        return disp / (float(np.linalg.norm(disp, axis=1).max()) or 1.0)
 
     def to_meshio(self, n_modes: int | None = None) -> meshio.Mesh:
         """The tetrahedra (corner vertices) with every mode shape as point data (for ParaView)."""
