@@ -155,41 +155,72 @@ def _lines(ids, per_line: int = 12) -> list[str]:
     return [", ".join(ids[k : k + per_line]) for k in range(0, len(ids), per_line)]
 
 
-def write_deck(deck: Deck, path: Path, fmt: str) -> None:
-    """Write the deck (``fmt`` = calculix | abaqus) to ``path``."""
-    d, mat = deck.design, deck.design.material
-    supports = "periodic 2x2 cell" if deck.periodic else "side walls fixed"
+def header_lines(design: Design, supports: str, p_ref_mpa: float, nodes: np.ndarray) -> list[str]:
+    """The deck's title comments, ``*HEADING`` and ``*NODE`` block (1-based node ids)."""
     out = [
-        f"** sponge-fab buckling deck: {d.name}, {supports}",
-        f"** units mm, N, MPa; reference pressure p_ref = {deck.p_ref_mpa:.6g} MPa "
-        f"({1000 * deck.p_ref_mpa:.4g} kPa); pcr = buckling factor x p_ref",
+        f"** sponge-fab buckling deck: {design.name}, {supports}",
+        f"** units mm, N, MPa; reference pressure p_ref = {p_ref_mpa:.6g} MPa "
+        f"({1000 * p_ref_mpa:.4g} kPa); pcr = buckling factor x p_ref",
         "*HEADING",
-        f"sponge-fab {d.name}",
+        f"sponge-fab {design.name}",
         "*NODE",
     ]
-    out += [f"{i + 1}, {x:.9g}, {y:.9g}, {z:.9g}" for i, (x, y, z) in enumerate(deck.nodes)]
-    etype = "C3D10" if fmt == "calculix" else "C3D10H"
-    out.append(f"*ELEMENT, TYPE={etype}, ELSET=BODY")
-    out += [f"{e + 1}, " + ", ".join(str(n + 1) for n in conn) for e, conn in enumerate(deck.elements)]
-    for name, ids in sorted(deck.elsets.items()):
+    return out + [f"{i + 1}, {x:.9g}, {y:.9g}, {z:.9g}" for i, (x, y, z) in enumerate(nodes)]
+
+
+def element_lines(etype: str, elements: np.ndarray) -> list[str]:
+    """``*ELEMENT`` block (all elements in ``BODY``) and 1-based connectivity."""
+    out = [f"*ELEMENT, TYPE={etype}, ELSET=BODY"]
+    return out + [f"{e + 1}, " + ", ".join(str(n + 1) for n in conn) for e, conn in enumerate(elements)]
+
+
+def set_lines(elsets: dict[str, list[int]], nsets: dict[str, list[int]]) -> list[str]:
+    """``*ELSET`` and ``*NSET`` blocks (0-based ids in, 1-based out)."""
+    out = []
+    for name, ids in sorted(elsets.items()):
         out += [f"*ELSET, ELSET={name}", *_lines(ids)]
-    for name, ids in sorted(deck.nsets.items()):
+    for name, ids in sorted(nsets.items()):
         out += [f"*NSET, NSET={name}", *_lines(ids)]
+    return out
+
+
+def equivalent_modulus(material, nu_deck: float) -> float:
+    """E' with E' / (1 - nu_deck^2) = E / (1 - nu^2) (the card's plane-strain wall modulus), MPa."""
+    return material.E_mpa * (1 - nu_deck**2) / (1 - material.nu**2)
+
+
+def material_lines(material, fmt: str, nu_deck: float, why: str) -> list[str]:
+    """``*MATERIAL, NAME=ELASTOMER``: the card's neo-Hookean law (Abaqus) or, for CalculiX, the
+    equivalent linear card at ``nu_deck`` (``why`` says why, in the deck's comment)."""
+    out = ["*MATERIAL, NAME=ELASTOMER"]
+    if fmt == "abaqus":
+        mu, kappa = material.shear_modulus_mpa, material.bulk_modulus_mpa
+        return out + ["*HYPERELASTIC, NEO HOOKE", f"{mu / 2:.9g}, {2 / kappa:.9g}"]
+    if nu_deck == material.nu:
+        return out + ["*ELASTIC", f"{material.E_mpa:.9g}, {material.nu:g}"]
+    return out + [
+        f"** equivalent linear card: E' = E (1 - {nu_deck}^2) / (1 - nu^2), card E = "
+        f"{material.E_mpa:.6g} MPa, nu = {material.nu:g} ({why}; see README)",
+        "*ELASTIC",
+        f"{equivalent_modulus(material, nu_deck):.9g}, {nu_deck}",
+    ]
+
+
+def buckle_step_lines(dload: list[str]) -> list[str]:
+    """The ``*BUCKLE`` step with ``N_FACTORS`` factors under the reference load ``dload``."""
+    return ["*STEP", "*BUCKLE", f"{N_FACTORS}", *dload, "*NODE FILE", "U", "*END STEP", ""]
+
+
+def write_deck(deck: Deck, path: Path, fmt: str) -> None:
+    """Write the deck (``fmt`` = calculix | abaqus) to ``path``."""
+    supports = "periodic 2x2 cell" if deck.periodic else "side walls fixed"
+    out = header_lines(deck.design, supports, deck.p_ref_mpa, deck.nodes)
+    out += element_lines("C3D10" if fmt == "calculix" else "C3D10H", deck.elements)
+    out += set_lines(deck.elsets, deck.nsets)
     for name, fs in sorted(deck.faces.items()):
         out.append(f"*SURFACE, NAME=CAV_{name.upper()}, TYPE=ELEMENT")
         out += [f"{e + 1}, S{k}" for e, k in fs]
-    out += ["*MATERIAL, NAME=ELASTOMER"]
-    if fmt == "abaqus":
-        mu, kappa = mat.shear_modulus_mpa, mat.bulk_modulus_mpa
-        out += ["*HYPERELASTIC, NEO HOOKE", f"{mu / 2:.9g}, {2 / kappa:.9g}"]
-    else:
-        e_deck = mat.E_mpa * (1 - NU_DECK**2) / (1 - mat.nu**2)
-        out += [
-            f"** equivalent linear card: E' = E (1 - {NU_DECK}^2) / (1 - nu^2), card E = "
-            f"{mat.E_mpa:.6g} MPa, nu = {mat.nu:g} (C3D10 locks as nu -> 1/2; see README)",
-            "*ELASTIC",
-            f"{e_deck:.9g}, {NU_DECK}",
-        ]
+    out += material_lines(deck.design.material, fmt, NU_DECK, "C3D10 locks as nu -> 1/2")
     out += ["*SOLID SECTION, ELSET=BODY, MATERIAL=ELASTOMER", ""]
     if deck.periodic:
         for dep, ind in periodic_equations(deck):
@@ -204,9 +235,7 @@ def write_deck(deck: Deck, path: Path, fmt: str) -> None:
         ]
     else:
         out += ["*BOUNDARY", "SUPPORTS, 1, 3"]
-    out += ["*STEP", "*BUCKLE", f"{N_FACTORS}", "*DLOAD"]
-    out += [f"{e + 1}, P{k}, {deck.p_ref_mpa:.9g}" for e, k in deck.cavity]
-    out += ["*NODE FILE", "U", "*END STEP", ""]
+    out += buckle_step_lines(["*DLOAD", *(f"{e + 1}, P{k}, {deck.p_ref_mpa:.9g}" for e, k in deck.cavity)])
     path.write_text("\n".join(out))
 
 
@@ -264,25 +293,33 @@ and check convergence before trusting the factors.
 """
 
 
+def run_and_read(fmt: str) -> tuple[str, str]:
+    """The README's "how to run" command and "where the factors are" sentence for ``fmt``."""
+    if fmt == "calculix":
+        return (
+            "    ccx -i buckle        # CalculiX 2.20 (Debian package calculix-ccx)",
+            "CalculiX writes the factors to `buckle.dat` under `B U C K L I N G   F A C T O R   "
+            "O U T P U T` (columns: mode number, factor); mode shapes go to `buckle.frd`.",
+        )
+    return (
+        "    abaqus job=buckle interactive",
+        "Abaqus lists the eigenvalues (the factors) in `buckle.dat` and in the .odb.",
+    )
+
+
 def readme_text(deck: Deck, fmt: str) -> str:
     """The README of an exported deck folder."""
     mat = deck.design.material
+    run, read = run_and_read(fmt)
     if fmt == "calculix":
-        run = "    ccx -i buckle        # CalculiX 2.20 (Debian package calculix-ccx)"
-        read = (
-            "CalculiX writes the factors to `buckle.dat` under `B U C K L I N G   F A C T O R   "
-            "O U T P U T` (columns: mode number, factor); mode shapes go to `buckle.frd`."
-        )
         etype = "C3D10"
         material_text = (
-            f"the equivalent linear card `*ELASTIC` E' = {mat.E_mpa * (1 - NU_DECK**2) / (1 - mat.nu**2):.6g}"
+            f"the equivalent linear card `*ELASTIC` E' = {equivalent_modulus(mat, NU_DECK):.6g}"
             f" MPa, nu' = {NU_DECK} (card: E = {mat.E_mpa:.6g} MPa, nu = {mat.nu:g}). CalculiX has no "
             "hybrid tetrahedra and C3D10 locks as nu -> 1/2; E' keeps the wall modulus E/(1 - nu^2) of "
             "the card (measured effect on pcr below 1 %, docs/fe.md)."
         )
     else:
-        run = "    abaqus job=buckle interactive"
-        read = "Abaqus lists the eigenvalues (the factors) in `buckle.dat` and in the .odb."
         etype = "C3D10H"
         material_text = (
             f"the card's neo-Hookean `*HYPERELASTIC, NEO HOOKE` (C10 = "
