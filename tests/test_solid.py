@@ -126,6 +126,19 @@ def _ccx_or_skip() -> str:
     return exe
 
 
+def _run_ccx(exe: str, cwd, threads: int = 2, timeout: float = 1800) -> str:
+    """Run ``ccx -i buckle`` in ``cwd``; returns ``buckle.dat``'s text."""
+    subprocess.run(
+        [exe, "-i", "buckle"],
+        cwd=cwd,
+        check=True,
+        capture_output=True,
+        timeout=timeout,
+        env={**os.environ, "OMP_NUM_THREADS": str(threads)},
+    )
+    return (cwd / "buckle.dat").read_text()
+
+
 @pytest.mark.slow
 def test_calculix_deck_matches_ngsolve(tmp_path, templates, report):
     """The exported periodic deck, run by ccx, against NGSolve on the same mesh, element order
@@ -134,15 +147,7 @@ def test_calculix_deck_matches_ngsolve(tmp_path, templates, report):
     design = load_design(templates / "paper_L36.yaml")
     deck = build_deck(design, "coarse", periodic=True)
     write_deck(deck, tmp_path / "buckle.inp", "calculix")
-    subprocess.run(
-        [exe, "-i", "buckle"],
-        cwd=tmp_path,
-        check=True,
-        capture_output=True,
-        timeout=1800,
-        env={**os.environ, "OMP_NUM_THREADS": "2"},
-    )
-    factors = read_factors((tmp_path / "buckle.dat").read_text())
+    factors = read_factors(_run_ccx(exe, tmp_path))
     assert factors, "no buckling factors in buckle.dat"
     pcr_ccx = factors[0] * deck.p_ref_mpa
     body = mesh_body(design, "coarse", periodic=True, order=2)

@@ -12,6 +12,7 @@ from sponge_fab.cli.app import DesignFile, OutputDir, app, choice, console, exam
 from sponge_fab.errors import DesignError
 
 DECK_FORMATS = ("calculix", "abaqus")  # sponge_fab.export.fe_deck.FORMATS (checked there too)
+DECK_ELEMENTS = ("solid", "shell")  # sponge_fab.export.fe_deck.ELEMENTS
 
 
 @app.command(
@@ -29,34 +30,54 @@ def export_fe_cmd(
     ] = "calculix",
     elements: Annotated[
         str,
-        typer.Option("--elements", metavar="[solid]", help="Element kind: quadratic tetrahedra of the body."),
+        typer.Option(
+            "--elements",
+            metavar=choice(DECK_ELEMENTS),
+            help="solid: quadratic tetrahedra of the body; shell: 6-node shells on the shell model's "
+            "mid-surface mesh (side walls clamped).",
+        ),
     ] = "solid",
     periodic: Annotated[bool, typer.Option("--periodic", help="2x2 periodic cell, no walls.")] = False,
     fidelity: Annotated[
         str, typer.Option("--fidelity", metavar=choice(FIDELITIES), help="Mesh level.")
     ] = "default",
 ) -> None:
-    """Mesh the body in quadratic tetrahedra and write a buckling deck (buckle.inp + README.md)."""
+    """Mesh the body (quadratic tetrahedra) or its mid-surface (6-node shells) and write a buckling
+    deck (buckle.inp + README.md)."""
     from sponge_fab.design import load_design
     from sponge_fab.export.atomic import MANIFEST_NAME, atomic_output_dir, check_output_dir, list_files
-    from sponge_fab.export.fe_deck import ELEMENTS, FORMATS, build_deck, readme_text, write_deck
+    from sponge_fab.export.fe_deck import ELEMENTS, FORMATS, Deck, build_deck, readme_text, write_deck
+    from sponge_fab.export.fe_shell_deck import (
+        PERIODIC_REFUSAL,
+        ShellDeck,
+        build_shell_deck,
+        shell_readme_text,
+        write_shell_deck,
+    )
     from sponge_fab.export.manifest import SCHEMA
 
     if fmt not in FORMATS:
         raise DesignError(f"--format = {fmt!r}: must be one of {', '.join(FORMATS)}")
     if elements not in ELEMENTS:
-        raise DesignError(
-            f"--elements = {elements!r}: must be one of {', '.join(ELEMENTS)} "
-            "(shell decks are not written yet)"
-        )
+        raise DesignError(f"--elements = {elements!r}: must be one of {', '.join(ELEMENTS)}")
+    if elements == "shell" and periodic:
+        raise DesignError(PERIODIC_REFUSAL)
     if fidelity not in FIDELITIES:
         raise DesignError(f"--fidelity = {fidelity!r}: must be one of {', '.join(FIDELITIES)}")
     check_output_dir(output, protect=(design_file,))
     design = load_design(design_file)
-    deck = build_deck(design, fidelity, periodic)
+    deck: Deck | ShellDeck
+    if elements == "shell":
+        deck, kind = build_shell_deck(design, fidelity), "6-node shells"
+    else:
+        deck, kind = build_deck(design, fidelity, periodic), "quadratic tetrahedra"
     with atomic_output_dir(output, protect=(design_file,)) as tmp:
-        write_deck(deck, tmp / "buckle.inp", fmt)
-        (tmp / "README.md").write_text(readme_text(deck, fmt))
+        if isinstance(deck, ShellDeck):
+            write_shell_deck(deck, tmp / "buckle.inp", fmt)
+            (tmp / "README.md").write_text(shell_readme_text(deck, fmt))
+        else:
+            write_deck(deck, tmp / "buckle.inp", fmt)
+            (tmp / "README.md").write_text(readme_text(deck, fmt))
         (tmp / MANIFEST_NAME).write_text(
             json.dumps(
                 {
@@ -76,7 +97,7 @@ def export_fe_cmd(
             )
         )
     console.print(
-        f"{design.name}: {fmt} deck, {len(deck.elements)} quadratic tetrahedra, {len(deck.nodes)} nodes, "
+        f"{design.name}: {fmt} deck, {len(deck.elements)} {kind}, {len(deck.nodes)} nodes, "
         f"p_ref {1000 * deck.p_ref_mpa:.4g} kPa -> {output}/buckle.inp",
         highlight=False,
     )

@@ -33,7 +33,7 @@ from sponge_fab.design import Design
 from sponge_fab.mesh.solid import netgen_mesh
 
 FORMATS = ("calculix", "abaqus")
-ELEMENTS = ("solid",)
+ELEMENTS = ("solid", "shell")  # shell: sponge_fab.export.fe_shell_deck
 NU_DECK = 0.45  # CalculiX: Poisson's ratio of the equivalent linear card (C3D10 does not lock here)
 N_FACTORS = 10
 # C3D10 faces (corner indices, 0-based) in Abaqus/CalculiX numbering: P1 .. P4.

@@ -40,11 +40,12 @@ from sponge_fab.export.fe_deck import (
     run_and_read,
     set_lines,
 )
-from sponge_fab.mesh import MidSurface, cavity_surface, fidelity_table, maxh_for, mesh_surface
+from sponge_fab.mesh import cavity_surface, fidelity_table, maxh_for, mesh_surface
 
-# CalculiX's S6 is expanded into C3D15 wedges, which lock volumetrically as nu -> 1/2 at the
-# card's nu = 0.49995 (measured, docs/fe.md "shell deck"); the deck carries the equivalent linear
-# card at this nu, keeping the plane-stress modulus E / (1 - nu^2) of the card.
+# CalculiX expands S6 into 15-node wedges, which lock as nu -> 1/2. Measured on the 1 x 2 L36 deck
+# (coarse) with E' keeping the card's E / (1 - nu^2): pcr at nu' = 0.40 and 0.45 agree within
+# 0.05 %; +0.7 % at 0.48, +1.8 % at 0.49, +3.5 % at 0.495, +8.8 % at 0.499, and erratic nearer 1/2
+# (+6.9 % at 0.4999, +0.0 % at 0.49995). The deck therefore carries the equivalent linear card at:
 NU_SHELL_DECK = 0.45
 PERIODIC_REFUSAL = (
     "--elements shell --periodic: not written (periodic equations for CalculiX's expanded shells, "
@@ -52,6 +53,14 @@ PERIODIC_REFUSAL = (
     "with side walls"
 )
 _EDGES = ((0, 1), (1, 2), (2, 0))  # midside nodes 4, 5, 6 of S6 / STRI65
+_OUTWARD = {  # out-of-cavity normal of the flat regions
+    "plate_bottom": (0, 0, -1),
+    "plate_top": (0, 0, 1),
+    "wall_xmin": (-1, 0, 0),
+    "wall_xmax": (1, 0, 0),
+    "wall_ymin": (0, -1, 0),
+    "wall_ymax": (0, 1, 0),
+}
 
 
 @dataclass
@@ -86,7 +95,7 @@ def build_shell_deck(design: Design, fidelity: str = "default") -> ShellDeck:
         pts = [p.nr - 1 for p in el.points]
         if len(pts) != 6:
             raise RuntimeError(f"shell deck: a {len(pts)}-node surface element (expected 6)")
-        elements.append(solver_order(nodes, pts, out_of_cavity(surface, design, region, nodes[pts[:3]])))
+        elements.append(solver_order(nodes, pts, out_of_cavity(design, region, nodes[pts[:3]])))
         regions.append(region)
     elsets: dict[str, list[int]] = {}
     for e, region in enumerate(regions):
@@ -106,23 +115,14 @@ def section_name(region: str) -> str:
     return "CELL_" + region[4:] if region.startswith("cyl_") else region.upper()
 
 
-def out_of_cavity(surface: MidSurface, design: Design, region: str, corners: np.ndarray) -> np.ndarray:
+def out_of_cavity(design: Design, region: str, corners: np.ndarray) -> np.ndarray:
     """Unit normal pointing out of the mid-surface cavity at the centroid of ``corners``, from the
     region's geometry (into the pore for a cylinder, away from the cavity for plates and walls)."""
+    if not region.startswith("cyl_"):
+        return np.array(_OUTWARD[region], dtype=float)
+    row, col = (int(s) for s in region.split("_")[1:])
     c = corners.mean(axis=0)
-    if region.startswith("cyl_"):
-        row, col = (int(s) for s in region.split("_")[1:])
-        n = np.array([(col + 0.5) * design.d - c[0], (row + 0.5) * design.d - c[1], 0.0])
-    else:
-        n = {
-            "plate_bottom": (0, 0, -1),
-            "plate_top": (0, 0, 1),
-            "wall_xmin": (-1, 0, 0),
-            "wall_xmax": (1, 0, 0),
-            "wall_ymin": (0, -1, 0),
-            "wall_ymax": (0, 1, 0),
-        }[region]
-        n = np.array(n, dtype=float)
+    n = np.array([(col + 0.5) * design.d - c[0], (row + 0.5) * design.d - c[1], 0.0])
     return n / np.linalg.norm(n)
 
 
@@ -214,14 +214,14 @@ pcr of mode k = factor_k x p_ref. {read}
 
 ## Accuracy
 
-On a 1 x 2 L36 array (h = 1.5 mm, walls and plates 3 mm) at `--fidelity coarse`, ccx 2.20 gave a
-pcr {accuracy} the NGSolve Koiter shell (`validate --load dead`, same mesh) (docs/fe.md, "Shell
-deck"). CalculiX expands each S6 into a 15-node wedge (a thick 3-D element), joins the cylinders to
-the plates through rigid knots, and applies the pressure on a face of the expanded wedge rather than
-on the mid-surface; the NGSolve shell is a Kirchhoff-Love (Koiter) shell on the mid-surface.
+Measured on a 1 x 2 L36 array (h = 1.5 mm, plates and walls 3 mm, h/R = 0.15; ccx 2.20, dead
+load; docs/fe.md, "Shell deck"): at `--fidelity coarse` the deck gives pcr 0.845 kPa, 16 % below
+the NGSolve Koiter shell on the same mesh (`validate --load dead`, 1.011 kPa) and 2.5 % above the
+P3 solid model (`validate --model solid --load dead`, 0.824 kPa); at `--fidelity fine` 0.823 kPa
+(19 % below the shell's 1.017 kPa). CalculiX expands each S6 into a 15-node wedge, a 3-D element
+through the wall thickness, so at this h/R the deck behaves like the 3-D solid rather than like a
+Kirchhoff-Love shell. Refine (`--fidelity fine`) and compare two meshes before trusting the factors.
 """
-
-ACCURACY = "2.6 % below"  # measured by tests/test_shell_deck.py::test_calculix_shell_deck_matches_ngsolve
 
 
 def shell_readme_text(deck: ShellDeck, fmt: str, nu_deck: float = NU_SHELL_DECK) -> str:
@@ -259,5 +259,4 @@ def shell_readme_text(deck: ShellDeck, fmt: str, nu_deck: float = NU_SHELL_DECK)
         sections=sections,
         load_text=load_text,
         material_text=material_text,
-        accuracy=ACCURACY,
     )
