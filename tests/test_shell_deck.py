@@ -11,6 +11,7 @@ import json
 import math
 import re
 
+import ngsolve as ngs
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -63,7 +64,8 @@ def enclosed_volume(nodes: np.ndarray, elements: np.ndarray) -> float:
 
 def test_shell_deck_is_the_shell_models_mesh(deck):
     """Same triangles as the NGSolve shell mesh (mesh_surface at the model's sizes), second order,
-    every node used, one section set per region with the region's thickness."""
+    every node used, one section set per region with the region's thickness, the shell model's
+    face normals (which point out of the cavity, next test)."""
     surface = cavity_surface(DESIGN)
     shell = mesh_surface(surface, maxh_for(surface, DESIGN.R, "coarse"), 2)
     ngmesh = shell.mesh.ngmesh
@@ -95,6 +97,15 @@ def test_shell_deck_is_the_shell_models_mesh(deck):
     }
     walls = set(deck.elements[deck.elsets["WALLS"]].ravel())
     assert set(deck.nsets["SUPPORTS"]) == walls
+    # the deck's element normals are the shell model's (NGSolve's face normal, per element)
+    fes = ngs.SurfaceL2(shell.mesh, order=0)
+    normal = []
+    for k in range(3):
+        form = ngs.LinearForm(fes)
+        form += ngs.specialcf.normal(3)[k] * fes.TestFunction() * ngs.ds
+        form.Assemble()
+        normal.append(form.vec.FV().NumPy().copy())
+    assert (np.einsum("ij,ji->i", element_normals(deck), np.array(normal)) > 0).all()
 
 
 def test_shell_deck_node_order_and_normals(deck):
@@ -144,7 +155,9 @@ def test_shell_deck_text(deck, tmp_path):
     assert deck.p_ref_mpa > 0 and all(float(p) == pytest.approx(deck.p_ref_mpa, rel=1e-8) for _, p in loads)
     assert "*BUCKLE\n10\n" in ccx and f"{NU_SHELL_DECK}" in ccx
     abq = _deck_text(deck, tmp_path, "abaqus")
-    assert "TYPE=STRI65" in abq and "*HYPERELASTIC, NEO HOOKE" in abq and "SUPPORTS, ENCASTRE" in abq
+    mat = DESIGN.material
+    assert "TYPE=STRI65" in abq and f"*ELASTIC\n{mat.E_mpa:.9g}, {mat.nu:.9g}\n" in abq
+    assert "SUPPORTS, ENCASTRE" in abq
     for name in deck.sections:
         assert f"*SURFACE, NAME=CAV_{name}, TYPE=ELEMENT\n{name}, SNEG" in abq
         assert f"CAV_{name}, P, {deck.p_ref_mpa:.9g}" in abq

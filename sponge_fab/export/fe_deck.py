@@ -189,15 +189,16 @@ def equivalent_modulus(material, nu_deck: float) -> float:
     return material.E_mpa * (1 - nu_deck**2) / (1 - material.nu**2)
 
 
-def material_lines(material, fmt: str, nu_deck: float, why: str) -> list[str]:
-    """``*MATERIAL, NAME=ELASTOMER``: the card's neo-Hookean law (Abaqus) or, for CalculiX, the
-    equivalent linear card at ``nu_deck`` (``why`` says why, in the deck's comment)."""
+def material_lines(material, nu_deck: float | None, why: str = "") -> list[str]:
+    """``*MATERIAL, NAME=ELASTOMER``: the card's neo-Hookean law (``nu_deck`` None), the card's
+    linear tangent (``nu_deck`` = the card's nu) or the equivalent linear card at ``nu_deck``
+    (``why`` says why, in the deck's comment)."""
     out = ["*MATERIAL, NAME=ELASTOMER"]
-    if fmt == "abaqus":
+    if nu_deck is None:
         mu, kappa = material.shear_modulus_mpa, material.bulk_modulus_mpa
         return out + ["*HYPERELASTIC, NEO HOOKE", f"{mu / 2:.9g}, {2 / kappa:.9g}"]
     if nu_deck == material.nu:
-        return out + ["*ELASTIC", f"{material.E_mpa:.9g}, {material.nu:g}"]
+        return out + ["*ELASTIC", f"{material.E_mpa:.9g}, {material.nu:.9g}"]
     return out + [
         f"** equivalent linear card: E' = E (1 - {nu_deck}^2) / (1 - nu^2), card E = "
         f"{material.E_mpa:.6g} MPa, nu = {material.nu:g} ({why}; see README)",
@@ -220,7 +221,8 @@ def write_deck(deck: Deck, path: Path, fmt: str) -> None:
     for name, fs in sorted(deck.faces.items()):
         out.append(f"*SURFACE, NAME=CAV_{name.upper()}, TYPE=ELEMENT")
         out += [f"{e + 1}, S{k}" for e, k in fs]
-    out += material_lines(deck.design.material, fmt, NU_DECK, "C3D10 locks as nu -> 1/2")
+    nu_deck = None if fmt == "abaqus" else NU_DECK
+    out += material_lines(deck.design.material, nu_deck, "C3D10 locks as nu -> 1/2")
     out += ["*SOLID SECTION, ELSET=BODY, MATERIAL=ELASTOMER", ""]
     if deck.periodic:
         for dep, ind in periodic_equations(deck):

@@ -17,6 +17,11 @@ the element sets' negative faces (``SNEG``, the cavity side), which pushes along
 convention of the element-based label. A dead load, as CalculiX's ``*BUCKLE`` has no load stiffness:
 compare with ``sponge-fab validate --load dead``.
 
+Material: CalculiX gets the equivalent linear card at :data:`NU_SHELL_DECK` (its expanded wedges
+lock near nu = 1/2; E' keeps the card's E / (1 - nu^2)); Abaqus the card's own small-strain tangent
+E, nu (STRI65 is a small-strain plane-stress shell: no locking, and the tangent at the unloaded state
+is all a ``*BUCKLE`` perturbation uses).
+
 Supports: the side-wall regions clamped entirely (all dofs of every wall node), as the shell model's
 ``clamped="wall_.*"``. A periodic shell deck is not written (see :data:`PERIODIC_REFUSAL`).
 """
@@ -161,7 +166,11 @@ def write_shell_deck(deck: ShellDeck, path: Path, fmt: str, nu_deck: float = NU_
     out = header_lines(deck.design, "side walls clamped, shell elements", deck.p_ref_mpa, deck.nodes)
     out += element_lines("S6" if fmt == "calculix" else "STRI65", deck.elements)
     out += set_lines(deck.elsets, deck.nsets)
-    out += material_lines(deck.design.material, fmt, nu_deck, "S6 expands into C3D15 wedges, which lock")
+    mat = deck.design.material
+    # Abaqus: the card's exact small-strain tangent (all *BUCKLE uses; plane-stress shells do not lock)
+    out += material_lines(
+        mat, mat.nu if fmt == "abaqus" else nu_deck, "S6 expands into C3D15 wedges, which lock"
+    )
     for name in deck.sections:
         out += [
             f"*SHELL SECTION, ELSET={name}, MATERIAL=ELASTOMER, OFFSET=0",
@@ -240,9 +249,10 @@ def shell_readme_text(deck: ShellDeck, fmt: str, nu_deck: float = NU_SHELL_DECK)
     else:
         load_text = "`*DSLOAD CAV_<set>, P, p_ref` on the cavity-side faces (`SNEG` of each set)."
         material_text = (
-            f"the card's neo-Hookean `*HYPERELASTIC, NEO HOOKE` (C10 = {mat.shear_modulus_mpa / 2:.6g} MPa, "
-            f"D1 = {2 / mat.bulk_modulus_mpa:.6g} 1/MPa) in plane stress; `*BUCKLE` uses its tangent "
-            "at the unloaded state. Not run here (no Abaqus on the build machine)."
+            f"the card's small-strain tangent `*ELASTIC` E = {mat.E_mpa:.6g} MPa, nu = {mat.nu:.6g}: the "
+            "neo-Hookean card's tangent at the unloaded state, which is all the `*BUCKLE` perturbation "
+            "uses (STRI65 is Abaqus's small-strain thin shell; plane stress, so nu near 1/2 does not "
+            "lock). Not run here (no Abaqus on the build machine)."
         )
     return README.format(
         name=deck.design.name,
