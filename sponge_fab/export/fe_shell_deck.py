@@ -23,7 +23,7 @@ E, nu (STRI65 is a small-strain plane-stress shell: no locking, and the tangent 
 is all a ``*BUCKLE`` perturbation uses).
 
 Supports: the side-wall regions clamped entirely (all dofs of every wall node), as the shell model's
-``clamped="wall_.*"``. A periodic shell deck is not written (see :data:`PERIODIC_REFUSAL`).
+``clamped="wall_.*"``. A periodic shell deck is not written (measured, see :data:`PERIODIC_REFUSAL`).
 """
 
 from __future__ import annotations
@@ -52,10 +52,15 @@ from sponge_fab.mesh import cavity_surface, fidelity_table, maxh_for, mesh_surfa
 # 0.05 %; +0.7 % at 0.48, +1.8 % at 0.49, +3.5 % at 0.495, +8.8 % at 0.499, and erratic nearer 1/2
 # (+6.9 % at 0.4999, +0.0 % at 0.49995). The deck therefore carries the equivalent linear card at:
 NU_SHELL_DECK = 0.45
+# Measured with ccx 2.20 on a periodic L36 cell (S6, *EQUATION on every node at x = 2d / y = 2d
+# tying it to its image, static pressure): the expanded top and bottom nodes of a tied pair differ by
+# up to 0.78 mm (largest displacement 8.5 mm) whether dofs 1-3 or 1-6 are tied, and the buckling
+# pressure is the same to 4 digits: the equations tie the mid-surface translations only, the
+# rotations stay free (a hinge along the cell boundary). Hence no periodic shell deck.
 PERIODIC_REFUSAL = (
-    "--elements shell --periodic: not written (periodic equations for CalculiX's expanded shells, "
-    "translations and rotations, are not verified); use --elements solid --periodic or a shell deck "
-    "with side walls"
+    "--elements shell --periodic: not written (CalculiX ties only the translations of an expanded "
+    "shell's node through *EQUATION, not its rotations); use --elements solid --periodic, or a shell "
+    "deck with side walls"
 )
 _EDGES = ((0, 1), (1, 2), (2, 0))  # midside nodes 4, 5, 6 of S6 / STRI65
 _OUTWARD = {  # out-of-cavity normal of the flat regions
