@@ -27,6 +27,7 @@ from sponge_fab.export.fe_shell_deck import (
 )
 from sponge_fab.mesh import cavity_surface, maxh_for, mesh_surface
 from sponge_fab.solve import analyse
+from sponge_fab.solve.modes import cell_modes
 from tests.test_fe import SMALL
 from tests.test_solid import _ccx_or_skip, _run_ccx
 
@@ -212,25 +213,56 @@ def test_calculix_shell_deck_pushes_out_of_the_cavity(deck, tmp_path):
     assert np.abs(u[deck.nsets["SUPPORTS"]]).max() == 0.0  # the walls are clamped
 
 
+def _frd_displacements(text: str) -> list[dict[int, list[float]]]:
+    """The DISP blocks of a CalculiX ``.frd`` file (node id -> (ux, uy, uz)), in file order."""
+    blocks: list[dict[int, list[float]]] = []
+    block = None
+    for line in text.splitlines():
+        if line.startswith(" -4  DISP"):
+            block = {}
+            blocks.append(block)
+        elif line.startswith(" -3"):
+            block = None
+        elif block is not None and line.startswith(" -1"):
+            block[int(line[3:13])] = [float(line[13 + 12 * i : 25 + 12 * i]) for i in range(3)]
+    return blocks
+
+
+def _lobes(deck, disp: dict[int, list[float]]) -> list[int]:
+    """Lobe count of each cylinder in a ccx mode (on the shell nodes), read as the FE stage does."""
+    u = np.array([disp[i + 1] for i in range(len(deck.nodes))])
+    cells = []
+    for j in range(DESIGN.cols):
+        mask = np.zeros(len(deck.nodes), dtype=bool)
+        mask[np.unique(deck.elements[deck.elsets[f"CELL_0_{j}"]])] = True
+        cells.append((0, j, (j + 0.5) * DESIGN.d, 0.5 * DESIGN.d, mask))
+    z0, z1 = DESIGN.t / 2, 1.5 * DESIGN.t + DESIGN.L
+    return [c.n for c in cell_modes(deck.nodes, u / np.abs(u).max(), cells, 0.5 * (z0 + z1), z1 - z0)]
+
+
 def test_calculix_shell_deck_matches_ngsolve(deck, tmp_path, report):
     """ccx on the exported shell deck against the NGSolve Koiter shell on the same mesh under a
-    dead load. ccx expands S6 into 3-D wedges, so at h/R = 0.15 it is softer than a Koiter shell the
-    way the 3-D solid is (issue 12: the solid 18-20 % below the shell; -18.5 % on this design):
-    measured -16.4 % here (-19 % at --fidelity fine). The window brackets that 3-D wall effect with
-    the deck's mesh error (coarse -> fine -2.5 %); a Koiter-like deck (ratio near 1) or a lost load
-    (factors far from 1) fails it."""
+    dead load: the same lobe count in every cell, and a pcr below the shell's. ccx expands S6 into
+    3-D wedges, so at h/R = 0.15 it is softer than a Koiter shell the way the 3-D solid is (issue
+    12: the solid 18-20 % below the shell; -18.5 % on this design): measured -16.4 % here (-19 % at
+    --fidelity fine). The window brackets that 3-D wall effect with the deck's mesh error (coarse ->
+    fine -2.5 %); a Koiter-like deck (ratio near 1) or a lost load (factors far from 1) fails it."""
     exe = _ccx_or_skip()
     write_shell_deck(deck, tmp_path / "buckle.inp", "calculix")
+    text = (tmp_path / "buckle.inp").read_text()
+    (tmp_path / "buckle.inp").write_text(text.replace("*NODE FILE\nU\n", "*NODE FILE, OUTPUT=2D\nU\n"))
     factors = read_factors(_run_ccx(exe, tmp_path, threads=1, timeout=600))
     assert len(factors) == 10, "no buckling factors in buckle.dat"
     pcr_ccx = factors[0] * deck.p_ref_mpa
-    res, _ = analyse(DESIGN, fidelity="coarse", load="dead", convergence=False)
+    res, run = analyse(DESIGN, fidelity="coarse", load="dead", convergence=False)
     ratio = 1000 * pcr_ccx / res.pcr_kpa
+    lobes = _lobes(deck, _frd_displacements((tmp_path / "buckle.frd").read_text())[1])  # [0]: base state
     report(
         f"CalculiX S6 shell deck 1x2 L36 coarse: factor {factors[0]:.4f} x {1000 * deck.p_ref_mpa:.4f} kPa "
-        f"= {1000 * pcr_ccx:.4f} kPa; NGSolve shell, dead load, same mesh: {res.pcr_kpa:.4f} kPa "
-        f"({100 * (ratio - 1):+.1f} %)"
+        f"= {1000 * pcr_ccx:.4f} kPa, n {lobes}; NGSolve shell, dead load, same mesh: {res.pcr_kpa:.4f} kPa, "
+        f"n {[c.n for c in run.readings[0]]} ({100 * (ratio - 1):+.1f} %)"
     )
+    assert lobes == [c.n for c in run.readings[0]]
     assert 0.78 < ratio < 0.90
 
 
