@@ -240,13 +240,29 @@ def _lobes(deck, disp: dict[int, list[float]]) -> list[int]:
     return [c.n for c in cell_modes(deck.nodes, u / np.abs(u).max(), cells, 0.5 * (z0 + z1), z1 - z0)]
 
 
+def _midsurface_load(deck, text: str) -> str:
+    """The deck with its ``*DLOAD ... P`` replaced by the same pressure as nodal forces on the
+    mid-surface (*CLOAD; a uniform pressure's consistent load on a 6-node triangle: A/3 on each
+    midside node, none on the corners), where the NGSolve shell applies it."""
+    x, el, n = deck.nodes, deck.elements, element_normals(deck)
+    area = 0.5 * np.linalg.norm(np.cross(x[el[:, 1]] - x[el[:, 0]], x[el[:, 2]] - x[el[:, 0]]), axis=1)
+    force = np.zeros_like(x)
+    for k in range(3, 6):
+        np.add.at(force, el[:, k], (deck.p_ref_mpa * area / 3)[:, None] * n)
+    lines = [f"{i + 1}, {d + 1}, {force[i, d]:.9g}" for i in np.unique(el[:, 3:]) for d in range(3)]
+    start, end = text.index("*DLOAD"), text.index("*NODE FILE")
+    return text[:start] + "\n".join(["*CLOAD", *lines]) + "\n" + text[end:]
+
+
 def test_calculix_shell_deck_matches_ngsolve(deck, tmp_path, report):
     """ccx on the exported shell deck against the NGSolve Koiter shell on the same mesh under a
     dead load: the same lobe count in every cell, and a pcr below the shell's. ccx expands S6 into
     3-D wedges, so at h/R = 0.15 it is softer than a Koiter shell the way the 3-D solid is (issue
     12: the solid 18-20 % below the shell; -18.5 % on this design): measured -16.4 % here (-19 % at
     --fidelity fine). The window brackets that 3-D wall effect with the deck's mesh error (coarse ->
-    fine -2.5 %); a Koiter-like deck (ratio near 1) or a lost load (factors far from 1) fails it."""
+    fine -2.5 %); a Koiter-like deck (ratio near 1) or a lost load (factors far from 1) fails it.
+    With the pressure moved to the mid-surface (nodal forces) ccx is -2.2 % from the shell (-6 % at
+    --fidelity fine: the 3-D wall's own softness, the 6-12 % of issue 12's tube probe); 0.93-1.0."""
     exe = _ccx_or_skip()
     write_shell_deck(deck, tmp_path / "buckle.inp", "calculix")
     text = (tmp_path / "buckle.inp").read_text()
@@ -264,6 +280,17 @@ def test_calculix_shell_deck_matches_ngsolve(deck, tmp_path, report):
     )
     assert lobes == [c.n for c in run.readings[0]]
     assert 0.78 < ratio < 0.90
+    # The same pressure on the mid-surface, where the shell model puts it: the deck's *DLOAD acts on
+    # the cavity face of the expanded wedge (R + h/2 on a cylinder), which is most of the gap.
+    mid = tmp_path / "mid"
+    mid.mkdir()
+    (mid / "buckle.inp").write_text(_midsurface_load(deck, text))
+    pcr_mid = read_factors(_run_ccx(exe, mid, threads=1, timeout=600))[0] * deck.p_ref_mpa
+    report(
+        f"CalculiX S6 shell deck, the pressure as mid-surface nodal forces: {1000 * pcr_mid:.4f} kPa "
+        f"({100 * (1000 * pcr_mid / res.pcr_kpa - 1):+.1f} % against the NGSolve shell)"
+    )
+    assert 0.93 < 1000 * pcr_mid / res.pcr_kpa < 1.0
 
 
 @pytest.mark.slow

@@ -232,9 +232,11 @@ Measured on a 1 x 2 L36 array (h = 1.5 mm, plates and walls 3 mm, h/R = 0.15; cc
 load; docs/fe.md, "Shell deck"): at `--fidelity coarse` the deck gives pcr 0.845 kPa, 16 % below
 the NGSolve Koiter shell on the same mesh (`validate --load dead`, 1.011 kPa) and 2.5 % above the
 P3 solid model (`validate --model solid --load dead`, 0.824 kPa); at `--fidelity fine` 0.823 kPa
-(19 % below the shell's 1.017 kPa). CalculiX expands each S6 into a 15-node wedge, a 3-D element
-through the wall thickness, so at this h/R the deck behaves like the 3-D solid rather than like a
-Kirchhoff-Love shell. Refine (`--fidelity fine`) and compare two meshes before trusting the factors.
+(19 % below the shell's 1.017 kPa). Most of that gap is where the pressure acts: CalculiX expands
+each S6 into a 15-node wedge through the wall and puts `P` on its cavity-side face (the real cavity
+face, as the solid model does), while the NGSolve shell loads the mid-surface; with the pressure as
+mid-surface nodal forces the deck is 2 % (coarse) to 6 % (fine) below the shell. Refine
+(`--fidelity fine`) and compare two meshes before trusting the factors.
 """
 
 
