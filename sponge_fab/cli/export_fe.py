@@ -37,7 +37,9 @@ def export_fe_cmd(
             "mid-surface mesh (side walls clamped).",
         ),
     ] = "solid",
-    periodic: Annotated[bool, typer.Option("--periodic", help="2x2 periodic cell, no walls.")] = False,
+    periodic: Annotated[
+        bool, typer.Option("--periodic", help="2x2 periodic cell, no walls (solid decks only).")
+    ] = False,
     fidelity: Annotated[
         str, typer.Option("--fidelity", metavar=choice(FIDELITIES), help="Mesh level.")
     ] = "default",

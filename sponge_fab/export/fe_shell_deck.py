@@ -28,6 +28,7 @@ Supports: the side-wall regions clamped entirely (all dofs of every wall node), 
 
 from __future__ import annotations
 
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -221,8 +222,8 @@ pcr of mode k = factor_k x p_ref. {read}
 * supports: the side walls clamped entirely (`SUPPORTS`: translations and rotations fixed), as
   the shell model clamps them;
 * load: cavity pressure on every element, pushing out of the cavity (the element normals point
-  out of the cavity); {load_text} A dead load: compare with
-  `sponge-fab validate --load dead`;
+  out of the cavity); {load_text}
+  A dead load: compare with `sponge-fab validate --load dead`;
 * material: {material_text}
 * the inlet fitting is omitted (the side wall is closed there).
 
@@ -244,14 +245,19 @@ def shell_readme_text(deck: ShellDeck, fmt: str, nu_deck: float = NU_SHELL_DECK)
     """The README of an exported shell deck folder."""
     mat = deck.design.material
     run, read = run_and_read(fmt)
-    sections = "\n".join(f"  `{name}` ({deck.thickness_mm[name]:g} mm)," for name in deck.sections)
+    sections = textwrap.fill(
+        ", ".join(f"`{name}` ({deck.thickness_mm[name]:g} mm)" for name in deck.sections) + ",",
+        width=100,
+        initial_indent="  ",
+        subsequent_indent="  ",
+    )
     if fmt == "calculix":
         load_text = "`*DLOAD elem, P, p_ref` (CalculiX: a positive P acts along the element normal)."
         material_text = (
             f"the equivalent linear card `*ELASTIC` E' = {equivalent_modulus(mat, nu_deck):.6g} MPa, "
             f"nu' = {nu_deck} (card: E = {mat.E_mpa:.6g} MPa, nu = {mat.nu:g}). E' keeps the card's "
-            "plane-stress modulus E/(1 - nu^2); CalculiX's expanded shells are 3-D wedges and lock "
-            "at the card's nu (docs/fe.md)."
+            "plane-stress modulus E/(1 - nu^2); CalculiX's expanded shells are 3-D wedges, which lock near "
+            "nu = 1/2 (pcr +9 % at nu = 0.499; docs/fe.md)."
         )
     else:
         load_text = "`*DSLOAD CAV_<set>, P, p_ref` on the cavity-side faces (`SNEG` of each set)."
@@ -275,5 +281,5 @@ def shell_readme_text(deck: ShellDeck, fmt: str, nu_deck: float = NU_SHELL_DECK)
         read=read,
         sections=sections,
         load_text=load_text,
-        material_text=material_text,
+        material_text=textwrap.fill(material_text, width=100, subsequent_indent="  "),
     )
