@@ -90,6 +90,17 @@ def test_round_trip_any_printable_wall(h, L, model):
     assert solved.h[1][1] == pytest.approx(h, rel=1e-3)
 
 
+@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("h", [1.0, 1.0000000000000002, 2.9999999999999996, 3.0])
+def test_round_trip_at_the_edges_of_the_wall_range(h, model):
+    """A design at the thinnest (thickest) printable wall: its own pcr as the target is in reach,
+    though recomputed at the range's end it differs in the last digits (hypothesis found
+    h = 1.0000000000000002, L = 17 refused as out of reach)."""
+    design = make(h=h, L=17.0, model=model)
+    solved = inverse_h(design, parse_targets(predict(design)[0].pcr_kpa, design)).design
+    assert solved.h[1][1] == pytest.approx(h, rel=1e-9)
+
+
 def test_published_gripper_targets_give_the_rows(templates, published, report):
     """Targets 0.94 / 3.71 kPa on the template (L = 35 mm, the paper gives no L) -> h near 1.5 / 2.5."""
     design = load_design(templates / "gripper4x2.yaml")

@@ -159,6 +159,11 @@ def _pcr_kpa(design: Design, h: float, L: float, model: str) -> float:
     return critical_pressure(design.R, L, h, design.d, mat.E_mpa, mat.nu, model).pcr_kpa
 
 
+# Relative distance from the pressure at an end of the range within which a target is that end (the
+# pcr of a design at the edge, recomputed, can differ from the target in the last digits).
+EDGE_RTOL = 1e-12
+
+
 def _solve(
     f: Callable[[float], float],
     lo: float,
@@ -172,6 +177,10 @@ def _solve(
     """Root of f(x) = target on [lo, hi]; DesignError naming the nearest reachable value if none."""
     f_lo, f_hi = f(lo), f(hi)
     p_min, p_max = (f_lo, f_hi) if increasing else (f_hi, f_lo)
+    # a target at a bound, up to the rounding of pcr there (a design at the edge of the range)
+    for bound, x_bound in ((f_lo, lo), (f_hi, hi)):
+        if abs(target - bound) <= EDGE_RTOL * abs(bound):
+            return x_bound
     if not p_min <= target <= p_max:
         if target < p_min:
             near, x_near = p_min, (lo if increasing else hi)
