@@ -24,9 +24,9 @@ from sponge_fab.cli import validate as _validate  # noqa: F401  (validate)
 from sponge_fab.cli.app import app, committed
 
 
-def _outside_a_command(signum: int) -> NoReturn:
+def _outside_a_command(signum: int, before: int) -> NoReturn:
     _signals.ignore()
-    done = committed()
+    done = committed()[before:]  # outputs this run completed
     if not done:
         sys.stderr.write("interrupted\n")
     sys.exit(0 if done else 128 + signum)
@@ -35,14 +35,15 @@ def _outside_a_command(signum: int) -> NoReturn:
 def main() -> None:
     """Entry point of the ``sponge-fab`` console script."""
     _signals.ready()
+    start, before = len(_signals.received()), len(committed())  # earlier in-process runs' are theirs
     try:
         app()
     except KeyboardInterrupt as exc:  # outside a command (argument parsing, or after it returned)
-        _outside_a_command(getattr(exc, "signum", 2))
+        _outside_a_command(getattr(exc, "signum", 2), before)
     except SystemExit as exc:
-        late = _signals.unreported()
+        late = _signals.unreported(start)
         if late and exc.code == 130:  # Typer turned a signal during its parsing into a silent exit 130
-            _outside_a_command(late[-1])
+            _outside_a_command(late[-1], before)
         raise
     finally:
         _signals.ignore()  # the command is over: a late signal during shutdown changes nothing

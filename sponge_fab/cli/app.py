@@ -97,7 +97,7 @@ JsonFlag = Annotated[bool, typer.Option("--json", help="Print JSON for scripts."
 
 
 def _interrupted(before: int, signum: int) -> NoReturn:
-    signals.mark_reported(signum)
+    signals.mark_reported()
     done = committed()[before:]
     if done:  # the signal came after the output was swapped in: it is complete
         sys.stderr.write(f"stopped after writing {done[-1]} (the output is complete)\n")

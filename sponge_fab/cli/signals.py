@@ -29,7 +29,7 @@ def _quit_now(signum: int, frame: FrameType | None) -> None:
 
 
 _received: list[int] = []
-_reported: list[int] = []  # signals a command has already reported ("interrupted" / "stopped after")
+_reported_upto = [0]  # the signals received before this index have been reported by a command
 
 
 def received() -> list[int]:
@@ -38,15 +38,15 @@ def received() -> list[int]:
     return list(_received)
 
 
-def mark_reported(signum: int) -> None:
-    """A command has reported this signal to the user (and chosen the exit code)."""
-    _reported.append(signum)
+def mark_reported() -> None:
+    """A command has reported the signals received so far to the user (and chose the exit code)."""
+    _reported_upto[0] = len(_received)
 
 
-def unreported() -> list[int]:
-    """Signals received since :func:`ready` that no command reported: one that landed outside a
-    command (Typer's argument parsing turns it into a silent exit 130)."""
-    return list(_received[len(_reported) :]) if len(_received) > len(_reported) else []
+def unreported(since: int = 0) -> list[int]:
+    """Signals received after index ``since`` of :func:`received` that no command reported: one
+    that landed outside a command (Typer's argument parsing turns it into a silent exit 130)."""
+    return _received[max(since, _reported_upto[0]) :]
 
 
 def _raise(signum: int, frame: FrameType | None) -> None:
