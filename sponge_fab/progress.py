@@ -23,6 +23,7 @@ from typing import IO, Protocol
 class _Reporter(Protocol):
     def start(self, label: str, depth: int) -> object: ...
     def done(self, token: object, label: str, depth: int, seconds: float) -> None: ...
+    def note(self, text: str, depth: int) -> None: ...
     def close(self) -> None: ...
 
 
@@ -45,6 +46,13 @@ def step(label: str) -> Iterator[None]:
     finally:
         _depth[0] -= 1
         rep.done(token, label, depth, time.perf_counter() - t0)
+
+
+def note(text: str) -> None:
+    """Show ``text`` as a finished line under the current step (a reading such as a step's
+    pressure); nothing unless a caller is reporting."""
+    if _active:
+        _active[-1].note(text, _depth[0])
 
 
 @contextmanager
@@ -78,6 +86,9 @@ class _Plain:
     def done(self, token: object, label: str, depth: int, seconds: float) -> None:
         self._line(f"{'  ' * depth}{label} ... done {seconds:.1f} s")
 
+    def note(self, text: str, depth: int) -> None:
+        self._line(f"{'  ' * depth}{text}")
+
     def close(self) -> None:
         pass
 
@@ -101,6 +112,9 @@ class _Rich:
 
     def done(self, token: object, label: str, depth: int, seconds: float) -> None:
         self.progress.update(token, total=1, completed=1)  # type: ignore[arg-type]
+
+    def note(self, text: str, depth: int) -> None:
+        self.progress.add_task(f"{'  ' * depth}{text}", total=1, completed=1)
 
     def close(self) -> None:
         self.progress.stop()

@@ -15,6 +15,7 @@ from sponge_fab.cli import analytical as _analytical  # noqa: F401  (predict, ma
 from sponge_fab.cli import body as _body  # noqa: F401  (body)
 from sponge_fab.cli import build as _build  # noqa: F401  (build)
 from sponge_fab.cli import export_fe as _export_fe  # noqa: F401  (export-fe)
+from sponge_fab.cli import inflate as _inflate  # noqa: F401  (inflate)
 from sponge_fab.cli import molds as _molds  # noqa: F401  (molds)
 from sponge_fab.cli import planning as _planning  # noqa: F401  (design, schedule)
 from sponge_fab.cli import sweep as _sweep  # noqa: F401  (sweep, tolerance)

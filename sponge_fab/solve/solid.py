@@ -149,6 +149,27 @@ def load_matrix(space: SolidSpace, u0, p0, follower: bool) -> sp.csr_matrix:
     return 0.5 * (A + A.T)
 
 
+def unit_pressure_load(space: SolidSpace):
+    """The load vector of a unit cavity pressure along the cavity's outward normal (N/MPa)."""
+    v = space.fes.TestFunction()[0]
+    f = ngs.LinearForm(space.fes)
+    n = -specialcf.normal(3)  # the cavity's outward normal points into the body
+    f += InnerProduct(n, v.Trace()) * ngs.ds(definedon=space.body.mesh.Boundaries(CAVITY))
+    f.Assemble()
+    return f.vec
+
+
+def condensed_solve(a: ngs.BilinearForm, inv, rhs_in, out) -> None:
+    """``out = A^-1 rhs_in`` for a statically condensed form ``a`` whose Schur complement is
+    factorised as ``inv`` (``rhs_in`` is not changed)."""
+    rhs = rhs_in.CreateVector()
+    rhs.data = rhs_in
+    rhs.data += a.harmonic_extension_trans * rhs
+    out.data = inv * rhs
+    out.data += a.harmonic_extension * out
+    out.data += a.inner_solve * rhs
+
+
 @dataclass
 class SolidBuckling:
     """Buckling pressures (MPa, ascending), modes (full coefficient vectors), DOFs, timings."""
@@ -167,24 +188,14 @@ def solve_solid_buckling(
     """Lowest ``n_modes`` buckling pressures of the solid under unit cavity pressure."""
     times: dict[str, float] = {}
     t0 = time.perf_counter()
-    mesh = space.body.mesh
     with ngs.TaskManager():
         a = stiffness(space)
         times["assemble_K0"] = time.perf_counter() - t0
         t1 = time.perf_counter()
         inv = a.mat.Inverse(space.free, inverse="sparsecholesky")
         times["factorise"] = time.perf_counter() - t1
-        v = space.fes.TestFunction()[0]
-        f = ngs.LinearForm(space.fes)
-        f += InnerProduct(-specialcf.normal(3), v.Trace()) * ngs.ds(definedon=mesh.Boundaries(CAVITY))
-        f.Assemble()
         gf0 = ngs.GridFunction(space.fes)
-        rhs = f.vec.CreateVector()
-        rhs.data = f.vec
-        rhs.data += a.harmonic_extension_trans * rhs
-        gf0.vec.data = inv * rhs
-        gf0.vec.data += a.harmonic_extension * gf0.vec
-        gf0.vec.data += a.inner_solve * rhs
+        condensed_solve(a, inv, unit_pressure_load(space), gf0.vec)
         u0, p0 = gf0.components
         t2 = time.perf_counter()
         A_full = load_matrix(space, u0, p0, follower)
@@ -264,4 +275,13 @@ class ShiftTooHigh(StageError):
     """A buckling pressure lies below the Lanczos shift."""
 
 
-__all__ = ["ShiftTooHigh", "SolidBuckling", "SolidSpace", "solid_space", "solve_solid_buckling", "stiffness"]
+__all__ = [
+    "ShiftTooHigh",
+    "SolidBuckling",
+    "SolidSpace",
+    "condensed_solve",
+    "solid_space",
+    "solve_solid_buckling",
+    "stiffness",
+    "unit_pressure_load",
+]

@@ -1,0 +1,129 @@
+"""``sponge-fab inflate``: nonlinear, volume-controlled inflation (thin wrapper over
+sponge_fab.solve.inflate)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from sponge_fab.choices import FIDELITIES
+from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, example, user_errors
+from sponge_fab.errors import DesignError, StageError
+
+
+@app.command(
+    "inflate",
+    epilog=example("sponge-fab inflate templates/paper_L36.yaml -o build/inflate --periodic"),
+)
+@user_errors
+def inflate_cmd(
+    design_file: DesignFile,
+    output: Annotated[
+        Path, typer.Option("-o", "--output", metavar="DIR", help="Directory for the path's files.")
+    ] = Path("build/inflate"),
+    to_volume: Annotated[
+        float | None,
+        typer.Option(
+            "--to-volume",
+            metavar="ML",
+            help="Inflate to this cavity volume change (ml); default: twice the linear volume "
+            "change at the analytical pcr.",
+        ),
+    ] = None,
+    to_pressure: Annotated[
+        float | None,
+        typer.Option("--to-pressure", metavar="KPA", help="Inflate until the pressure reaches this (kPa)."),
+    ] = None,
+    periodic: Annotated[bool, typer.Option("--periodic", help="2x2 periodic supercell, no walls.")] = False,
+    fidelity: Annotated[
+        str, typer.Option("--fidelity", "--mesh", metavar=choice(FIDELITIES), help="Solid FE mesh level.")
+    ] = "coarse",
+    imperfection: Annotated[
+        float,
+        typer.Option(
+            "--imperfection",
+            metavar="FRACTION",
+            help="Amplitude of the mode-1 imperfection as a fraction of the wall h (0: none).",
+        ),
+    ] = 0.01,
+    as_json: JsonFlag = False,
+) -> None:
+    """Inflate the cavity step by step (prescribed volume, pressure as the multiplier) with a
+    neo-Hookean solid model; write pv.csv, pv.png, a ParaView series and inflate.json.
+
+    A step that does not converge stops the run (exit 1) and keeps the files written so far."""
+    _check(to_volume, to_pressure, fidelity, imperfection, output)
+    from sponge_fab import progress
+    from sponge_fab.analytical import predict
+    from sponge_fab.design import load_design
+
+    design = load_design(design_file)  # bad input fails here, before any work
+    from sponge_fab.solve.inflate import inflate  # NGSolve: only when needed
+    from sponge_fab.solve.inflate_output import PathWriter, result_dict, write_summary
+
+    output.mkdir(parents=True, exist_ok=True)
+    writer = PathWriter(output)
+    with progress.reporting():
+        result = inflate(
+            design,
+            fidelity=fidelity,
+            periodic=periodic,
+            to_volume_mm3=None if to_volume is None else 1000.0 * to_volume,
+            to_pressure_mpa=None if to_pressure is None else to_pressure / 1000.0,
+            imperfection_h=imperfection,
+            on_step=writer,
+        )
+        analytical_kpa = min(c.pcr_kpa for c in predict(design))
+        with progress.step("writing pv.png and inflate.json"):
+            paths = writer.paths + write_summary(result, analytical_kpa, output)
+    if as_json:
+        print(json.dumps(result_dict(result, analytical_kpa), indent=2))
+    else:
+        _print(result, analytical_kpa, paths)
+    if result.stopped:
+        raise StageError(f"inflate: {result.stopped}; kept pv.csv and the series up to there in {output}")
+
+
+def _check(to_volume, to_pressure, fidelity: str, imperfection: float, output: Path) -> None:
+    if to_volume is not None and to_pressure is not None:
+        raise DesignError("--to-volume and --to-pressure: give one of them, not both")
+    for name, value in (("--to-volume", to_volume), ("--to-pressure", to_pressure)):
+        if value is not None and not value > 0:
+            raise DesignError(f"{name} {value}: must be a positive number")
+    if fidelity not in FIDELITIES:
+        raise DesignError(f"--fidelity {fidelity!r}: must be one of {', '.join(FIDELITIES)}")
+    if not 0 <= imperfection < 1:
+        raise DesignError(f"--imperfection {imperfection}: must be a fraction of h in [0, 1)")
+    if output.exists() and not output.is_dir():
+        raise DesignError(f"-o {output}: exists and is not a folder")
+
+
+def _print(result, analytical_kpa: float, paths) -> None:
+    console.print(
+        f"{result.design}: nonlinear solid, {result.supports}, {result.dofs} dofs, "
+        f"{len(result.points) - 1} steps, {result.timings_s['total']:.1f} s",
+        highlight=False,
+    )
+    last = result.points[-1]
+    console.print(
+        f"path: to dV = {last.dv_mm3 / 1000:.4f} ml (dV/V0 = {last.dv_mm3 / result.v0_mm3:.3f}), "
+        f"p = {last.p_kpa:.4f} kPa; linear slope {1e6 / result.compliance_mm3_per_mpa:.4f} kPa/ml",
+        highlight=False,
+    )
+    if result.pcr_kpa is not None:
+        console.print(
+            f"pcr {result.pcr_kpa:.4f} kPa ({result.pcr.rule}) at dV = {result.pcr.dv_mm3 / 1000:.4f} ml; "
+            f"analytical {analytical_kpa:.4f} kPa",
+            highlight=False,
+        )
+    imp = result.imperfection
+    console.print(
+        f"imperfection: {imp['shape']}, {imp['amplitude_h']:g} h = {imp['amplitude_mm']:.4g} mm",
+        highlight=False,
+    )
+    for note in result.notes:
+        console.print(f"note: {note}", highlight=False)
+    console.print("wrote " + ", ".join(str(p) for p in paths if "pv_states/" not in str(p)), highlight=False)

@@ -1,0 +1,478 @@
+"""Geometrically nonlinear, volume-controlled inflation of the solid body (issue 11).
+
+Formulation (docs/inflate.md):
+
+* the body is the linear solid model's mesh and mixed space (:mod:`sponge_fab.mesh.solid`,
+  :func:`sponge_fab.solve.solid.solid_space`): displacement ``u`` P3 on a mesh curved to order 3,
+  a pressure ``q`` discontinuous P1 per element, condensed element by element; side walls fixed, or
+  the 2 x 2 periodic cell with one vertex pinned;
+* material: compressible neo-Hookean in mixed form,
+  ``W = mu/2 (tr C - 3) - mu ln J + q (J - 1) - q^2 / (2 lambda)``; eliminating ``q`` gives
+  ``lambda/2 (J - 1)^2``, and the linearisation is the linear solid's ``2 mu eps:eps + q div v +
+  q' div u - q q'/lambda``, so small inflations reproduce the linear model exactly;
+* cavity volume on the deformed cavity faces, ``V(u) = int (Z + u_z) (Cof(F) N)_z dA``, with N
+  the cavity's outward normal. Only the z component is used: on the periodic cell the cavity is
+  open at the cell's side planes, whose deformed images are translates of each other (periodic
+  u), so their contributions cancel; on a closed cavity it equals ``(1/3) int x . Cof(F) N dA``;
+* control: the volume change ``dV`` is prescribed, the cavity pressure ``p`` is the Lagrange
+  multiplier: stationary points of ``int W dX - p (V(u) - V0 - dV)``. The Hessian of ``- p V`` is
+  the follower-load stiffness, so the pressure follows the wall automatically. Both energies are
+  NGSolve ``Variation`` forms (no interpolated strains: the automatic Hessian is exact);
+* Newton on the bordered system ``[K, -b; -b^T, 0]`` (``K`` the condensed tangent at fixed p,
+  ``b = dV/du``), solved with one factorisation of ``K`` and two solves; the factorisation is kept
+  while the residual falls fast enough (a chord step), else refreshed. ``K`` may be indefinite
+  after buckling (unstable under pressure control); the bordered system stays regular under
+  volume control, which is why the path passes the limit point;
+* imperfection: the reference geometry is displaced by ``a h`` times the linear solid model's
+  buckling mode 1 on the same mesh (max |u| = 1 at the vertices), stress free;
+* path: adaptive steps in dV (halved when Newton fails, grown after easy steps, halved after a
+  step where the slope dp/dV changed much), predictor by secant extrapolation of the last two
+  states.
+
+Units: mm, N, MPa inside; the result reports kPa and mm^3.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import ngsolve as ngs
+import numpy as np
+from ngsolve import Cof, Det, Grad, Id, Trace, log, specialcf
+
+from sponge_fab import progress
+from sponge_fab.analytical import predict
+from sponge_fab.design import Design
+from sponge_fab.errors import StageError
+from sponge_fab.mesh.solid import CAVITY, SolidMesh, mesh_body
+from sponge_fab.solve.pcr_rule import PcrReading, read_pcr
+from sponge_fab.solve.solid import (
+    ShiftTooHigh,
+    SolidSpace,
+    condensed_solve,
+    solid_space,
+    solve_solid_buckling,
+)
+
+# Newton: converged when the free residual is below RES_TOL x (analytical pcr) x |dV/du| and the
+# volume is met to VOL_TOL x V0; a chord step (old factorisation) is kept while the residual falls
+# by at least CHORD_RATE per iteration.
+RES_TOL = 1e-7
+VOL_TOL = 1e-9
+MAX_ITER = 24
+CHORD_RATE = 0.25
+LINE_SEARCH = 5  # halvings of a Newton update before the step is given up
+DIVERGED = 1e3  # the merit grew this much over the predictor's: give the step up
+# Step control in dV, as fractions of the linear volume change at the analytical pcr.
+FIRST_STEP = 1 / 8
+MIN_STEP = 1 / 512
+MAX_STEP = 1 / 4
+GROW = 1.5
+EASY_ITER = 4  # a step converged in at most this many iterations may grow
+SLOPE_CHANGE = 0.25  # a change of dp/dV by this fraction of the initial slope halves the next step
+# The Lanczos shift for mode 1 of the imperfection, a fraction of the analytical pcr (as run_solid).
+SHIFT_FRACTION = 0.5
+
+
+@dataclass(frozen=True)
+class PathPoint:
+    """One converged state: volume change (mm^3), cavity pressure (MPa), Newton iterations,
+    factorisations and the dV step that led to it (mm^3)."""
+
+    dv_mm3: float
+    p_mpa: float
+    iterations: int
+    factorisations: int
+    step_mm3: float
+
+    @property
+    def p_kpa(self) -> float:
+        return 1000.0 * self.p_mpa
+
+
+@dataclass
+class InflationResult:
+    """A computed pressure-volume path (see module doc)."""
+
+    design: str
+    supports: str
+    fidelity: str
+    dofs: int
+    v0_mm3: float
+    compliance_mm3_per_mpa: float
+    imperfection: dict
+    points: list[PathPoint] = field(default_factory=list)
+    pcr: PcrReading | None = None
+    stopped: str = ""  # why the path ended early ("" if it reached its target)
+    notes: list[str] = field(default_factory=list)
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def pcr_kpa(self) -> float | None:
+        return None if self.pcr is None or self.pcr.p_mpa is None else 1000.0 * self.pcr.p_mpa
+
+
+class NoConvergence(StageError):
+    """A step failed at the smallest step size; the path so far is kept."""
+
+
+@dataclass
+class InflationProblem:
+    """The assembled nonlinear problem on one mesh, and the state (coefficients, pressure)."""
+
+    space: SolidSpace
+    energy: ngs.BilinearForm  # int W dX - p V(u), condensed
+    volume_form: ngs.BilinearForm  # V(u)
+    pressure: ngs.Parameter  # the Lagrange multiplier p (MPa)
+    state: ngs.GridFunction
+    mask: np.ndarray  # free dofs (local ones included) as a boolean array
+    v0_mm3: float
+    p_scale_mpa: float
+    compliance_mm3_per_mpa: float = 1.0
+    deformation: ngs.GridFunction | None = None  # the imperfection (reference displacement)
+
+    @property
+    def p_mpa(self) -> float:
+        return self.pressure.Get()
+
+    def volume(self, vec=None) -> float:
+        return self.volume_form.Energy(self.state.vec if vec is None else vec)
+
+    def vertex_displacement(self) -> np.ndarray:
+        """Displacement (nv, 3) at the mesh vertices (mm)."""
+        return self.state.vec.FV().NumPy()[self.space.vertex_dofs].copy()
+
+
+def _cavity_volume_integrand(u):
+    """(Z + u_z) (Cof(F) N)_z on the cavity faces; N = the cavity's outward normal (into the body).
+    Cof(F) N needs only the surface gradient: Cof(A)(t1 x t2) = (A t1) x (A t2) for tangents t."""
+    n = -specialcf.normal(3)
+    fs = Id(3) + Grad(u).Trace()
+    return (ngs.z + u[2]) * (Cof(fs) * n)[2]
+
+
+def build_problem(space: SolidSpace, deformation: ngs.GridFunction | None = None) -> InflationProblem:
+    """The energy and volume forms on ``space`` (the mesh already carries ``deformation``)."""
+    fes, mu, lam = space.fes, space.mu, space.lam
+    mesh = space.body.mesh
+    u, q = fes.TrialFunction()
+    F = Id(3) + Grad(u)
+    J = Det(F)
+    W = mu / 2 * (Trace(F.trans * F) - 3) - mu * log(J) + q * (J - 1) - q * q / (2 * lam)
+    pressure = ngs.Parameter(0.0)
+    vint = _cavity_volume_integrand(u)
+    cavity = mesh.Boundaries(CAVITY)
+    energy = ngs.BilinearForm(fes, symmetric=True, condense=True)
+    energy += ngs.Variation(W.Compile() * ngs.dx)
+    energy += ngs.Variation((-pressure * vint).Compile() * ngs.ds(definedon=cavity))
+    volume_form = ngs.BilinearForm(fes)
+    volume_form += ngs.Variation(vint.Compile() * ngs.ds(definedon=cavity))
+    state = ngs.GridFunction(fes)
+    local = fes.FreeDofs(False)
+    mask = np.array([bool(local[i]) for i in range(fes.ndof)], dtype=bool)
+    coupling = np.array([bool(space.free[i]) for i in range(fes.ndof)], dtype=bool)
+    all_coupling = np.array([bool(fes.FreeDofs(True)[i]) for i in range(fes.ndof)], dtype=bool)
+    mask &= ~(all_coupling & ~coupling)  # the pinned vertex of a periodic cell
+    v0 = volume_form.Energy(state.vec)
+    return InflationProblem(space, energy, volume_form, pressure, state, mask, v0, 1.0, deformation)
+
+
+class _Factorisation:
+    def __init__(self, problem: InflationProblem) -> None:
+        with ngs.TaskManager():
+            problem.energy.AssembleLinearization(problem.state.vec)
+            self.inv = problem.energy.mat.Inverse(problem.space.free, inverse="sparsecholesky")
+        self.form = problem.energy
+
+    def solve(self, rhs_in, out) -> None:
+        """``out = K^-1 rhs_in`` through the condensation (``rhs_in`` is not changed)."""
+        condensed_solve(self.form, self.inv, rhs_in, out)
+
+
+def newton(problem: InflationProblem, target_mm3: float):
+    """Solve the bordered system at cavity volume ``V0 + target``; the state and pressure are
+    updated in place. Each update is damped (halved up to LINE_SEARCH times) until the merit
+    ``|r| + |g| |b| / C`` falls (C = the linear compliance: a volume error read as a pressure
+    error). Returns (converged, iterations, factorisations)."""
+    st = problem.state
+    res, b = st.vec.CreateVector(), st.vec.CreateVector()
+    y1, y2 = st.vec.CreateVector(), st.vec.CreateVector()
+    base = st.vec.CreateVector()
+    n_fact, last_norm, fact = 0, math.inf, None
+    merit, r_norm, g, b_norm = _residual(problem, target_mm3, res, b)
+    first = merit
+    for it in range(1, MAX_ITER + 1):
+        if not math.isfinite(merit) or merit > DIVERGED * first:
+            return False, it, n_fact
+        if r_norm <= RES_TOL * problem.p_scale_mpa * b_norm and abs(g) <= VOL_TOL * problem.v0_mm3:
+            return True, it - 1, n_fact
+        if fact is None or r_norm > CHORD_RATE * last_norm:
+            fact = _Factorisation(problem)
+            n_fact += 1
+        last_norm = r_norm
+        res.data *= -1.0
+        fact.solve(res, y1)
+        fact.solve(b, y2)
+        y1.FV().NumPy()[~problem.mask] = 0.0
+        y2.FV().NumPy()[~problem.mask] = 0.0
+        denom = ngs.InnerProduct(b, y2)
+        if not math.isfinite(denom) or denom == 0.0:
+            return False, it, n_fact
+        dp = (-g - ngs.InnerProduct(b, y1)) / denom
+        y1.data += dp * y2  # the full update of u (and the element pressures)
+        base.data = st.vec
+        p_base, alpha = problem.p_mpa, 1.0
+        for _ in range(LINE_SEARCH + 1):
+            st.vec.data = base + alpha * y1
+            problem.pressure.Set(p_base + alpha * dp)
+            trial = _residual(problem, target_mm3, res, b)
+            if trial[0] < merit:
+                break
+            alpha /= 2
+        else:
+            return False, it, n_fact
+        merit, r_norm, g, b_norm = trial
+        if alpha < 1:
+            fact = None  # a damped step: the tangent has changed, refresh it
+    return False, MAX_ITER, n_fact
+
+
+def _residual(problem: InflationProblem, target_mm3: float, res, b) -> tuple[float, float, float, float]:
+    """Fill ``res`` (free residual) and ``b`` (dV/du); return (merit, |r|, volume error, |b|)."""
+    with ngs.TaskManager():
+        problem.energy.Apply(problem.state.vec, res)
+        problem.volume_form.Apply(problem.state.vec, b)
+    res.FV().NumPy()[~problem.mask] = 0.0
+    b.FV().NumPy()[~problem.mask] = 0.0
+    g = problem.volume() - (problem.v0_mm3 + target_mm3)
+    r_norm = float(np.linalg.norm(res.FV().NumPy()))
+    b_norm = float(np.linalg.norm(b.FV().NumPy()))
+    merit = r_norm + abs(g) * b_norm / problem.compliance_mm3_per_mpa
+    if os.environ.get("NLDEBUG"):
+        print(f"      |r| {r_norm:.3e} g {g:.3e} p {problem.p_mpa * 1000:.5f}", file=sys.stderr)
+    return (merit if math.isfinite(merit) else math.inf), r_norm, g, b_norm
+
+
+def linear_compliance(problem: InflationProblem) -> float:
+    """dV/dp of the linear (small-strain) problem at the reference state (mm^3/MPa); also kept
+    on ``problem`` (Newton's merit weighs volume errors with it)."""
+    saved, p = problem.state.vec.CreateVector(), problem.p_mpa
+    saved.data = problem.state.vec
+    problem.state.vec[:] = 0.0
+    problem.pressure.Set(0.0)
+    fact = _Factorisation(problem)
+    b, y = problem.state.vec.CreateVector(), problem.state.vec.CreateVector()
+    problem.volume_form.Apply(problem.state.vec, b)
+    b.FV().NumPy()[~problem.mask] = 0.0
+    fact.solve(b, y)
+    y.FV().NumPy()[~problem.mask] = 0.0
+    problem.state.vec.data = saved
+    problem.pressure.Set(p)
+    problem.compliance_mm3_per_mpa = ngs.InnerProduct(b, y)
+    return problem.compliance_mm3_per_mpa
+
+
+def mode1_imperfection(space: SolidSpace, shift_mpa: float) -> tuple[ngs.GridFunction, float, float]:
+    """Linear buckling mode 1 of the solid model on ``space``'s mesh, as a (non-periodic) VectorH1
+    field with max |u| = 1 at the vertices. Returns (field, its pcr in MPa, the Lanczos shift)."""
+    try:
+        try:
+            sol = solve_solid_buckling(space, 2, True, shift_mpa)
+        except ShiftTooHigh:
+            shift_mpa = 0.0
+            sol = solve_solid_buckling(space, 2, True)
+    except StageError:
+        raise
+    except Exception as exc:  # NGSolve raises plain exceptions
+        raise StageError(f"inflate: the linear buckling mode for the imperfection failed: {exc}") from None
+    mode = ngs.GridFunction(space.fes)
+    mode.vec.FV().NumPy()[:] = sol.modes[0]
+    vert = sol.modes[0][space.vertex_dofs]
+    scale = float(np.linalg.norm(vert, axis=1).max()) or 1.0
+    body = space.body
+    field_ = ngs.GridFunction(ngs.VectorH1(body.mesh, order=body.order))
+    field_.Set(mode.components[0] * (1.0 / scale))
+    return field_, float(sol.pcr_mpa[0]), shift_mpa
+
+
+StepCallback = Callable[[int, PathPoint, InflationProblem], None]
+
+
+def inflate(
+    design: Design,
+    fidelity: str = "coarse",
+    periodic: bool = False,
+    to_volume_mm3: float | None = None,
+    to_pressure_mpa: float | None = None,
+    imperfection_h: float = 0.01,
+    step_scale: float = 1.0,
+    on_step: StepCallback | None = None,
+    body: SolidMesh | None = None,
+) -> InflationResult:
+    """Inflate ``design`` by prescribed cavity volume changes until ``to_volume_mm3`` (default:
+    twice the linear volume change at the analytical pcr) or until the pressure reaches
+    ``to_pressure_mpa``. ``imperfection_h``: amplitude of the mode-1 imperfection as a fraction
+    of the thinnest wall h (0: none); ``step_scale`` multiplies every step size (0.5 halves them);
+    ``on_step(k, point, problem)`` is called after every converged state, the reference first.
+
+    A step that fails at the smallest step size ends the path: ``stopped`` says where, the
+    points so far are kept (the caller decides whether that is an error)."""
+    t0 = time.perf_counter()
+    times: dict[str, float] = {}
+    p_an = min(c.buckling.pcr_mpa for c in predict(design))
+    with progress.step(f"mesh the body ({fidelity}{', periodic 2x2 cell' if periodic else ''})"):
+        body = body or mesh_body(design, fidelity, periodic)
+    mat = design.material
+    space = solid_space(body, mat.E_mpa, mat.nu, periodic=periodic)
+    times["mesh"] = time.perf_counter() - t0
+    h_min = min(h for row in design.h for h in row)
+    imperfection = {"shape": "none", "amplitude_h": 0.0, "amplitude_mm": 0.0}
+    deformation = None
+    if imperfection_h > 0:
+        t1 = time.perf_counter()
+        with progress.step(f"linear buckling mode 1 for the imperfection ({space.fes.ndof} dofs)"):
+            deformation, pcr_lin, _ = mode1_imperfection(space, SHIFT_FRACTION * p_an)
+        deformation.vec.data *= imperfection_h * h_min
+        body.mesh.SetDeformation(deformation)
+        imperfection = {
+            "shape": "linear buckling mode 1 (solid model, follower load)",
+            "amplitude_h": imperfection_h,
+            "amplitude_mm": imperfection_h * h_min,
+            "mode1_pcr_kpa": 1000.0 * pcr_lin,
+        }
+        times["imperfection"] = time.perf_counter() - t1
+    try:
+        problem = build_problem(space, deformation)
+        problem.p_scale_mpa = p_an
+        t1 = time.perf_counter()
+        with progress.step("linear compliance dV/dp"):
+            compliance = linear_compliance(problem)
+        times["linear"] = time.perf_counter() - t1
+        if not compliance > 0:
+            raise StageError(
+                f"inflate: the linear compliance dV/dp = {compliance:.4g} mm^3/MPa is not positive"
+            )
+        dv_ref = compliance * p_an  # linear volume change at the analytical pcr
+        if to_pressure_mpa is not None:
+            dv_end = 10.0 * compliance * to_pressure_mpa  # a cap: the pressure is reached well before
+        else:
+            dv_end = to_volume_mm3 if to_volume_mm3 is not None else 2.0 * dv_ref
+        result = InflationResult(
+            design.name,
+            "periodic 2x2 cell" if periodic else "side walls fixed",
+            fidelity,
+            int(sum(space.free)),
+            problem.v0_mm3,
+            compliance,
+            imperfection,
+        )
+        t_path = time.perf_counter()
+        trace_path(problem, result, dv_ref * step_scale, dv_end, to_pressure_mpa, on_step)
+        times["path"] = time.perf_counter() - t_path
+    finally:
+        if deformation is not None:
+            body.mesh.UnsetDeformation()
+    dv = np.array([pt.dv_mm3 for pt in result.points])
+    p = np.array([pt.p_mpa for pt in result.points])
+    result.pcr = read_pcr(dv, p)
+    if result.pcr.p_mpa is None:
+        result.notes.append(f"pcr: {result.pcr.why}")
+    times["total"] = time.perf_counter() - t0
+    result.timings_s = times
+    return result
+
+
+def trace_path(
+    problem: InflationProblem,
+    result: InflationResult,
+    dv_unit: float,
+    dv_end: float,
+    to_pressure_mpa: float | None,
+    on_step: StepCallback | None,
+) -> None:
+    """Follow the path from the reference state to ``dv_end`` (mm^3), appending to
+    ``result.points``; step sizes are the module's fractions of ``dv_unit`` (mm^3). Stops early
+    when the pressure reaches ``to_pressure_mpa``, or when a step fails at the smallest size
+    (``result.stopped`` says where)."""
+    start = PathPoint(0.0, 0.0, 0, 0, 0.0)
+    result.points.append(start)
+    if on_step:
+        on_step(0, start, problem)
+    step, min_step, max_step = FIRST_STEP * dv_unit, MIN_STEP * dv_unit, MAX_STEP * dv_unit
+    prev_vec, prev_p = None, 0.0
+    cur_vec = problem.state.vec.CreateVector()
+    cur_vec.data = problem.state.vec
+    slope0 = 1.0 / result.compliance_mm3_per_mpa
+    while result.points[-1].dv_mm3 < dv_end * (1 - 1e-12):
+        last = result.points[-1]
+        step = min(step, dv_end - last.dv_mm3)
+        target = last.dv_mm3 + step
+        with progress.step(f"step {len(result.points)}: dV {target:.1f} mm3 ({target / 1000:.4f} ml)"):
+            _predict(problem, cur_vec, last, prev_vec, prev_p, result.points, target)
+            ok, iters, nfact = newton(problem, target)
+        if not ok:
+            problem.state.vec.data = cur_vec
+            problem.pressure.Set(last.p_mpa)
+            if step / 2 < min_step:
+                result.stopped = (
+                    f"Newton did not converge beyond dV = {last.dv_mm3:.1f} mm^3 "
+                    f"({last.dv_mm3 / 1000:.4f} ml) at p = {last.p_kpa:.4f} kPa (step {step:.3g} mm^3 "
+                    f"at the smallest size)"
+                )
+                return
+            step /= 2
+            continue
+        point = PathPoint(target, problem.p_mpa, iters, nfact, step)
+        progress.note(f"  dV {target:.1f} mm3, p {point.p_kpa:.4f} kPa, {iters} Newton iterations")
+        prev_vec = cur_vec.CreateVector()
+        prev_vec.data = cur_vec
+        prev_p = last.p_mpa
+        cur_vec.data = problem.state.vec
+        result.points.append(point)
+        if on_step:
+            on_step(len(result.points) - 1, point, problem)
+        if to_pressure_mpa is not None and point.p_mpa >= to_pressure_mpa:
+            return
+        s_new = (point.p_mpa - last.p_mpa) / step
+        s_old = (last.p_mpa - result.points[-3].p_mpa) / last.step_mm3 if len(result.points) > 2 else slope0
+        if abs(s_new - s_old) > SLOPE_CHANGE * slope0:
+            step = max(step / 2, min_step)
+        elif iters <= EASY_ITER:
+            step = min(step * GROW, max_step)
+    if to_pressure_mpa is not None:
+        result.notes.append(
+            f"the pressure did not reach {1000 * to_pressure_mpa:.4g} kPa before the volume cap "
+            f"dV = {dv_end:.1f} mm^3 (10 x the linear volume at that pressure)"
+        )
+
+
+def _predict(problem, cur_vec, last: PathPoint, prev_vec, prev_p, points, target) -> None:
+    """Secant predictor from the last two states (the last state alone at the start)."""
+    st = problem.state
+    st.vec.data = cur_vec
+    if prev_vec is None or len(points) < 2:
+        problem.pressure.Set(last.p_mpa)
+        return
+    w = (target - last.dv_mm3) / (last.dv_mm3 - points[-2].dv_mm3)
+    st.vec.data += w * cur_vec
+    st.vec.data -= w * prev_vec
+    problem.pressure.Set(last.p_mpa + w * (last.p_mpa - prev_p))
+
+
+__all__ = [
+    "InflationProblem",
+    "InflationResult",
+    "NoConvergence",
+    "PathPoint",
+    "build_problem",
+    "inflate",
+    "linear_compliance",
+    "mode1_imperfection",
+    "newton",
+    "trace_path",
+]

@@ -1,0 +1,168 @@
+"""Nonlinear, volume-controlled inflation (``sponge-fab inflate``): the pcr rule on made-up
+paths, the reference cavity volume, the small-inflation slope against the linear solid, the
+command's refusals; the path runs are slow (``-m slow``)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import ngsolve as ngs
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from sponge_fab.cli import app
+from sponge_fab.design import load_design
+from sponge_fab.geometry.volumes import cavity_volume_mm3
+from sponge_fab.mesh.solid import mesh_body
+from sponge_fab.solve.inflate import build_problem, inflate, linear_compliance, newton
+from sponge_fab.solve.pcr_rule import read_pcr
+from sponge_fab.solve.solid import condensed_solve, solid_space, stiffness, unit_pressure_load
+
+
+@pytest.fixture(scope="module")
+def short_cell(templates):
+    """A short periodic cell (L = 12 mm): few elements, the same wall and card as paper_L36."""
+    design = load_design(templates / "paper_L36.yaml").replace(L=12.0)
+    body = mesh_body(design, "coarse", periodic=True)
+    space = solid_space(body, design.material.E_mpa, design.material.nu, periodic=True)
+    return design, body, space
+
+
+# ---- the pcr rule ------------------------------------------------------------------------------
+
+
+def test_pcr_rule_maximum_is_the_peak_of_a_snap():
+    dv = np.linspace(0.0, 2.0, 21)
+    p = np.where(dv < 1.0, dv, 1.0 - 0.3 * (dv - 1.0))  # rises to 1 at dV = 1, then falls
+    r = read_pcr(dv, p)
+    assert r.rule == "maximum"
+    # the parabola through the corner and its neighbours overshoots a sharp peak a little
+    assert 1.0 <= r.p_mpa < 1.01 and r.dv_mm3 == pytest.approx(1.0, abs=0.05)
+
+
+def test_pcr_rule_maximum_refines_between_points():
+    dv = np.linspace(0.0, 2.0, 11)
+    p = 1.0 - (dv - 1.07) ** 2  # a smooth maximum between samples, at 1.07
+    r = read_pcr(dv, p)
+    assert r.rule == "maximum" and r.dv_mm3 == pytest.approx(1.07, abs=1e-9)
+    assert r.p_mpa == pytest.approx(1.0, abs=1e-9)
+
+
+def test_pcr_rule_slope_half_reads_the_knee_of_a_plateau():
+    dv = np.linspace(0.0, 2.0, 41)
+    p = np.where(dv < 1.0, 2.0 * dv, 2.0 + 0.05 * (dv - 1.0))  # stiff, then nearly flat, no drop
+    r = read_pcr(dv, p)
+    assert r.rule == "slope-half"
+    assert r.p_mpa == pytest.approx(2.0, rel=0.02)
+
+
+def test_pcr_rule_no_buckling_on_a_straight_path():
+    dv = np.linspace(0.0, 1.0, 11)
+    r = read_pcr(dv, 3.0 * dv)
+    assert r.p_mpa is None and "before buckling" in r.why
+
+
+def test_pcr_rule_ignores_a_wobble_below_the_drop_tolerance():
+    dv = np.linspace(0.0, 2.0, 21)
+    p = np.minimum(dv, 1.0) + np.where(np.isclose(dv, 1.1), -0.001, 0.0)  # a 0.1 % dip on a plateau
+    r = read_pcr(dv, p)
+    assert r.rule == "slope-half"
+
+
+# ---- the FE problem ----------------------------------------------------------------------------
+
+
+def test_reference_cavity_volume_is_the_closed_form(short_cell):
+    design, _, space = short_cell
+    problem = build_problem(space)
+    # the periodic cell: 2 x 2 cells of the design's first cell (closed form of a 2 x 2 design)
+    closed = cavity_volume_mm3(design.replace(rows=2, cols=2, h=design.h[0][0]))
+    assert closed == pytest.approx(4 * design.L * (design.d**2 - math.pi * (design.R + 0.75) ** 2))
+    assert problem.v0_mm3 == pytest.approx(closed, rel=1e-4)
+
+
+def test_small_inflation_follows_the_linear_solid(short_cell):
+    """dp/dV of the first small step equals 1 / compliance of the LINEAR solid model (its own forms,
+    :func:`sponge_fab.solve.solid.stiffness`), and the nonlinear problem's own linearisation."""
+    design, body, space = short_cell
+    # linear solid: K0 u0 = f (unit cavity pressure), compliance = int u0 . n_cavity over the cavity
+    with ngs.TaskManager():
+        a = stiffness(space)
+        inv = a.mat.Inverse(space.free, inverse="sparsecholesky")
+        f = unit_pressure_load(space)
+    gf = ngs.GridFunction(space.fes)
+    condensed_solve(a, inv, f, gf.vec)
+    c_linear = ngs.InnerProduct(f, gf.vec)
+
+    problem = build_problem(space)
+    c_nonlinear = linear_compliance(problem)
+    assert c_nonlinear == pytest.approx(c_linear, rel=1e-8)
+    dv = 1e-4 * problem.v0_mm3
+    ok, iters, _, _ = newton(problem, dv)
+    assert ok and iters <= 4
+    assert problem.volume() - problem.v0_mm3 == pytest.approx(dv, rel=1e-6)
+    assert problem.p_mpa / dv == pytest.approx(1.0 / c_linear, rel=2e-3)
+
+
+# ---- the command -------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--to-volume", "1", "--to-pressure", "1"], "not both"),
+        (["--to-volume", "-2"], "--to-volume -2.0: must be a positive number"),
+        (["--to-pressure", "0"], "--to-pressure 0.0: must be a positive number"),
+        (["--fidelity", "ultra"], "must be one of coarse, default, fine"),
+        (["--imperfection", "1.5"], "--imperfection 1.5"),
+    ],
+)
+def test_inflate_refuses_bad_options(tmp_path, templates, args, words):
+    out = tmp_path / "inflate"
+    res = CliRunner().invoke(app, ["inflate", str(templates / "paper_L36.yaml"), "-o", str(out), *args])
+    assert res.exit_code == 2, res.output
+    assert words in res.output and "Traceback" not in res.output
+    assert len(res.output.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_inflate_refuses_a_bad_design(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nrows: 0\n")
+    out = tmp_path / "inflate"
+    res = CliRunner().invoke(app, ["inflate", str(bad), "-o", str(out)])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    assert not out.exists()
+
+
+# ---- path runs (slow) --------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_inflate_command_writes_the_path(tmp_path, templates):
+    """The short cell end to end: CSV, PNG, series, JSON; the path buckles (pcr from the path)."""
+    design = tmp_path / "short.yaml"
+    text = (templates / "paper_L36.yaml").read_text().replace("L: 36 ", "L: 12 ")
+    design.write_text(text)
+    out = tmp_path / "inflate"
+    res = CliRunner().invoke(app, ["inflate", str(design), "-o", str(out), "--periodic", "--json"])
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout[res.stdout.index("{") :])
+    rows = list(csv.DictReader((out / "pv.csv").open()))
+    assert len(rows) == len(data["steps"]) >= 5
+    assert (out / "pv.png").stat().st_size > 0
+    pvd = (out / "pv_states.pvd").read_text()
+    assert pvd.count("<DataSet") == len(rows)
+    assert data["pattern"] is None and data["cells"] == [] and data["notes"]
+
+
+@pytest.mark.slow
+def test_halving_the_step_changes_pcr_by_under_one_percent(short_cell):
+    design, body, _ = short_cell
+    full = inflate(design, periodic=True, body=body)
+    half = inflate(design, periodic=True, body=body, step_scale=0.5)
+    assert full.pcr_kpa is not None and half.pcr_kpa is not None, (full.notes, half.notes)
+    assert abs(half.pcr_kpa / full.pcr_kpa - 1) < 0.01
