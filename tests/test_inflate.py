@@ -65,6 +65,14 @@ def test_pcr_rule_no_buckling_on_a_straight_path():
     assert r.p_mpa is None and "before buckling" in r.why
 
 
+def test_pcr_rule_maximum_on_a_snap_back():
+    """The volume turns back after the peak (pseudo-arc-length follows it): pcr is the highest point."""
+    dv = np.array([0.0, 1.0, 2.0, 3.0, 3.05, 3.02, 2.9, 2.8])
+    p = np.array([0.0, 1.0, 2.0, 3.0, 3.04, 3.0, 2.9, 2.85])
+    r = read_pcr(dv, p)
+    assert r.rule == "maximum" and r.p_mpa == pytest.approx(3.04) and r.dv_mm3 == pytest.approx(3.05)
+
+
 def test_pcr_rule_ignores_a_wobble_below_the_drop_tolerance():
     dv = np.linspace(0.0, 2.0, 21)
     p = np.minimum(dv, 1.0) + np.where(np.isclose(dv, 1.1), -0.001, 0.0)  # a 0.1 % dip on a plateau
@@ -148,7 +156,18 @@ def test_inflate_command_writes_the_path(tmp_path, templates):
     text = (templates / "paper_L36.yaml").read_text().replace("L: 36 ", "L: 12 ")
     design.write_text(text)
     out = tmp_path / "inflate"
-    res = CliRunner().invoke(app, ["inflate", str(design), "-o", str(out), "--periodic", "--json"])
+    args = [
+        "inflate",
+        str(design),
+        "-o",
+        str(out),
+        "--periodic",
+        "--json",
+        "--to-volume",
+        "60",
+        "--stop-at-pcr",
+    ]
+    res = CliRunner().invoke(app, args)
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout[res.stdout.index("{") :])
     rows = list(csv.DictReader((out / "pv.csv").open()))
@@ -156,13 +175,15 @@ def test_inflate_command_writes_the_path(tmp_path, templates):
     assert (out / "pv.png").stat().st_size > 0
     pvd = (out / "pv_states.pvd").read_text()
     assert pvd.count("<DataSet") == len(rows)
-    assert data["pattern"] is None and data["cells"] == [] and data["notes"]
+    assert data["pcr_kpa"] is not None and data["pattern"] is not None
+    assert len(data["cells"]) == 4 and all(c["min_width_mm"] is None for c in data["cells"])
 
 
 @pytest.mark.slow
 def test_halving_the_step_changes_pcr_by_under_one_percent(short_cell):
     design, body, _ = short_cell
-    full = inflate(design, periodic=True, body=body)
-    half = inflate(design, periodic=True, body=body, step_scale=0.5)
+    kw = {"periodic": True, "body": body, "to_volume_mm3": 60000.0, "stop_at_pcr": True}
+    full = inflate(design, **kw)
+    half = inflate(design, step_scale=0.5, **kw)
     assert full.pcr_kpa is not None and half.pcr_kpa is not None, (full.notes, half.notes)
     assert abs(half.pcr_kpa / full.pcr_kpa - 1) < 0.01

@@ -49,6 +49,10 @@ def inflate_cmd(
             help="Amplitude of the mode-1 imperfection as a fraction of the wall h (0: none).",
         ),
     ] = 0.01,
+    stop_at_pcr: Annotated[
+        bool,
+        typer.Option("--stop-at-pcr", help="End the path once the pressure has passed a maximum (pcr read)."),
+    ] = False,
     as_json: JsonFlag = False,
 ) -> None:
     """Inflate the cavity step by step (prescribed volume, pressure as the multiplier) with a
@@ -75,6 +79,7 @@ def inflate_cmd(
             to_pressure_mpa=None if to_pressure is None else to_pressure / 1000.0,
             imperfection_h=imperfection,
             on_step=writer,
+            stop_at_pcr=stop_at_pcr,
         )
         analytical_kpa = min(c.pcr_kpa for c in predict(design))
         with progress.step("writing pv.png and inflate.json"):

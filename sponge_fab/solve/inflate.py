@@ -35,8 +35,6 @@ Units: mm, N, MPa inside; the result reports kPa and mm^3.
 from __future__ import annotations
 
 import math
-import os
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -50,6 +48,7 @@ from sponge_fab.analytical import predict
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
 from sponge_fab.mesh.solid import CAVITY, SolidMesh, mesh_body
+from sponge_fab.solve.modes import CellMode, cell_modes, classify
 from sponge_fab.solve.pcr_rule import PcrReading, read_pcr
 from sponge_fab.solve.solid import (
     ShiftTooHigh,
@@ -58,6 +57,7 @@ from sponge_fab.solve.solid import (
     solid_space,
     solve_solid_buckling,
 )
+from sponge_fab.solve.solid_model import cylinder_vertices
 
 # Newton: converged when the free residual is below RES_TOL x (analytical pcr) x |dV/du| and the
 # volume is met to VOL_TOL x V0; a chord step (old factorisation) is kept while the residual falls
@@ -74,7 +74,9 @@ MIN_STEP = 1 / 512
 MAX_STEP = 1 / 4
 GROW = 1.5
 EASY_ITER = 4  # a step converged in at most this many iterations may grow
-SLOPE_CHANGE = 0.25  # a change of dp/dV by this fraction of the initial slope halves the next step
+COS_TURN = math.cos(math.radians(15))  # the path turned by more than this: halve the next step
+MAX_STEPS = 400
+PATTERN_VOLUME = 1.2  # the pattern is read at this multiple of the volume change at pcr
 # The Lanczos shift for mode 1 of the imperfection, a fraction of the analytical pcr (as run_solid).
 SHIFT_FRACTION = 0.5
 
@@ -111,14 +113,14 @@ class InflationResult:
     stopped: str = ""  # why the path ended early ("" if it reached its target)
     notes: list[str] = field(default_factory=list)
     timings_s: dict[str, float] = field(default_factory=dict)
+    pattern: str | None = None  # the post-buckling pattern, read at ``pattern_at``
+    pattern_at: PathPoint | None = None
+    cells: list[CellMode] = field(default_factory=list)  # each cell's reading there
+    states: list[np.ndarray] = field(default_factory=list, repr=False)  # vertex u per point (mm)
 
     @property
     def pcr_kpa(self) -> float | None:
         return None if self.pcr is None or self.pcr.p_mpa is None else 1000.0 * self.pcr.p_mpa
-
-
-class NoConvergence(StageError):
-    """A step failed at the smallest step size; the path so far is kept."""
 
 
 @dataclass
@@ -134,6 +136,8 @@ class InflationProblem:
     v0_mm3: float
     p_scale_mpa: float
     compliance_mm3_per_mpa: float = 1.0
+    u_per_volume: float = 1.0  # |du| / dV on the linear branch (coefficient norm, mm / mm^3)
+    u_dofs: np.ndarray | None = None  # the displacement coefficients (a boolean mask)
     deformation: ngs.GridFunction | None = None  # the imperfection (reference displacement)
 
     @property
@@ -179,7 +183,12 @@ def build_problem(space: SolidSpace, deformation: ngs.GridFunction | None = None
     all_coupling = np.array([bool(fes.FreeDofs(True)[i]) for i in range(fes.ndof)], dtype=bool)
     mask &= ~(all_coupling & ~coupling)  # the pinned vertex of a periodic cell
     v0 = volume_form.Energy(state.vec)
-    return InflationProblem(space, energy, volume_form, pressure, state, mask, v0, 1.0, deformation)
+    problem = InflationProblem(space, energy, volume_form, pressure, state, mask, v0, 1.0, deformation)
+    u_range = fes.Range(0)
+    u_dofs = np.zeros(fes.ndof, dtype=bool)
+    u_dofs[u_range.start : u_range.stop] = True
+    problem.u_dofs = u_dofs & mask
+    return problem
 
 
 class _Factorisation:
@@ -194,22 +203,61 @@ class _Factorisation:
         condensed_solve(self.form, self.inv, rhs_in, out)
 
 
-def newton(problem: InflationProblem, target_mm3: float):
-    """Solve the bordered system at cavity volume ``V0 + target``; the state and pressure are
-    updated in place. Each update is damped (halved up to LINE_SEARCH times) until the merit
-    ``|r| + |g| |b| / C`` falls (C = the linear compliance: a volume error read as a pressure
-    error). Returns (converged, iterations, factorisations)."""
+@dataclass(frozen=True)
+class Constraint:
+    """The path equation closing the bordered system, in volume units (mm^3):
+    ``c = w <tu, u - u_anchor> + tv (dV - dv_anchor) + tp (p - p_anchor) / k - ds``, with ``k``
+    (MPa/mm^3) turning a pressure into a volume and ``w`` (mm^3/mm^2) a displacement (dot products of
+    the displacement coefficients). Volume control: ``tv = 1`` and nothing else, ``dv_anchor`` the
+    target; pseudo arc length: ``(tu, tv, tp)`` the unit secant of the path in that norm, the
+    anchor the last state, ``ds`` the step."""
+
+    tv: float
+    tp: float
+    dv_anchor: float
+    p_anchor: float
+    ds: float
+    k: float
+    w: float = 0.0
+    tu: np.ndarray | None = None
+    u_anchor: np.ndarray | None = None
+
+    @classmethod
+    def volume(cls, target_mm3: float) -> Constraint:
+        return cls(1.0, 0.0, target_mm3, 0.0, 0.0, 1.0)
+
+    def value(self, dv_mm3: float, p_mpa: float, u: np.ndarray) -> float:
+        c = self.tv * (dv_mm3 - self.dv_anchor) + self.tp * (p_mpa - self.p_anchor) / self.k - self.ds
+        if self.tu is not None:
+            c += self.w * float(self.tu @ (u - self.u_anchor))
+        return c
+
+    def dot(self, b, y) -> float:
+        """The constraint's derivative applied to an update ``y`` of the coefficients."""
+        out = self.tv * ngs.InnerProduct(b, y)
+        if self.tu is not None:
+            out += self.w * float(self.tu @ y.FV().NumPy())
+        return out
+
+
+def newton(problem: InflationProblem, constraint: Constraint | float):
+    """Solve the bordered system closed by ``constraint`` (a float: volume control at that
+    dV, mm^3); the state and pressure are updated in place. Each update is damped (halved up to
+    LINE_SEARCH times) until the merit ``|r| + |c| |b| / C`` falls (C = the linear compliance: a
+    volume error read as a pressure error). Returns (converged, iterations, factorisations)."""
+    if not isinstance(constraint, Constraint):
+        constraint = Constraint.volume(float(constraint))
     st = problem.state
     res, b = st.vec.CreateVector(), st.vec.CreateVector()
     y1, y2 = st.vec.CreateVector(), st.vec.CreateVector()
     base = st.vec.CreateVector()
     n_fact, last_norm, fact = 0, math.inf, None
-    merit, r_norm, g, b_norm = _residual(problem, target_mm3, res, b)
+    merit, r_norm, c, b_norm = _residual(problem, constraint, res, b)
     first = merit
     for it in range(1, MAX_ITER + 1):
         if not math.isfinite(merit) or merit > DIVERGED * first:
             return False, it, n_fact
-        if r_norm <= RES_TOL * problem.p_scale_mpa * b_norm and abs(g) <= VOL_TOL * problem.v0_mm3:
+        if r_norm <= RES_TOL * problem.p_scale_mpa * b_norm and abs(c) <= VOL_TOL * problem.v0_mm3:
             return True, it - 1, n_fact
         if fact is None or r_norm > CHORD_RATE * last_norm:
             fact = _Factorisation(problem)
@@ -220,42 +268,40 @@ def newton(problem: InflationProblem, target_mm3: float):
         fact.solve(b, y2)
         y1.FV().NumPy()[~problem.mask] = 0.0
         y2.FV().NumPy()[~problem.mask] = 0.0
-        denom = ngs.InnerProduct(b, y2)
+        denom = constraint.dot(b, y2) + constraint.tp / constraint.k
         if not math.isfinite(denom) or denom == 0.0:
             return False, it, n_fact
-        dp = (-g - ngs.InnerProduct(b, y1)) / denom
+        dp = (-c - constraint.dot(b, y1)) / denom
         y1.data += dp * y2  # the full update of u (and the element pressures)
         base.data = st.vec
         p_base, alpha = problem.p_mpa, 1.0
         for _ in range(LINE_SEARCH + 1):
             st.vec.data = base + alpha * y1
             problem.pressure.Set(p_base + alpha * dp)
-            trial = _residual(problem, target_mm3, res, b)
+            trial = _residual(problem, constraint, res, b)
             if trial[0] < merit:
                 break
             alpha /= 2
         else:
             return False, it, n_fact
-        merit, r_norm, g, b_norm = trial
+        merit, r_norm, c, b_norm = trial
         if alpha < 1:
             fact = None  # a damped step: the tangent has changed, refresh it
     return False, MAX_ITER, n_fact
 
 
-def _residual(problem: InflationProblem, target_mm3: float, res, b) -> tuple[float, float, float, float]:
-    """Fill ``res`` (free residual) and ``b`` (dV/du); return (merit, |r|, volume error, |b|)."""
+def _residual(problem: InflationProblem, constraint: Constraint, res, b) -> tuple[float, float, float, float]:
+    """Fill ``res`` (free residual) and ``b`` (dV/du); return (merit, |r|, constraint value, |b|)."""
     with ngs.TaskManager():
         problem.energy.Apply(problem.state.vec, res)
         problem.volume_form.Apply(problem.state.vec, b)
     res.FV().NumPy()[~problem.mask] = 0.0
     b.FV().NumPy()[~problem.mask] = 0.0
-    g = problem.volume() - (problem.v0_mm3 + target_mm3)
+    c = constraint.value(problem.volume() - problem.v0_mm3, problem.p_mpa, problem.state.vec.FV().NumPy())
     r_norm = float(np.linalg.norm(res.FV().NumPy()))
     b_norm = float(np.linalg.norm(b.FV().NumPy()))
-    merit = r_norm + abs(g) * b_norm / problem.compliance_mm3_per_mpa
-    if os.environ.get("NLDEBUG"):
-        print(f"      |r| {r_norm:.3e} g {g:.3e} p {problem.p_mpa * 1000:.5f}", file=sys.stderr)
-    return (merit if math.isfinite(merit) else math.inf), r_norm, g, b_norm
+    merit = r_norm + abs(c) * b_norm / problem.compliance_mm3_per_mpa
+    return (merit if math.isfinite(merit) else math.inf), r_norm, c, b_norm
 
 
 def linear_compliance(problem: InflationProblem) -> float:
@@ -274,6 +320,8 @@ def linear_compliance(problem: InflationProblem) -> float:
     problem.state.vec.data = saved
     problem.pressure.Set(p)
     problem.compliance_mm3_per_mpa = ngs.InnerProduct(b, y)
+    u_dofs = problem.u_dofs
+    problem.u_per_volume = float(np.linalg.norm(y.FV().NumPy()[u_dofs])) / problem.compliance_mm3_per_mpa
     return problem.compliance_mm3_per_mpa
 
 
@@ -313,12 +361,15 @@ def inflate(
     step_scale: float = 1.0,
     on_step: StepCallback | None = None,
     body: SolidMesh | None = None,
+    stop_at_pcr: bool = False,
 ) -> InflationResult:
     """Inflate ``design`` by prescribed cavity volume changes until ``to_volume_mm3`` (default:
     twice the linear volume change at the analytical pcr) or until the pressure reaches
     ``to_pressure_mpa``. ``imperfection_h``: amplitude of the mode-1 imperfection as a fraction
     of the thinnest wall h (0: none); ``step_scale`` multiplies every step size (0.5 halves them);
-    ``on_step(k, point, problem)`` is called after every converged state, the reference first.
+    ``on_step(k, point, problem)`` is called after every converged state, the reference first;
+    ``stop_at_pcr``: end the path as soon as the pressure has a maximum it fell DROP below (the
+    ``maximum`` rule reads pcr), wherever ``to_volume_mm3`` lies.
 
     A step that fails at the smallest step size ends the path: ``stopped`` says where, the
     points so far are kept (the caller decides whether that is an error)."""
@@ -372,7 +423,7 @@ def inflate(
             imperfection,
         )
         t_path = time.perf_counter()
-        trace_path(problem, result, dv_ref * step_scale, dv_end, to_pressure_mpa, on_step)
+        trace_path(problem, result, dv_ref * step_scale, dv_end, to_pressure_mpa, on_step, stop_at_pcr)
         times["path"] = time.perf_counter() - t_path
     finally:
         if deformation is not None:
@@ -382,9 +433,39 @@ def inflate(
     result.pcr = read_pcr(dv, p)
     if result.pcr.p_mpa is None:
         result.notes.append(f"pcr: {result.pcr.why}")
+    else:
+        read_pattern(result, body, design.d)
     times["total"] = time.perf_counter() - t0
     result.timings_s = times
     return result
+
+
+def read_pattern(result: InflationResult, body: SolidMesh, d: float) -> None:
+    """The post-buckling pattern and each cell's lobe count (:mod:`sponge_fab.solve.modes`, from
+    the displacement at mid-height) at the first state past pcr whose volume change is at least
+    PATTERN_VOLUME x that at pcr (the last state if the path ends before)."""
+    pcr = result.pcr
+    if pcr is None or pcr.dv_mm3 is None:
+        return
+    after = [k for k, pt in enumerate(result.points) if pt.dv_mm3 >= PATTERN_VOLUME * pcr.dv_mm3]
+    k = after[0] if after else len(result.points) - 1
+    mesh = body.mesh
+    points = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]
+    geo = body.geometry
+    z_mid = 0.5 * (geo.z_bottom + geo.z_top)
+    result.cells = cell_modes(points, result.states[k], cylinder_vertices(body, d), z_mid, geo.L)
+    result.pattern = classify(result.cells)
+    result.pattern_at = result.points[k]
+    if not after:
+        result.notes.append(
+            f"pattern read at the last state (dV = {result.points[k].dv_mm3:.1f} mm^3): the path ends "
+            f"before {PATTERN_VOLUME} x the volume change at pcr"
+        )
+
+
+def _has_maximum(points: list[PathPoint]) -> bool:
+    p = np.array([pt.p_mpa for pt in points])
+    return read_pcr(np.array([pt.dv_mm3 for pt in points]), p).rule == "maximum"
 
 
 def trace_path(
@@ -394,56 +475,97 @@ def trace_path(
     dv_end: float,
     to_pressure_mpa: float | None,
     on_step: StepCallback | None,
+    stop_at_pcr: bool = False,
 ) -> None:
     """Follow the path from the reference state to ``dv_end`` (mm^3), appending to
-    ``result.points``; step sizes are the module's fractions of ``dv_unit`` (mm^3). Stops early
-    when the pressure reaches ``to_pressure_mpa``, or when a step fails at the smallest size
-    (``result.stopped`` says where)."""
+    ``result.points``. The first step is volume controlled, every later one a pseudo-arc-length
+    step in the (dV, p C) plane (C the linear compliance, so the linear branch runs at 45 degrees):
+    it follows the path also where the volume turns back (a snap-back). Step sizes are the module's
+    fractions of ``dv_unit`` (mm^3). Stops early when the pressure reaches ``to_pressure_mpa``, or
+    when a step fails at the smallest size (``result.stopped`` says where)."""
     start = PathPoint(0.0, 0.0, 0, 0, 0.0)
     result.points.append(start)
+    result.states.append(problem.vertex_displacement())
     if on_step:
         on_step(0, start, problem)
-    step, min_step, max_step = FIRST_STEP * dv_unit, MIN_STEP * dv_unit, MAX_STEP * dv_unit
-    prev_vec, prev_p = None, 0.0
+    ds, min_ds, max_ds = FIRST_STEP * dv_unit, MIN_STEP * dv_unit, MAX_STEP * dv_unit
+    k = 1.0 / result.compliance_mm3_per_mpa
+    prev_vec = None
     cur_vec = problem.state.vec.CreateVector()
     cur_vec.data = problem.state.vec
-    slope0 = 1.0 / result.compliance_mm3_per_mpa
-    while result.points[-1].dv_mm3 < dv_end * (1 - 1e-12):
+    last_dir: tuple[float, float] | None = None
+    while result.points[-1].dv_mm3 < dv_end * (1 - 1e-9):
+        if len(result.points) > MAX_STEPS:
+            result.stopped = (
+                f"the step cap ({MAX_STEPS} steps) was reached at dV = {result.points[-1].dv_mm3:.1f} mm^3"
+            )
+            return
         last = result.points[-1]
-        step = min(step, dv_end - last.dv_mm3)
-        target = last.dv_mm3 + step
-        with progress.step(f"step {len(result.points)}: dV {target:.1f} mm3 ({target / 1000:.4f} ml)"):
-            _predict(problem, cur_vec, last, prev_vec, prev_p, result.points, target)
-            ok, iters, nfact = newton(problem, target)
+        if prev_vec is None:
+            constraint, w = Constraint.volume(min(last.dv_mm3 + ds, dv_end)), 0.0
+        else:
+            before = result.points[-2]
+            du = (cur_vec.FV().NumPy() - prev_vec.FV().NumPy()) * problem.u_dofs
+            su = float(np.linalg.norm(du)) / problem.u_per_volume
+            sv, sp = last.dv_mm3 - before.dv_mm3, (last.p_mpa - before.p_mpa) / k
+            chord = math.sqrt(su * su + sv * sv + sp * sp)
+            tv, tp = sv / chord, sp / chord
+            if tv > 0.5 and last.dv_mm3 + ds * tv >= dv_end:  # the last step lands on dv_end
+                ds = (dv_end - last.dv_mm3) / tv
+                constraint = Constraint.volume(dv_end)
+            else:
+                wu = 1.0 / problem.u_per_volume
+                tu = du * (wu / chord)
+                constraint = Constraint(
+                    tv, tp, last.dv_mm3, last.p_mpa, ds, k, wu, tu, cur_vec.FV().NumPy().copy()
+                )
+            w = ds / chord
+        label = f"step {len(result.points)}: from dV {last.dv_mm3:.1f} mm3, p {last.p_kpa:.4f} kPa"
+        with progress.step(label):
+            problem.state.vec.data = cur_vec
+            problem.pressure.Set(last.p_mpa)
+            if prev_vec is not None:  # secant predictor
+                problem.state.vec.data += w * cur_vec
+                problem.state.vec.data -= w * prev_vec
+                problem.pressure.Set(last.p_mpa + w * (last.p_mpa - result.points[-2].p_mpa))
+            ok, iters, nfact = newton(problem, constraint)
         if not ok:
             problem.state.vec.data = cur_vec
             problem.pressure.Set(last.p_mpa)
-            if step / 2 < min_step:
+            if ds / 2 < min_ds:
                 result.stopped = (
                     f"Newton did not converge beyond dV = {last.dv_mm3:.1f} mm^3 "
-                    f"({last.dv_mm3 / 1000:.4f} ml) at p = {last.p_kpa:.4f} kPa (step {step:.3g} mm^3 "
-                    f"at the smallest size)"
+                    f"({last.dv_mm3 / 1000:.4f} ml) at p = {last.p_kpa:.4f} kPa (step {ds:.3g} mm^3 "
+                    "at the smallest size)"
                 )
                 return
-            step /= 2
+            ds /= 2
             continue
-        point = PathPoint(target, problem.p_mpa, iters, nfact, step)
-        progress.note(f"  dV {target:.1f} mm3, p {point.p_kpa:.4f} kPa, {iters} Newton iterations")
+        point = PathPoint(problem.volume() - problem.v0_mm3, problem.p_mpa, iters, nfact, ds)
+        progress.note(f"  dV {point.dv_mm3:.1f} mm3, p {point.p_kpa:.4f} kPa, {iters} Newton iterations")
         prev_vec = cur_vec.CreateVector()
         prev_vec.data = cur_vec
-        prev_p = last.p_mpa
         cur_vec.data = problem.state.vec
         result.points.append(point)
+        result.states.append(problem.vertex_displacement())
         if on_step:
             on_step(len(result.points) - 1, point, problem)
         if to_pressure_mpa is not None and point.p_mpa >= to_pressure_mpa:
             return
-        s_new = (point.p_mpa - last.p_mpa) / step
-        s_old = (last.p_mpa - result.points[-3].p_mpa) / last.step_mm3 if len(result.points) > 2 else slope0
-        if abs(s_new - s_old) > SLOPE_CHANGE * slope0:
-            step = max(step / 2, min_step)
+        if stop_at_pcr and _has_maximum(result.points):
+            result.notes.append(
+                f"the path was stopped after the pressure maximum (--stop-at-pcr), at {point.dv_mm3:.1f} mm^3"
+            )
+            return
+        sv, sp = point.dv_mm3 - last.dv_mm3, (point.p_mpa - last.p_mpa) / k
+        chord = math.hypot(sv, sp)
+        new_dir = (sv / chord, sp / chord)  # the turn of the path in the (dV, p / k) plane
+        turn = last_dir is not None and new_dir[0] * last_dir[0] + new_dir[1] * last_dir[1] < COS_TURN
+        last_dir = new_dir
+        if turn:
+            ds = max(ds / 2, min_ds)
         elif iters <= EASY_ITER:
-            step = min(step * GROW, max_step)
+            ds = min(ds * GROW, max_ds)
     if to_pressure_mpa is not None:
         result.notes.append(
             f"the pressure did not reach {1000 * to_pressure_mpa:.4g} kPa before the volume cap "
@@ -451,28 +573,15 @@ def trace_path(
         )
 
 
-def _predict(problem, cur_vec, last: PathPoint, prev_vec, prev_p, points, target) -> None:
-    """Secant predictor from the last two states (the last state alone at the start)."""
-    st = problem.state
-    st.vec.data = cur_vec
-    if prev_vec is None or len(points) < 2:
-        problem.pressure.Set(last.p_mpa)
-        return
-    w = (target - last.dv_mm3) / (last.dv_mm3 - points[-2].dv_mm3)
-    st.vec.data += w * cur_vec
-    st.vec.data -= w * prev_vec
-    problem.pressure.Set(last.p_mpa + w * (last.p_mpa - prev_p))
-
-
 __all__ = [
     "InflationProblem",
     "InflationResult",
-    "NoConvergence",
     "PathPoint",
     "build_problem",
     "inflate",
     "linear_compliance",
     "mode1_imperfection",
+    "Constraint",
     "newton",
     "trace_path",
 ]

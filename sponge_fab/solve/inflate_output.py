@@ -97,13 +97,14 @@ def _vertex_dofs(fes: ngs.FESpace, nv: int) -> np.ndarray:
 
 
 def result_dict(result: InflationResult, analytical_kpa: float) -> dict:
-    """The ``--json`` record (issue 11's shape; what is not computed yet is null or empty, and
-    ``notes`` says so)."""
+    """The ``--json`` record (issue 11's shape; what is not computed yet is null, and ``notes``
+    says so)."""
     notes = [
         *result.notes,
-        "pattern and cells (lobe count, pore widths, contact onset at 1.2 x pcr) are not computed "
-        "yet: pattern is null and cells is empty",
+        "cells: min_width_mm (the pore's widths at mid-height against pressure) and contact_kpa "
+        "(contact onsets) are not computed yet (null)",
     ]
+    at = result.pattern_at
     if result.stopped:
         notes.insert(0, f"stopped early: {result.stopped}")
     return {
@@ -118,9 +119,21 @@ def result_dict(result: InflationResult, analytical_kpa: float) -> dict:
         "pcr_kpa": result.pcr_kpa,
         "pcr_rule": None if result.pcr is None else result.pcr.rule,
         "pcr_dv_ml": None if result.pcr is None or result.pcr.dv_mm3 is None else result.pcr.dv_mm3 / 1000,
-        "pattern": None,
+        "pattern": result.pattern,
+        "pattern_at": None if at is None else {"dv_ml": at.dv_mm3 / 1000, "p_kpa": at.p_kpa},
         "steps": [{"dv_ml": pt.dv_mm3 / 1000, "p_kpa": pt.p_kpa} for pt in result.points],
-        "cells": [],
+        "cells": [
+            {
+                "row": c.row,
+                "col": c.col,
+                "n": c.n,
+                "share": c.share,
+                "orientation_deg": c.orientation_deg,
+                "min_width_mm": None,
+                "contact_kpa": None,
+            }
+            for c in result.cells
+        ],
         "imperfection": result.imperfection,
         "stopped": result.stopped or None,
         "timings_s": result.timings_s,

@@ -5,7 +5,7 @@ Two rules, tried in this order (docs/inflate.md, "the pcr rule"):
 * ``maximum``: the path has a limit point, the pressure's first local maximum after which it
   falls by more than ``DROP`` of the peak (a snap, as the experiments show). pcr is the peak of the
   parabola through the highest point and its two neighbours (the highest point itself when the
-  parabola's vertex falls outside that bracket);
+  parabola's vertex falls outside that bracket, or when the volume turns back there);
 * ``slope-half``: no such drop (a plateau). pcr is the pressure where the secant slope dp/dV of
   the path first falls below half the initial slope, interpolated linearly in the slope between
   the two segments around the crossing. On a stiff pre-buckling branch followed by a flat
@@ -75,7 +75,10 @@ def _first_peak(p: np.ndarray) -> int | None:
 
 
 def _parabola_peak(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
-    """Vertex of the parabola through three points, or the middle point if it lies outside them."""
+    """Vertex of the parabola through three points, or the middle point if it lies outside them
+    (or if the volume turned back between them: a snap-back)."""
+    if not x[0] < x[1] < x[2]:
+        return float(y[1]), float(x[1])
     c2, c1, c0 = np.polyfit(x, y, 2)
     if c2 < 0:
         xv = -c1 / (2 * c2)

@@ -95,7 +95,7 @@ def run_solid(
             "for the wall?); try a finer --fidelity"
         )
     points = np.array([p.p for p in body.mesh.ngmesh.Points()])[: body.mesh.nv]
-    run = SolidRun(body, sol, points, _cell_vertices(body, design.d), shift_mpa=shift, fallback=fallback)
+    run = SolidRun(body, sol, points, cylinder_vertices(body, design.d), shift_mpa=shift, fallback=fallback)
     geo = body.geometry
     z_mid = 0.5 * (geo.z_bottom + geo.z_top)
     run.readings = [
@@ -105,7 +105,7 @@ def run_solid(
     return run
 
 
-def _cell_vertices(body: SolidMesh, d: float):
+def cylinder_vertices(body: SolidMesh, d: float):
     """Per cylinder: the vertices of its cavity-side face (radius R + h/2)."""
     mesh = body.mesh
     names = mesh.GetBoundaries()
