@@ -18,16 +18,18 @@ Formulation (docs/inflate.md):
   multiplier: stationary points of ``int W dX - p (V(u) - V0 - dV)``. The Hessian of ``- p V`` is
   the follower-load stiffness, so the pressure follows the wall automatically. Both energies are
   NGSolve ``Variation`` forms (no interpolated strains: the automatic Hessian is exact);
-* Newton on the bordered system ``[K, -b; -b^T, 0]`` (``K`` the condensed tangent at fixed p,
-  ``b = dV/du``), solved with one factorisation of ``K`` and two solves; the factorisation is kept
-  while the residual falls fast enough (a chord step), else refreshed. ``K`` may be indefinite
-  after buckling (unstable under pressure control); the bordered system stays regular under
-  volume control, which is why the path passes the limit point;
+* Newton on the bordered system ``[K, -b; dc/du, dc/dp]`` (``K`` the condensed tangent at fixed
+  p, ``b = dV/du``, ``c`` the path equation, :class:`Constraint`), solved with one factorisation
+  of ``K`` and two solves; the factorisation is kept while the residual falls fast enough (a
+  chord step), else refreshed; each update is damped until a merit falls. ``K`` is indefinite
+  after buckling (unstable under pressure control); the bordered system stays regular, which is
+  why the path passes the pressure maximum;
 * imperfection: the reference geometry is displaced by ``a h`` times the linear solid model's
   buckling mode 1 on the same mesh (max |u| = 1 at the vertices), stress free;
-* path: adaptive steps in dV (halved when Newton fails, grown after easy steps, halved after a
-  step where the slope dp/dV changed much), predictor by secant extrapolation of the last two
-  states.
+* path: the first step volume controlled, then pseudo arc length in displacement, volume and
+  pressure (so the path is followed where the volume turns back after the pressure maximum),
+  steps halved when Newton fails or the path turns sharply, grown after easy steps; secant
+  predictor from the last two states.
 
 Units: mm, N, MPa inside; the result reports kPa and mm^3.
 """
@@ -64,7 +66,7 @@ from sponge_fab.solve.solid_model import cylinder_vertices
 # by at least CHORD_RATE per iteration.
 RES_TOL = 1e-7
 VOL_TOL = 1e-9
-MAX_ITER = 24
+MAX_ITER = 10
 CHORD_RATE = 0.25
 LINE_SEARCH = 5  # halvings of a Newton update before the step is given up
 DIVERGED = 1e3  # the merit grew this much over the predictor's: give the step up
@@ -479,10 +481,12 @@ def trace_path(
 ) -> None:
     """Follow the path from the reference state to ``dv_end`` (mm^3), appending to
     ``result.points``. The first step is volume controlled, every later one a pseudo-arc-length
-    step in the (dV, p C) plane (C the linear compliance, so the linear branch runs at 45 degrees):
-    it follows the path also where the volume turns back (a snap-back). Step sizes are the module's
-    fractions of ``dv_unit`` (mm^3). Stops early when the pressure reaches ``to_pressure_mpa``, or
-    when a step fails at the smallest size (``result.stopped`` says where)."""
+    step (:class:`Constraint`) in the norm ``|du|^2 / |u1|^2 + dV^2 + (dp C)^2`` (C the linear
+    compliance, u1 the linear displacement per unit volume: the three parts are equal on the
+    linear branch); it follows the path also where the volume turns back (a snap-back). Step sizes
+    are the module's fractions of ``dv_unit`` (mm^3). Stops early when the pressure reaches
+    ``to_pressure_mpa``, after the pressure maximum with ``stop_at_pcr``, or when a step fails at
+    the smallest size (``result.stopped`` says where)."""
     start = PathPoint(0.0, 0.0, 0, 0, 0.0)
     result.points.append(start)
     result.states.append(problem.vertex_displacement())
@@ -528,7 +532,12 @@ def trace_path(
                 problem.state.vec.data += w * cur_vec
                 problem.state.vec.data -= w * prev_vec
                 problem.pressure.Set(last.p_mpa + w * (last.p_mpa - result.points[-2].p_mpa))
-            ok, iters, nfact = newton(problem, constraint)
+            try:
+                ok, iters, nfact = newton(problem, constraint)
+            except Exception as exc:  # NGSolve raises plain exceptions (a singular factorisation)
+                ok, iters, nfact, failure = False, 0, 0, f"; the last attempt raised: {exc}"
+            else:
+                failure = ""
         if not ok:
             problem.state.vec.data = cur_vec
             problem.pressure.Set(last.p_mpa)
@@ -536,7 +545,7 @@ def trace_path(
                 result.stopped = (
                     f"Newton did not converge beyond dV = {last.dv_mm3:.1f} mm^3 "
                     f"({last.dv_mm3 / 1000:.4f} ml) at p = {last.p_kpa:.4f} kPa (step {ds:.3g} mm^3 "
-                    "at the smallest size)"
+                    f"at the smallest size{failure})"
                 )
                 return
             ds /= 2
