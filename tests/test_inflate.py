@@ -17,18 +17,29 @@ from sponge_fab.cli import app
 from sponge_fab.design import load_design
 from sponge_fab.geometry.volumes import cavity_volume_mm3
 from sponge_fab.mesh.solid import mesh_body
-from sponge_fab.solve.inflate import build_problem, inflate, linear_compliance, newton
+from sponge_fab.solve.inflate import VOL_TOL, build_problem, inflate, linear_compliance, newton
 from sponge_fab.solve.pcr_rule import read_pcr
 from sponge_fab.solve.solid import condensed_solve, solid_space, stiffness, unit_pressure_load
 
 
-@pytest.fixture(scope="module")
-def short_cell(templates):
-    """A short periodic cell (L = 12 mm): few elements, the same wall and card as paper_L36."""
-    design = load_design(templates / "paper_L36.yaml").replace(L=12.0)
+def _cell(templates, L: float):
+    """A short periodic cell of paper_L36 (the same wall and card, cylinders ``L`` mm long)."""
+    design = load_design(templates / "paper_L36.yaml").replace(L=L)
     body = mesh_body(design, "coarse", periodic=True)
     space = solid_space(body, design.material.E_mpa, design.material.nu, periodic=True)
     return design, body, space
+
+
+@pytest.fixture(scope="module")
+def tiny_cell(templates):
+    """L = 6 mm: few elements, for the fast tests."""
+    return _cell(templates, 6.0)
+
+
+@pytest.fixture(scope="module")
+def short_cell(templates):
+    """L = 12 mm: buckles at about 14 kPa (dV about 45 ml), for the slow path tests."""
+    return _cell(templates, 12.0)
 
 
 # ---- the pcr rule ------------------------------------------------------------------------------
@@ -83,8 +94,8 @@ def test_pcr_rule_ignores_a_wobble_below_the_drop_tolerance():
 # ---- the FE problem ----------------------------------------------------------------------------
 
 
-def test_reference_cavity_volume_is_the_closed_form(short_cell):
-    design, _, space = short_cell
+def test_reference_cavity_volume_is_the_closed_form(tiny_cell):
+    design, _, space = tiny_cell
     problem = build_problem(space)
     # the periodic cell: 2 x 2 cells of the design's first cell (closed form of a 2 x 2 design)
     closed = cavity_volume_mm3(design.replace(rows=2, cols=2, h=design.h[0][0]))
@@ -92,10 +103,10 @@ def test_reference_cavity_volume_is_the_closed_form(short_cell):
     assert problem.v0_mm3 == pytest.approx(closed, rel=1e-4)
 
 
-def test_small_inflation_follows_the_linear_solid(short_cell):
+def test_small_inflation_follows_the_linear_solid(tiny_cell):
     """dp/dV of the first small step equals 1 / compliance of the LINEAR solid model (its own forms,
     :func:`sponge_fab.solve.solid.stiffness`), and the nonlinear problem's own linearisation."""
-    design, body, space = short_cell
+    design, body, space = tiny_cell
     # linear solid: K0 u0 = f (unit cavity pressure), compliance = int u0 . n_cavity over the cavity
     with ngs.TaskManager():
         a = stiffness(space)
@@ -109,9 +120,9 @@ def test_small_inflation_follows_the_linear_solid(short_cell):
     c_nonlinear = linear_compliance(problem)
     assert c_nonlinear == pytest.approx(c_linear, rel=1e-8)
     dv = 1e-4 * problem.v0_mm3
-    ok, iters, _, _ = newton(problem, dv)
+    ok, iters, _ = newton(problem, dv)
     assert ok and iters <= 4
-    assert problem.volume() - problem.v0_mm3 == pytest.approx(dv, rel=1e-6)
+    assert abs(problem.volume() - problem.v0_mm3 - dv) <= VOL_TOL * problem.v0_mm3
     assert problem.p_mpa / dv == pytest.approx(1.0 / c_linear, rel=2e-3)
 
 
