@@ -185,7 +185,9 @@ def build_problem(space: SolidSpace, deformation: ngs.GridFunction | None = None
     all_coupling = np.array([bool(fes.FreeDofs(True)[i]) for i in range(fes.ndof)], dtype=bool)
     mask &= ~(all_coupling & ~coupling)  # the pinned vertex of a periodic cell
     v0 = volume_form.Energy(state.vec)
-    problem = InflationProblem(space, energy, volume_form, pressure, state, mask, v0, 1.0, deformation)
+    problem = InflationProblem(
+        space, energy, volume_form, pressure, state, mask, v0, 1.0, deformation=deformation
+    )
     u_range = fes.Range(0)
     u_dofs = np.zeros(fes.ndof, dtype=bool)
     u_dofs[u_range.start : u_range.stop] = True
