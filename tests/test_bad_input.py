@@ -137,6 +137,7 @@ COMMANDS = {
     "predict": lambda f, out: ["predict", f],
     "build": lambda f, out: ["build", f, "-o", out, "--no-fe"],
     "validate": lambda f, out: ["validate", f, "-o", out, "--fidelity", "coarse"],
+    "inflate": lambda f, out: ["inflate", f, "-o", out, "--periodic"],
 }
 
 

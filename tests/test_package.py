@@ -27,6 +27,7 @@ from sponge_fab.profiles import PROFILE_DIR_ENV, ProcessProfile, load_profile, p
 ROOT = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
 COMMANDS = ["predict", "map", "body", "build", "molds", "design", "schedule", "validate", "templates", "new"]
+COMMANDS.append("inflate")  # issue 11
 # import name -> distribution that provides it
 PROVIDERS = {
     "numpy": "numpy",
