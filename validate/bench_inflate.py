@@ -1,0 +1,73 @@
+"""Benchmark of the nonlinear inflation (issue 11): the periodic 2 x 2 cells of the published
+samples, each the whole ``sponge-fab inflate --periodic --stop-at-pcr`` command in a fresh
+interpreter (wall time, CPU time and peak memory are that run's own). Not a test: prints a table
+beside the published values.
+
+    python3 validate/bench_inflate.py [--cases L46,L36,L25] [--fidelity coarse] [--imperfection 0.01]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+from _bench import ROOT, run_child
+
+# measured / published FE (kPa), Barvenik et al. 2025
+PUBLISHED = {"L46": (0.58, 0.57), "L36": (0.79, 0.79), "L25": (1.13, 1.16)}
+
+CHILD = r"""
+import contextlib, io, json, resource, runpy, sys, time
+out, design, fidelity, imperfection = sys.argv[1:]
+args = ["inflate", design, "-o", out, "--periodic", "--stop-at-pcr", "--json", "--fidelity", fidelity,
+        "--imperfection", imperfection]
+buf = io.StringIO()
+t0 = time.perf_counter()
+code = 0
+with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
+    sys.argv = ["sponge-fab", *args]
+    try:
+        runpy.run_module("sponge_fab", run_name="__main__")
+    except SystemExit as exc:
+        code = exc.code or 0
+wall = time.perf_counter() - t0
+usage = resource.getrusage(resource.RUSAGE_SELF)
+text = buf.getvalue()
+res = json.loads(text[text.index("{"):]) if "{" in text else {}
+print(json.dumps({"wall_s": wall, "cpu_s": usage.ru_utime + usage.ru_stime, "peak_mb": usage.ru_maxrss / 1024,
+                  "exit": code, "pcr_kpa": res.get("pcr_kpa"), "rule": res.get("pcr_rule"),
+                  "pattern": res.get("pattern"), "dofs": res.get("dofs"), "steps": len(res.get("steps", [])),
+                  "mode1_kpa": res.get("imperfection", {}).get("mode1_pcr_kpa")}))
+"""
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--cases", default="L46,L36,L25", help="comma-separated, of L46, L36, L25")
+    ap.add_argument("--fidelity", default="coarse")
+    ap.add_argument("--imperfection", default="0.01", help="fraction of h")
+    args = ap.parse_args()
+    print(
+        "| sample | pcr from the path (kPa) | rule | linear solid mode 1 (kPa) | measured | paper FE "
+        "| vs measured | steps | dofs | wall (s) | CPU (s) | peak (MB) |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for name in args.cases.split(","):
+        with tempfile.TemporaryDirectory() as tmp:
+            design = ROOT / "templates" / f"paper_{name}.yaml"
+            r = run_child(CHILD, Path(tmp) / "out", design, args.fidelity, args.imperfection)
+        meas, fe = PUBLISHED[name]
+        pcr = r["pcr_kpa"]
+        rel = f"{100 * (pcr / meas - 1):+.1f} %" if pcr else "-"
+        shown = f"{pcr:.4f}" if pcr else "none"
+        mode1 = f"{r['mode1_kpa']:.4f}" if r["mode1_kpa"] else "-"
+        print(
+            f"| {name} | {shown} | {r['rule']} | {mode1} | {meas} | {fe} | {rel} | {r['steps']} "
+            f"| {r['dofs']} | {r['wall_s']:.0f} | {r['cpu_s']:.0f} | {r['peak_mb']:.0f} |",
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    main()
