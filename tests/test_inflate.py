@@ -62,12 +62,28 @@ def test_pcr_rule_maximum_refines_between_points():
     assert r.p_mpa == pytest.approx(1.0, abs=1e-9)
 
 
-def test_pcr_rule_slope_half_reads_the_knee_of_a_plateau():
+def test_pcr_rule_knee_of_a_plateau():
     dv = np.linspace(0.0, 2.0, 41)
     p = np.where(dv < 1.0, 2.0 * dv, 2.0 + 0.05 * (dv - 1.0))  # stiff, then nearly flat, no drop
     r = read_pcr(dv, p)
-    assert r.rule == "slope-half"
-    assert r.p_mpa == pytest.approx(2.0, rel=0.02)
+    assert r.rule == "knee"
+    assert r.p_mpa == pytest.approx(2.0, rel=1e-9) and r.dv_mm3 == pytest.approx(1.0)
+
+
+def test_pcr_rule_knee_of_a_gradual_turn():
+    """A softening then stiffening path without a maximum (the periodic L25 cell's shape): the knee
+    is the state where the slope drops the most."""
+    dv = np.array([0.0, 1.0, 2.0, 3.0, 3.5, 4.0, 4.5, 5.0, 6.0])
+    slopes = [1.0, 1.05, 1.1, 0.9, 0.55, 0.5, 0.55, 0.6]
+    p = np.concatenate([[0.0], np.cumsum(np.diff(dv) * slopes)])
+    r = read_pcr(dv, p)
+    assert r.rule == "knee" and r.dv_mm3 == pytest.approx(3.5)
+
+
+def test_pcr_rule_a_mild_softening_is_no_buckling():
+    dv = np.linspace(0.0, 5.0, 11)
+    p = dv - 0.03 * dv**2  # the slope falls to 70 % only at the end: no knee
+    assert read_pcr(dv, p).p_mpa is None
 
 
 def test_pcr_rule_no_buckling_on_a_straight_path():
@@ -88,7 +104,7 @@ def test_pcr_rule_ignores_a_wobble_below_the_drop_tolerance():
     dv = np.linspace(0.0, 2.0, 21)
     p = np.minimum(dv, 1.0) + np.where(np.isclose(dv, 1.1), -0.001, 0.0)  # a 0.1 % dip on a plateau
     r = read_pcr(dv, p)
-    assert r.rule == "slope-half"
+    assert r.rule == "knee"
 
 
 # ---- the FE problem ----------------------------------------------------------------------------

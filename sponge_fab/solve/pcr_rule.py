@@ -6,10 +6,10 @@ Two rules, tried in this order (docs/inflate.md, "the pcr rule"):
   falls by more than ``DROP`` of the peak (a snap, as the experiments show). pcr is the peak of the
   parabola through the highest point and its two neighbours (the highest point itself when the
   parabola's vertex falls outside that bracket, or when the volume turns back there);
-* ``slope-half``: no such drop (a plateau). pcr is the pressure where the secant slope dp/dV of
-  the path first falls below half the initial slope, interpolated linearly in the slope between
-  the two segments around the crossing. On a stiff pre-buckling branch followed by a flat
-  post-buckling branch this is the knee, the "sudden change of slope" of the paper's Fig. 2.
+* ``knee``: no such drop (the pressure keeps rising after buckling). pcr is the pressure at the
+  state where the slope dp/dV of the path drops the most from one segment to the next (relative to
+  the slope before), counted as buckling only if the slope later falls below ``KNEE_FRACTION`` of
+  the largest slope before that state: the paper's "sudden change in slope" of its Fig. 2.
 
 If neither happens on the computed path there is no pcr (``p_mpa`` None, ``why`` says so).
 """
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 DROP = 0.005  # a peak counts when the pressure later falls 0.5 % below it
-SLOPE_FRACTION = 0.5
+KNEE_FRACTION = 0.7
 
 
 @dataclass(frozen=True)
@@ -44,26 +44,25 @@ def read_pcr(dv_mm3: np.ndarray, p_mpa: np.ndarray) -> PcrReading:
     if peak is not None:
         pk, dvk = _parabola_peak(dv[peak - 1 : peak + 2], p[peak - 1 : peak + 2])
         return PcrReading(pk, "maximum", dvk)
-    slopes = np.diff(p) / np.diff(dv)
-    s0 = slopes[0]
-    below = np.flatnonzero(slopes < SLOPE_FRACTION * s0)
-    if s0 <= 0:
-        return PcrReading(None, "none", None, "the first step's pressure did not rise")
-    if not len(below) or below[0] == 0:
-        why = (
-            "the slope dp/dV never fell below half of the first step's slope, and the pressure has no "
-            "maximum: the path ends before buckling (raise --to-volume)"
-            if not len(below)
-            else "the slope fell below half already at the first step (take smaller steps)"
-        )
-        return PcrReading(None, "none", None, why)
-    k = below[0]  # segment k (points k -> k+1) is the first one below; segment k-1 is above
-    s_hi, s_lo = slopes[k - 1], slopes[k]
-    w = (s_hi - SLOPE_FRACTION * s0) / (s_hi - s_lo)  # where between the two segments' slopes
-    # the segments' slopes belong to their midpoints; interpolate p and dV between those
-    dv_a, dv_b = 0.5 * (dv[k - 1] + dv[k]), 0.5 * (dv[k] + dv[k + 1])
-    p_a, p_b = 0.5 * (p[k - 1] + p[k]), 0.5 * (p[k] + p[k + 1])
-    return PcrReading(float(p_a + w * (p_b - p_a)), "slope-half", float(dv_a + w * (dv_b - dv_a)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slopes = np.diff(p) / np.diff(dv)
+        if not slopes[0] > 0:
+            return PcrReading(None, "none", None, "the first step's pressure did not rise")
+        # the relative drop of the slope at the states 1 .. n-2 (none after a non-rising segment)
+        drops = np.where(slopes[:-1] > 0, (slopes[:-1] - slopes[1:]) / slopes[:-1], -np.inf)
+    for k in np.argsort(-drops):
+        state = int(k) + 1
+        before = float(np.max(slopes[:state]))
+        if drops[k] > 0 and float(np.min(slopes[state:])) < KNEE_FRACTION * before:
+            return PcrReading(float(p[state]), "knee", float(dv[state]))
+        break  # only the largest drop is a candidate
+    return PcrReading(
+        None,
+        "none",
+        None,
+        f"the pressure has no maximum and its slope never fell below {KNEE_FRACTION:.0%} of the "
+        "slope before: the path ends before buckling (raise --to-volume)",
+    )
 
 
 def _first_peak(p: np.ndarray) -> int | None:
@@ -87,4 +86,4 @@ def _parabola_peak(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     return float(y[1]), float(x[1])
 
 
-__all__ = ["DROP", "SLOPE_FRACTION", "PcrReading", "read_pcr"]
+__all__ = ["DROP", "KNEE_FRACTION", "PcrReading", "read_pcr"]
