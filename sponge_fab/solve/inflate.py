@@ -1,0 +1,598 @@
+"""Geometrically nonlinear, volume-controlled inflation of the solid body (issue 11).
+
+Formulation (docs/inflate.md):
+
+* the body is the linear solid model's mesh and mixed space (:mod:`sponge_fab.mesh.solid`,
+  :func:`sponge_fab.solve.solid.solid_space`): displacement ``u`` P3 on a mesh curved to order 3,
+  a pressure ``q`` discontinuous P1 per element, condensed element by element; side walls fixed, or
+  the 2 x 2 periodic cell with one vertex pinned;
+* material: compressible neo-Hookean in mixed form,
+  ``W = mu/2 (tr C - 3) - mu ln J + q (J - 1) - q^2 / (2 lambda)``; eliminating ``q`` gives
+  ``lambda/2 (J - 1)^2``, and the linearisation is the linear solid's ``2 mu eps:eps + q div v +
+  q' div u - q q'/lambda``, so small inflations reproduce the linear model exactly;
+* cavity volume on the deformed cavity faces, ``V(u) = int (Z + u_z) (Cof(F) N)_z dA``, with N
+  the cavity's outward normal. Only the z component is used: on the periodic cell the cavity is
+  open at the cell's side planes, whose deformed images are translates of each other (periodic
+  u), so their contributions cancel; on a closed cavity it equals ``(1/3) int x . Cof(F) N dA``;
+* control: the volume change ``dV`` is prescribed, the cavity pressure ``p`` is the Lagrange
+  multiplier: stationary points of ``int W dX - p (V(u) - V0 - dV)``. The Hessian of ``- p V`` is
+  the follower-load stiffness, so the pressure follows the wall automatically. Both energies are
+  NGSolve ``Variation`` forms (no interpolated strains: the automatic Hessian is exact);
+* Newton on the bordered system ``[K, -b; dc/du, dc/dp]`` (``K`` the condensed tangent at fixed
+  p, ``b = dV/du``, ``c`` the path equation, :class:`Constraint`), solved with one factorisation
+  of ``K`` and two solves; the factorisation is kept while the residual falls fast enough (a
+  chord step), else refreshed; each update is damped until a merit falls. ``K`` is indefinite
+  after buckling (unstable under pressure control); the bordered system stays regular, which is
+  why the path passes the pressure maximum;
+* imperfection: the reference geometry is displaced by ``a h`` times the linear solid model's
+  buckling mode 1 on the same mesh (max |u| = 1 at the vertices), stress free;
+* path: the first step volume controlled, then pseudo arc length in displacement, volume and
+  pressure (so the path is followed where the volume turns back after the pressure maximum),
+  steps halved when Newton fails or the path turns sharply, grown after easy steps; secant
+  predictor from the last two states.
+
+Units: mm, N, MPa inside; the result reports kPa and mm^3.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import ngsolve as ngs
+import numpy as np
+from ngsolve import Cof, Det, Grad, Id, Trace, log, specialcf
+
+from sponge_fab import progress
+from sponge_fab.analytical import predict
+from sponge_fab.design import Design
+from sponge_fab.errors import StageError
+from sponge_fab.mesh.solid import CAVITY, SolidMesh, mesh_body
+from sponge_fab.solve.modes import CellMode, cell_modes, classify
+from sponge_fab.solve.pcr_rule import PcrReading, read_pcr
+from sponge_fab.solve.solid import (
+    ShiftTooHigh,
+    SolidSpace,
+    condensed_solve,
+    solid_space,
+    solve_solid_buckling,
+)
+from sponge_fab.solve.solid_model import cylinder_vertices
+
+# Newton: converged when the free residual is below RES_TOL x (analytical pcr) x |dV/du| and the
+# volume is met to VOL_TOL x V0; a chord step (old factorisation) is kept while the residual falls
+# by at least CHORD_RATE per iteration.
+RES_TOL = 1e-7
+VOL_TOL = 1e-9
+MAX_ITER = 10
+CHORD_RATE = 0.25
+LINE_SEARCH = 5  # halvings of a Newton update before the step is given up
+DIVERGED = 1e3  # the merit grew this much over the predictor's: give the step up
+# Step control in dV, as fractions of the linear volume change at the analytical pcr.
+FIRST_STEP = 1 / 8
+MIN_STEP = 1 / 512
+MAX_STEP = 1 / 4
+GROW = 1.5
+EASY_ITER = 4  # a step converged in at most this many iterations may grow
+COS_TURN = math.cos(math.radians(15))  # the path turned by more than this: halve the next step
+MAX_STEPS = 400
+PATTERN_VOLUME = 1.2  # the pattern is read at this multiple of the volume change at pcr
+# The Lanczos shift for mode 1 of the imperfection, a fraction of the analytical pcr (as run_solid).
+SHIFT_FRACTION = 0.5
+
+
+@dataclass(frozen=True)
+class PathPoint:
+    """One converged state: volume change (mm^3), cavity pressure (MPa), Newton iterations,
+    factorisations and the dV step that led to it (mm^3)."""
+
+    dv_mm3: float
+    p_mpa: float
+    iterations: int
+    factorisations: int
+    step_mm3: float
+
+    @property
+    def p_kpa(self) -> float:
+        return 1000.0 * self.p_mpa
+
+
+@dataclass
+class InflationResult:
+    """A computed pressure-volume path (see module doc)."""
+
+    design: str
+    supports: str
+    fidelity: str
+    dofs: int
+    v0_mm3: float
+    compliance_mm3_per_mpa: float
+    imperfection: dict
+    points: list[PathPoint] = field(default_factory=list)
+    pcr: PcrReading | None = None
+    stopped: str = ""  # why the path ended early ("" if it reached its target)
+    notes: list[str] = field(default_factory=list)
+    timings_s: dict[str, float] = field(default_factory=dict)
+    pattern: str | None = None  # the post-buckling pattern, read at ``pattern_at``
+    pattern_at: PathPoint | None = None
+    cells: list[CellMode] = field(default_factory=list)  # each cell's reading there
+    states: list[np.ndarray] = field(default_factory=list, repr=False)  # vertex u per point (mm)
+
+    @property
+    def pcr_kpa(self) -> float | None:
+        return None if self.pcr is None or self.pcr.p_mpa is None else 1000.0 * self.pcr.p_mpa
+
+
+@dataclass
+class InflationProblem:
+    """The assembled nonlinear problem on one mesh, and the state (coefficients, pressure)."""
+
+    space: SolidSpace
+    energy: ngs.BilinearForm  # int W dX - p V(u), condensed
+    volume_form: ngs.BilinearForm  # V(u)
+    pressure: ngs.Parameter  # the Lagrange multiplier p (MPa)
+    state: ngs.GridFunction
+    mask: np.ndarray  # free dofs (local ones included) as a boolean array
+    v0_mm3: float
+    p_scale_mpa: float
+    compliance_mm3_per_mpa: float = 1.0
+    u_per_volume: float = 1.0  # |du| / dV on the linear branch (coefficient norm, mm / mm^3)
+    u_dofs: np.ndarray | None = None  # the displacement coefficients (a boolean mask)
+    deformation: ngs.GridFunction | None = None  # the imperfection (reference displacement)
+
+    @property
+    def p_mpa(self) -> float:
+        return self.pressure.Get()
+
+    def volume(self, vec=None) -> float:
+        return self.volume_form.Energy(self.state.vec if vec is None else vec)
+
+    def vertex_displacement(self) -> np.ndarray:
+        """Displacement (nv, 3) at the mesh vertices (mm)."""
+        return self.state.vec.FV().NumPy()[self.space.vertex_dofs].copy()
+
+
+def _cavity_volume_integrand(u):
+    """(Z + u_z) (Cof(F) N)_z on the cavity faces; N = the cavity's outward normal (into the body).
+    Cof(F) N needs only the surface gradient: Cof(A)(t1 x t2) = (A t1) x (A t2) for tangents t."""
+    n = -specialcf.normal(3)
+    fs = Id(3) + Grad(u).Trace()
+    return (ngs.z + u[2]) * (Cof(fs) * n)[2]
+
+
+def build_problem(space: SolidSpace, deformation: ngs.GridFunction | None = None) -> InflationProblem:
+    """The energy and volume forms on ``space`` (the mesh already carries ``deformation``)."""
+    fes, mu, lam = space.fes, space.mu, space.lam
+    mesh = space.body.mesh
+    u, q = fes.TrialFunction()
+    F = Id(3) + Grad(u)
+    J = Det(F)
+    W = mu / 2 * (Trace(F.trans * F) - 3) - mu * log(J) + q * (J - 1) - q * q / (2 * lam)
+    pressure = ngs.Parameter(0.0)
+    vint = _cavity_volume_integrand(u)
+    cavity = mesh.Boundaries(CAVITY)
+    energy = ngs.BilinearForm(fes, symmetric=True, condense=True)
+    energy += ngs.Variation(W.Compile() * ngs.dx)
+    energy += ngs.Variation((-pressure * vint).Compile() * ngs.ds(definedon=cavity))
+    volume_form = ngs.BilinearForm(fes)
+    volume_form += ngs.Variation(vint.Compile() * ngs.ds(definedon=cavity))
+    state = ngs.GridFunction(fes)
+    local = fes.FreeDofs(False)
+    mask = np.array([bool(local[i]) for i in range(fes.ndof)], dtype=bool)
+    coupling = np.array([bool(space.free[i]) for i in range(fes.ndof)], dtype=bool)
+    all_coupling = np.array([bool(fes.FreeDofs(True)[i]) for i in range(fes.ndof)], dtype=bool)
+    mask &= ~(all_coupling & ~coupling)  # the pinned vertex of a periodic cell
+    v0 = volume_form.Energy(state.vec)
+    problem = InflationProblem(
+        space, energy, volume_form, pressure, state, mask, v0, 1.0, deformation=deformation
+    )
+    u_range = fes.Range(0)
+    u_dofs = np.zeros(fes.ndof, dtype=bool)
+    u_dofs[u_range.start : u_range.stop] = True
+    problem.u_dofs = u_dofs & mask
+    return problem
+
+
+class _Factorisation:
+    def __init__(self, problem: InflationProblem) -> None:
+        with ngs.TaskManager():
+            problem.energy.AssembleLinearization(problem.state.vec)
+            self.inv = problem.energy.mat.Inverse(problem.space.free, inverse="sparsecholesky")
+        self.form = problem.energy
+
+    def solve(self, rhs_in, out) -> None:
+        """``out = K^-1 rhs_in`` through the condensation (``rhs_in`` is not changed)."""
+        condensed_solve(self.form, self.inv, rhs_in, out)
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """The path equation closing the bordered system, in volume units (mm^3):
+    ``c = w <tu, u - u_anchor> + tv (dV - dv_anchor) + tp (p - p_anchor) / k - ds``, with ``k``
+    (MPa/mm^3) turning a pressure into a volume and ``w`` (mm^3/mm^2) a displacement (dot products of
+    the displacement coefficients). Volume control: ``tv = 1`` and nothing else, ``dv_anchor`` the
+    target; pseudo arc length: ``(tu, tv, tp)`` the unit secant of the path in that norm, the
+    anchor the last state, ``ds`` the step."""
+
+    tv: float
+    tp: float
+    dv_anchor: float
+    p_anchor: float
+    ds: float
+    k: float
+    w: float = 0.0
+    tu: np.ndarray | None = None
+    u_anchor: np.ndarray | None = None
+
+    @classmethod
+    def volume(cls, target_mm3: float) -> Constraint:
+        return cls(1.0, 0.0, target_mm3, 0.0, 0.0, 1.0)
+
+    def value(self, dv_mm3: float, p_mpa: float, u: np.ndarray) -> float:
+        c = self.tv * (dv_mm3 - self.dv_anchor) + self.tp * (p_mpa - self.p_anchor) / self.k - self.ds
+        if self.tu is not None:
+            c += self.w * float(self.tu @ (u - self.u_anchor))
+        return c
+
+    def dot(self, b, y) -> float:
+        """The constraint's derivative applied to an update ``y`` of the coefficients."""
+        out = self.tv * ngs.InnerProduct(b, y)
+        if self.tu is not None:
+            out += self.w * float(self.tu @ y.FV().NumPy())
+        return out
+
+
+def newton(problem: InflationProblem, constraint: Constraint | float):
+    """Solve the bordered system closed by ``constraint`` (a float: volume control at that
+    dV, mm^3); the state and pressure are updated in place. Each update is damped (halved up to
+    LINE_SEARCH times) until the merit ``|r| + |c| |b| / C`` falls (C = the linear compliance: a
+    volume error read as a pressure error). Returns (converged, iterations, factorisations)."""
+    if not isinstance(constraint, Constraint):
+        constraint = Constraint.volume(float(constraint))
+    st = problem.state
+    res, b = st.vec.CreateVector(), st.vec.CreateVector()
+    y1, y2 = st.vec.CreateVector(), st.vec.CreateVector()
+    base = st.vec.CreateVector()
+    n_fact, last_norm, fact = 0, math.inf, None
+    merit, r_norm, c, b_norm = _residual(problem, constraint, res, b)
+    first = merit
+    for it in range(1, MAX_ITER + 1):
+        if not math.isfinite(merit) or merit > DIVERGED * first:
+            return False, it, n_fact
+        if r_norm <= RES_TOL * problem.p_scale_mpa * b_norm and abs(c) <= VOL_TOL * problem.v0_mm3:
+            return True, it - 1, n_fact
+        if fact is None or r_norm > CHORD_RATE * last_norm:
+            fact = _Factorisation(problem)
+            n_fact += 1
+        last_norm = r_norm
+        res.data *= -1.0
+        fact.solve(res, y1)
+        fact.solve(b, y2)
+        y1.FV().NumPy()[~problem.mask] = 0.0
+        y2.FV().NumPy()[~problem.mask] = 0.0
+        denom = constraint.dot(b, y2) + constraint.tp / constraint.k
+        if not math.isfinite(denom) or denom == 0.0:
+            return False, it, n_fact
+        dp = (-c - constraint.dot(b, y1)) / denom
+        y1.data += dp * y2  # the full update of u (and the element pressures)
+        base.data = st.vec
+        p_base, alpha = problem.p_mpa, 1.0
+        for _ in range(LINE_SEARCH + 1):
+            st.vec.data = base + alpha * y1
+            problem.pressure.Set(p_base + alpha * dp)
+            trial = _residual(problem, constraint, res, b)
+            if trial[0] < merit:
+                break
+            alpha /= 2
+        else:
+            return False, it, n_fact
+        merit, r_norm, c, b_norm = trial
+        if alpha < 1:
+            fact = None  # a damped step: the tangent has changed, refresh it
+    return False, MAX_ITER, n_fact
+
+
+def _residual(problem: InflationProblem, constraint: Constraint, res, b) -> tuple[float, float, float, float]:
+    """Fill ``res`` (free residual) and ``b`` (dV/du); return (merit, |r|, constraint value, |b|)."""
+    with ngs.TaskManager():
+        problem.energy.Apply(problem.state.vec, res)
+        problem.volume_form.Apply(problem.state.vec, b)
+    res.FV().NumPy()[~problem.mask] = 0.0
+    b.FV().NumPy()[~problem.mask] = 0.0
+    c = constraint.value(problem.volume() - problem.v0_mm3, problem.p_mpa, problem.state.vec.FV().NumPy())
+    r_norm = float(np.linalg.norm(res.FV().NumPy()))
+    b_norm = float(np.linalg.norm(b.FV().NumPy()))
+    merit = r_norm + abs(c) * b_norm / problem.compliance_mm3_per_mpa
+    return (merit if math.isfinite(merit) else math.inf), r_norm, c, b_norm
+
+
+def linear_compliance(problem: InflationProblem) -> float:
+    """dV/dp of the linear (small-strain) problem at the reference state (mm^3/MPa); also kept
+    on ``problem`` (Newton's merit weighs volume errors with it)."""
+    saved, p = problem.state.vec.CreateVector(), problem.p_mpa
+    saved.data = problem.state.vec
+    problem.state.vec[:] = 0.0
+    problem.pressure.Set(0.0)
+    fact = _Factorisation(problem)
+    b, y = problem.state.vec.CreateVector(), problem.state.vec.CreateVector()
+    problem.volume_form.Apply(problem.state.vec, b)
+    b.FV().NumPy()[~problem.mask] = 0.0
+    fact.solve(b, y)
+    y.FV().NumPy()[~problem.mask] = 0.0
+    problem.state.vec.data = saved
+    problem.pressure.Set(p)
+    problem.compliance_mm3_per_mpa = ngs.InnerProduct(b, y)
+    u_dofs = problem.u_dofs
+    problem.u_per_volume = float(np.linalg.norm(y.FV().NumPy()[u_dofs])) / problem.compliance_mm3_per_mpa
+    return problem.compliance_mm3_per_mpa
+
+
+def mode1_imperfection(space: SolidSpace, shift_mpa: float) -> tuple[ngs.GridFunction, float, float]:
+    """Linear buckling mode 1 of the solid model on ``space``'s mesh, as a (non-periodic) VectorH1
+    field with max |u| = 1 at the vertices. Returns (field, its pcr in MPa, the Lanczos shift)."""
+    try:
+        try:
+            sol = solve_solid_buckling(space, 2, True, shift_mpa)
+        except ShiftTooHigh:
+            shift_mpa = 0.0
+            sol = solve_solid_buckling(space, 2, True)
+    except StageError:
+        raise
+    except Exception as exc:  # NGSolve raises plain exceptions
+        raise StageError(f"inflate: the linear buckling mode for the imperfection failed: {exc}") from None
+    mode = ngs.GridFunction(space.fes)
+    mode.vec.FV().NumPy()[:] = sol.modes[0]
+    vert = sol.modes[0][space.vertex_dofs]
+    scale = float(np.linalg.norm(vert, axis=1).max()) or 1.0
+    body = space.body
+    field_ = ngs.GridFunction(ngs.VectorH1(body.mesh, order=body.order))
+    field_.Set(mode.components[0] * (1.0 / scale))
+    return field_, float(sol.pcr_mpa[0]), shift_mpa
+
+
+StepCallback = Callable[[int, PathPoint, InflationProblem], None]
+
+
+def inflate(
+    design: Design,
+    fidelity: str = "coarse",
+    periodic: bool = False,
+    to_volume_mm3: float | None = None,
+    to_pressure_mpa: float | None = None,
+    imperfection_h: float = 0.01,
+    step_scale: float = 1.0,
+    on_step: StepCallback | None = None,
+    body: SolidMesh | None = None,
+    stop_at_pcr: bool = False,
+) -> InflationResult:
+    """Inflate ``design`` by prescribed cavity volume changes until ``to_volume_mm3`` (default:
+    twice the linear volume change at the analytical pcr) or until the pressure reaches
+    ``to_pressure_mpa``. ``imperfection_h``: amplitude of the mode-1 imperfection as a fraction
+    of the thinnest wall h (0: none); ``step_scale`` multiplies every step size (0.5 halves them);
+    ``on_step(k, point, problem)`` is called after every converged state, the reference first;
+    ``stop_at_pcr``: end the path as soon as the pressure has a maximum it fell DROP below (the
+    ``maximum`` rule reads pcr), wherever ``to_volume_mm3`` lies.
+
+    A step that fails at the smallest step size ends the path: ``stopped`` says where, the
+    points so far are kept (the caller decides whether that is an error)."""
+    t0 = time.perf_counter()
+    times: dict[str, float] = {}
+    p_an = min(c.buckling.pcr_mpa for c in predict(design))
+    with progress.step(f"mesh the body ({fidelity}{', periodic 2x2 cell' if periodic else ''})"):
+        body = body or mesh_body(design, fidelity, periodic)
+    mat = design.material
+    space = solid_space(body, mat.E_mpa, mat.nu, periodic=periodic)
+    times["mesh"] = time.perf_counter() - t0
+    h_min = min(h for row in design.h for h in row)
+    imperfection = {"shape": "none", "amplitude_h": 0.0, "amplitude_mm": 0.0}
+    deformation = None
+    if imperfection_h > 0:
+        t1 = time.perf_counter()
+        with progress.step(f"linear buckling mode 1 for the imperfection ({space.fes.ndof} dofs)"):
+            deformation, pcr_lin, _ = mode1_imperfection(space, SHIFT_FRACTION * p_an)
+        deformation.vec.data *= imperfection_h * h_min
+        body.mesh.SetDeformation(deformation)
+        imperfection = {
+            "shape": "linear buckling mode 1 (solid model, follower load)",
+            "amplitude_h": imperfection_h,
+            "amplitude_mm": imperfection_h * h_min,
+            "mode1_pcr_kpa": 1000.0 * pcr_lin,
+        }
+        times["imperfection"] = time.perf_counter() - t1
+    try:
+        problem = build_problem(space, deformation)
+        problem.p_scale_mpa = p_an
+        t1 = time.perf_counter()
+        with progress.step("linear compliance dV/dp"):
+            compliance = linear_compliance(problem)
+        times["linear"] = time.perf_counter() - t1
+        if not compliance > 0:
+            raise StageError(
+                f"inflate: the linear compliance dV/dp = {compliance:.4g} mm^3/MPa is not positive"
+            )
+        dv_ref = compliance * p_an  # linear volume change at the analytical pcr
+        if to_pressure_mpa is not None:
+            dv_end = 10.0 * compliance * to_pressure_mpa  # a cap: the pressure is reached well before
+        else:
+            dv_end = to_volume_mm3 if to_volume_mm3 is not None else 2.0 * dv_ref
+        result = InflationResult(
+            design.name,
+            "periodic 2x2 cell" if periodic else "side walls fixed",
+            fidelity,
+            int(sum(space.free)),
+            problem.v0_mm3,
+            compliance,
+            imperfection,
+        )
+        t_path = time.perf_counter()
+        trace_path(problem, result, dv_ref * step_scale, dv_end, to_pressure_mpa, on_step, stop_at_pcr)
+        times["path"] = time.perf_counter() - t_path
+    finally:
+        if deformation is not None:
+            body.mesh.UnsetDeformation()
+    dv = np.array([pt.dv_mm3 for pt in result.points])
+    p = np.array([pt.p_mpa for pt in result.points])
+    result.pcr = read_pcr(dv, p)
+    if result.pcr.p_mpa is None:
+        result.notes.append(f"pcr: {result.pcr.why}")
+    else:
+        read_pattern(result, body, design.d)
+    times["total"] = time.perf_counter() - t0
+    result.timings_s = times
+    return result
+
+
+def read_pattern(result: InflationResult, body: SolidMesh, d: float) -> None:
+    """The post-buckling pattern and each cell's lobe count (:mod:`sponge_fab.solve.modes`, from
+    the displacement at mid-height) at the first state past pcr whose volume change is at least
+    PATTERN_VOLUME x that at pcr (the last state if the path ends before)."""
+    pcr = result.pcr
+    if pcr is None or pcr.dv_mm3 is None:
+        return
+    after = [k for k, pt in enumerate(result.points) if pt.dv_mm3 >= PATTERN_VOLUME * pcr.dv_mm3]
+    k = after[0] if after else len(result.points) - 1
+    mesh = body.mesh
+    points = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]
+    geo = body.geometry
+    z_mid = 0.5 * (geo.z_bottom + geo.z_top)
+    result.cells = cell_modes(points, result.states[k], cylinder_vertices(body, d), z_mid, geo.L)
+    result.pattern = classify(result.cells)
+    result.pattern_at = result.points[k]
+    if not after:
+        result.notes.append(
+            f"pattern read at the last state (dV = {result.points[k].dv_mm3:.1f} mm^3): the path ends "
+            f"before {PATTERN_VOLUME} x the volume change at pcr"
+        )
+
+
+def _has_maximum(points: list[PathPoint]) -> bool:
+    p = np.array([pt.p_mpa for pt in points])
+    return read_pcr(np.array([pt.dv_mm3 for pt in points]), p).rule == "maximum"
+
+
+def trace_path(
+    problem: InflationProblem,
+    result: InflationResult,
+    dv_unit: float,
+    dv_end: float,
+    to_pressure_mpa: float | None,
+    on_step: StepCallback | None,
+    stop_at_pcr: bool = False,
+) -> None:
+    """Follow the path from the reference state to ``dv_end`` (mm^3), appending to
+    ``result.points``. The first step is volume controlled, every later one a pseudo-arc-length
+    step (:class:`Constraint`) in the norm ``|du|^2 / |u1|^2 + dV^2 + (dp C)^2`` (C the linear
+    compliance, u1 the linear displacement per unit volume: the three parts are equal on the
+    linear branch); it follows the path also where the volume turns back (a snap-back). Step sizes
+    are the module's fractions of ``dv_unit`` (mm^3). Stops early when the pressure reaches
+    ``to_pressure_mpa``, after the pressure maximum with ``stop_at_pcr``, or when a step fails at
+    the smallest size (``result.stopped`` says where)."""
+    start = PathPoint(0.0, 0.0, 0, 0, 0.0)
+    result.points.append(start)
+    result.states.append(problem.vertex_displacement())
+    if on_step:
+        on_step(0, start, problem)
+    ds, min_ds, max_ds = FIRST_STEP * dv_unit, MIN_STEP * dv_unit, MAX_STEP * dv_unit
+    k = 1.0 / result.compliance_mm3_per_mpa
+    prev_vec = None
+    cur_vec = problem.state.vec.CreateVector()
+    cur_vec.data = problem.state.vec
+    last_dir: tuple[float, float] | None = None
+    while result.points[-1].dv_mm3 < dv_end * (1 - 1e-9):
+        if len(result.points) > MAX_STEPS:
+            result.stopped = (
+                f"the step cap ({MAX_STEPS} steps) was reached at dV = {result.points[-1].dv_mm3:.1f} mm^3"
+            )
+            return
+        last = result.points[-1]
+        if prev_vec is None:
+            constraint, w = Constraint.volume(min(last.dv_mm3 + ds, dv_end)), 0.0
+        else:
+            before = result.points[-2]
+            du = (cur_vec.FV().NumPy() - prev_vec.FV().NumPy()) * problem.u_dofs
+            su = float(np.linalg.norm(du)) / problem.u_per_volume
+            sv, sp = last.dv_mm3 - before.dv_mm3, (last.p_mpa - before.p_mpa) / k
+            chord = math.sqrt(su * su + sv * sv + sp * sp)
+            tv, tp = sv / chord, sp / chord
+            if tv > 0.5 and last.dv_mm3 + ds * tv >= dv_end:  # the last step lands on dv_end
+                ds = (dv_end - last.dv_mm3) / tv
+                constraint = Constraint.volume(dv_end)
+            else:
+                wu = 1.0 / problem.u_per_volume
+                tu = du * (wu / chord)
+                constraint = Constraint(
+                    tv, tp, last.dv_mm3, last.p_mpa, ds, k, wu, tu, cur_vec.FV().NumPy().copy()
+                )
+            w = ds / chord
+        label = f"step {len(result.points)}: from dV {last.dv_mm3:.1f} mm3, p {last.p_kpa:.4f} kPa"
+        with progress.step(label):
+            problem.state.vec.data = cur_vec
+            problem.pressure.Set(last.p_mpa)
+            if prev_vec is not None:  # secant predictor
+                problem.state.vec.data += w * cur_vec
+                problem.state.vec.data -= w * prev_vec
+                problem.pressure.Set(last.p_mpa + w * (last.p_mpa - result.points[-2].p_mpa))
+            try:
+                ok, iters, nfact = newton(problem, constraint)
+            except Exception as exc:  # NGSolve raises plain exceptions (a singular factorisation)
+                ok, iters, nfact, failure = False, 0, 0, f"; the last attempt raised: {exc}"
+            else:
+                failure = ""
+        if not ok:
+            problem.state.vec.data = cur_vec
+            problem.pressure.Set(last.p_mpa)
+            if ds / 2 < min_ds:
+                result.stopped = (
+                    f"Newton did not converge beyond dV = {last.dv_mm3:.1f} mm^3 "
+                    f"({last.dv_mm3 / 1000:.4f} ml) at p = {last.p_kpa:.4f} kPa (step {ds:.3g} mm^3 "
+                    f"at the smallest size{failure})"
+                )
+                return
+            ds /= 2
+            continue
+        point = PathPoint(problem.volume() - problem.v0_mm3, problem.p_mpa, iters, nfact, ds)
+        progress.note(f"  dV {point.dv_mm3:.1f} mm3, p {point.p_kpa:.4f} kPa, {iters} Newton iterations")
+        prev_vec = cur_vec.CreateVector()
+        prev_vec.data = cur_vec
+        cur_vec.data = problem.state.vec
+        result.points.append(point)
+        result.states.append(problem.vertex_displacement())
+        if on_step:
+            on_step(len(result.points) - 1, point, problem)
+        if to_pressure_mpa is not None and point.p_mpa >= to_pressure_mpa:
+            return
+        if stop_at_pcr and _has_maximum(result.points):
+            result.notes.append(
+                f"the path was stopped after the pressure maximum (--stop-at-pcr), at {point.dv_mm3:.1f} mm^3"
+            )
+            return
+        sv, sp = point.dv_mm3 - last.dv_mm3, (point.p_mpa - last.p_mpa) / k
+        chord = math.hypot(sv, sp)
+        new_dir = (sv / chord, sp / chord)  # the turn of the path in the (dV, p / k) plane
+        turn = last_dir is not None and new_dir[0] * last_dir[0] + new_dir[1] * last_dir[1] < COS_TURN
+        last_dir = new_dir
+        if turn:
+            ds = max(ds / 2, min_ds)
+        elif iters <= EASY_ITER:
+            ds = min(ds * GROW, max_ds)
+    if to_pressure_mpa is not None:
+        result.notes.append(
+            f"the pressure did not reach {1000 * to_pressure_mpa:.4g} kPa before the volume cap "
+            f"dV = {dv_end:.1f} mm^3 (10 x the linear volume at that pressure)"
+        )
+
+
+__all__ = [
+    "InflationProblem",
+    "InflationResult",
+    "PathPoint",
+    "build_problem",
+    "inflate",
+    "linear_compliance",
+    "mode1_imperfection",
+    "Constraint",
+    "newton",
+    "trace_path",
+]

@@ -1,0 +1,216 @@
+"""Nonlinear, volume-controlled inflation (``sponge-fab inflate``): the pcr rule on made-up
+paths, the reference cavity volume, the small-inflation slope against the linear solid, the
+command's refusals; the path runs are slow (``-m slow``)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import ngsolve as ngs
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from sponge_fab.cli import app
+from sponge_fab.design import load_design
+from sponge_fab.geometry.volumes import cavity_volume_mm3
+from sponge_fab.mesh.solid import mesh_body
+from sponge_fab.solve.inflate import VOL_TOL, build_problem, inflate, linear_compliance, newton
+from sponge_fab.solve.pcr_rule import read_pcr
+from sponge_fab.solve.solid import condensed_solve, solid_space, stiffness, unit_pressure_load
+
+
+def _cell(templates, L: float):
+    """A short periodic cell of paper_L36 (the same wall and card, cylinders ``L`` mm long)."""
+    design = load_design(templates / "paper_L36.yaml").replace(L=L)
+    body = mesh_body(design, "coarse", periodic=True)
+    space = solid_space(body, design.material.E_mpa, design.material.nu, periodic=True)
+    return design, body, space
+
+
+@pytest.fixture(scope="module")
+def tiny_cell(templates):
+    """L = 6 mm: few elements, for the fast tests."""
+    return _cell(templates, 6.0)
+
+
+@pytest.fixture(scope="module")
+def short_cell(templates):
+    """L = 12 mm: buckles at about 14 kPa (dV about 45 ml), for the slow path tests."""
+    return _cell(templates, 12.0)
+
+
+# ---- the pcr rule ------------------------------------------------------------------------------
+
+
+def test_pcr_rule_maximum_is_the_peak_of_a_snap():
+    dv = np.linspace(0.0, 2.0, 21)
+    p = np.where(dv < 1.0, dv, 1.0 - 0.3 * (dv - 1.0))  # rises to 1 at dV = 1, then falls
+    r = read_pcr(dv, p)
+    assert r.rule == "maximum"
+    # the parabola through the corner and its neighbours overshoots a sharp peak a little
+    assert 1.0 <= r.p_mpa < 1.01 and r.dv_mm3 == pytest.approx(1.0, abs=0.05)
+
+
+def test_pcr_rule_maximum_refines_between_points():
+    dv = np.linspace(0.0, 2.0, 11)
+    p = 1.0 - (dv - 1.07) ** 2  # a smooth maximum between samples, at 1.07
+    r = read_pcr(dv, p)
+    assert r.rule == "maximum" and r.dv_mm3 == pytest.approx(1.07, abs=1e-9)
+    assert r.p_mpa == pytest.approx(1.0, abs=1e-9)
+
+
+def test_pcr_rule_knee_of_a_plateau():
+    dv = np.linspace(0.0, 2.0, 41)
+    p = np.where(dv < 1.0, 2.0 * dv, 2.0 + 0.05 * (dv - 1.0))  # stiff, then nearly flat, no drop
+    r = read_pcr(dv, p)
+    assert r.rule == "knee"
+    assert r.p_mpa == pytest.approx(2.0, rel=1e-9) and r.dv_mm3 == pytest.approx(1.0)
+
+
+def test_pcr_rule_knee_of_a_gradual_turn():
+    """A softening then stiffening path without a maximum (the periodic L25 cell's shape): the knee
+    is the state where the slope drops the most."""
+    dv = np.array([0.0, 1.0, 2.0, 3.0, 3.5, 4.0, 4.5, 5.0, 6.0])
+    slopes = [1.0, 1.05, 1.1, 0.9, 0.55, 0.5, 0.55, 0.6]
+    p = np.concatenate([[0.0], np.cumsum(np.diff(dv) * slopes)])
+    r = read_pcr(dv, p)
+    assert r.rule == "knee" and r.dv_mm3 == pytest.approx(3.5)
+
+
+def test_pcr_rule_a_mild_softening_is_no_buckling():
+    dv = np.linspace(0.0, 5.0, 11)
+    p = dv - 0.03 * dv**2  # the slope falls to 70 % only at the end: no knee
+    assert read_pcr(dv, p).p_mpa is None
+
+
+def test_pcr_rule_no_buckling_on_a_straight_path():
+    dv = np.linspace(0.0, 1.0, 11)
+    r = read_pcr(dv, 3.0 * dv)
+    assert r.p_mpa is None and "before buckling" in r.why
+
+
+def test_pcr_rule_maximum_on_a_snap_back():
+    """The volume turns back after the peak (pseudo-arc-length follows it): pcr is the highest point."""
+    dv = np.array([0.0, 1.0, 2.0, 3.0, 3.05, 3.02, 2.9, 2.8])
+    p = np.array([0.0, 1.0, 2.0, 3.0, 3.04, 3.0, 2.9, 2.85])
+    r = read_pcr(dv, p)
+    assert r.rule == "maximum" and r.p_mpa == pytest.approx(3.04) and r.dv_mm3 == pytest.approx(3.05)
+
+
+def test_pcr_rule_ignores_a_wobble_below_the_drop_tolerance():
+    dv = np.linspace(0.0, 2.0, 21)
+    p = np.minimum(dv, 1.0) + np.where(np.isclose(dv, 1.1), -0.001, 0.0)  # a 0.1 % dip on a plateau
+    r = read_pcr(dv, p)
+    assert r.rule == "knee"
+
+
+# ---- the FE problem ----------------------------------------------------------------------------
+
+
+def test_reference_cavity_volume_is_the_closed_form(tiny_cell):
+    design, _, space = tiny_cell
+    problem = build_problem(space)
+    # the periodic cell: 2 x 2 cells of the design's first cell (closed form of a 2 x 2 design)
+    closed = cavity_volume_mm3(design.replace(rows=2, cols=2, h=design.h[0][0]))
+    assert closed == pytest.approx(4 * design.L * (design.d**2 - math.pi * (design.R + 0.75) ** 2))
+    assert problem.v0_mm3 == pytest.approx(closed, rel=1e-4)
+
+
+def test_small_inflation_follows_the_linear_solid(tiny_cell):
+    """dp/dV of the first small step equals 1 / compliance of the LINEAR solid model (its own forms,
+    :func:`sponge_fab.solve.solid.stiffness`), and the nonlinear problem's own linearisation."""
+    design, body, space = tiny_cell
+    # linear solid: K0 u0 = f (unit cavity pressure), compliance = int u0 . n_cavity over the cavity
+    with ngs.TaskManager():
+        a = stiffness(space)
+        inv = a.mat.Inverse(space.free, inverse="sparsecholesky")
+        f = unit_pressure_load(space)
+    gf = ngs.GridFunction(space.fes)
+    condensed_solve(a, inv, f, gf.vec)
+    c_linear = ngs.InnerProduct(f, gf.vec)
+
+    problem = build_problem(space)
+    c_nonlinear = linear_compliance(problem)
+    assert c_nonlinear == pytest.approx(c_linear, rel=1e-8)
+    dv = 1e-4 * problem.v0_mm3
+    ok, iters, _ = newton(problem, dv)
+    assert ok and iters <= 4
+    assert abs(problem.volume() - problem.v0_mm3 - dv) <= VOL_TOL * problem.v0_mm3
+    assert problem.p_mpa / dv == pytest.approx(1.0 / c_linear, rel=2e-3)
+
+
+# ---- the command -------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--to-volume", "1", "--to-pressure", "1"], "not both"),
+        (["--to-volume", "-2"], "--to-volume -2.0: must be a positive number"),
+        (["--to-pressure", "0"], "--to-pressure 0.0: must be a positive number"),
+        (["--fidelity", "ultra"], "must be one of coarse, default, fine"),
+        (["--imperfection", "1.5"], "--imperfection 1.5"),
+    ],
+)
+def test_inflate_refuses_bad_options(tmp_path, templates, args, words):
+    out = tmp_path / "inflate"
+    res = CliRunner().invoke(app, ["inflate", str(templates / "paper_L36.yaml"), "-o", str(out), *args])
+    assert res.exit_code == 2, res.output
+    assert words in res.output and "Traceback" not in res.output
+    assert len(res.output.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_inflate_refuses_a_bad_design(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nrows: 0\n")
+    out = tmp_path / "inflate"
+    res = CliRunner().invoke(app, ["inflate", str(bad), "-o", str(out)])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    assert not out.exists()
+
+
+# ---- path runs (slow) --------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_inflate_command_writes_the_path(tmp_path, templates):
+    """The short cell end to end: CSV, PNG, series, JSON; the path buckles (pcr from the path)."""
+    design = tmp_path / "short.yaml"
+    text = (templates / "paper_L36.yaml").read_text().replace("L: 36 ", "L: 12 ")
+    design.write_text(text)
+    out = tmp_path / "inflate"
+    args = [
+        "inflate",
+        str(design),
+        "-o",
+        str(out),
+        "--periodic",
+        "--json",
+        "--to-volume",
+        "60",
+        "--stop-at-pcr",
+    ]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout[res.stdout.index("{") :])
+    rows = list(csv.DictReader((out / "pv.csv").open()))
+    assert len(rows) == len(data["steps"]) >= 5
+    assert (out / "pv.png").stat().st_size > 0
+    pvd = (out / "pv_states.pvd").read_text()
+    assert pvd.count("<DataSet") == len(rows)
+    assert data["pcr_kpa"] is not None and data["pattern"] is not None
+    assert len(data["cells"]) == 4 and all(c["min_width_mm"] is None for c in data["cells"])
+
+
+@pytest.mark.slow
+def test_halving_the_step_changes_pcr_by_under_one_percent(short_cell):
+    design, body, _ = short_cell
+    kw = {"periodic": True, "body": body, "to_volume_mm3": 60000.0, "stop_at_pcr": True}
+    full = inflate(design, **kw)
+    half = inflate(design, step_scale=0.5, **kw)
+    assert full.pcr_kpa is not None and half.pcr_kpa is not None, (full.notes, half.notes)
+    assert abs(half.pcr_kpa / full.pcr_kpa - 1) < 0.01
