@@ -322,9 +322,17 @@ def test_validate_rejects_bad_fidelity(tmp_path):
 def test_published_sample(sample_id, published, templates, report):
     """Full 4 x 4, side walls fixed: pcr within 15 % of the published FE and measured values and
     the published lobe count; the pattern of the first buckling group is reported beside the
-    published label together with the competing modes (the labels form after buckling)."""
+    published label together with the competing modes (the labels form after buckling). Every cell
+    is reached, the inner ones too (at L25 they buckle 11 % above mode 1, above a 16-mode cluster of
+    the edge cells: the windows above the first tile the spectrum until they are moved)."""
     s = next(x for x in published["samples"] if x["id"] == sample_id)
     res, run = analyse(load_design(templates / s["template"]), fidelity="default", convergence=False)
+    assert not res.unreached, [(c.row, c.col, c.unreached) for c in res.unreached]
+    inner = [c for c in res.cells if 0 < c.row < 3 and 0 < c.col < 3]
+    report(
+        f"{sample_id} inner cells: "
+        + ", ".join(f"({c.row},{c.col}) mode {c.mode} {c.pcr_kpa:.3f} kPa" for c in inner)
+    )
     m1 = res.modes[0]
     by_n = {}
     for m in res.modes:

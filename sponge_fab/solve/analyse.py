@@ -50,6 +50,9 @@ GROUP_SHIFT = 0.9
 RETRY_SHIFT = 0.7
 RETRY_MODES = 16
 UPPER_SHIFTS = (1.05, 1.2, 1.4)
+# Cells of the first group no mode of the first window moves get further windows, each centred at
+# the upper end of the spectrum known so far (so they tile it without gaps), at most this many.
+MAX_ABOVE_WINDOWS = 4
 # The refinement solves mode 1 only, from a shift just below the chosen mesh's mode 1 (lower ones
 # if the finer mesh's mode 1 lies below it).
 REFINE_SHIFTS = (0.97, 0.9, 0.75, 0.5)
@@ -232,6 +235,26 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
         if not run.windows:
             shift = run.first_window([f * pcr_kpa / 1000.0 for f in FIRST_SHIFTS], FIRST_WINDOW_MODES)
             found = list(range(len(run.pcr_mpa)))
+            # no buckling pressure lies below the first shift (proved), so every mode up to the
+            # highest found is known
+            complete = float(run.pcr_mpa.max())
+            for step in range(MAX_ABOVE_WINDOWS):
+                if set(cells) <= _moved(run):
+                    break
+                # cells of the first group still unmoved (e.g. the inner cells of an array, held
+                # by their neighbours): the next window is centred where the known spectrum ends,
+                # so windows tile it upwards and no mode between them is skipped
+                if max_pcr_kpa is not None and 1000.0 * complete > max_pcr_kpa:
+                    break
+                windows.append(_pending(run, shift, found, cells))
+                low = min(float(run.pcr_mpa[k]) for k in found)
+                shift = complete
+                # the known modes just below the shift come back again: ask for that many more
+                again = int(((run.pcr_mpa >= low) & (run.pcr_mpa <= shift)).sum())
+                found = run.solve_window(
+                    shift, RETRY_MODES + again, f" for group {g + 1}, above the modes found ({step + 2})"
+                )
+                complete = max(complete, _complete_to(shift, [float(run.pcr_mpa[k]) for k in found]))
         else:
             shift = GROUP_SHIFT * pcr_kpa / 1000.0
             found = run.solve_window(shift, WINDOW_MODES, f" for group {g + 1}")
@@ -265,6 +288,15 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
         ps = [run.pcr_mpa[n - 1] * 1000.0 for n in nums]
         numbered.append(Window(w.shift_kpa, min(ps, default=0.0), max(ps, default=0.0), nums, w.group))
     return tuple(numbered), unreached
+
+
+def _complete_to(shift: float, pressures: list[float]) -> float:
+    """The upper end (MPa) of the interval in which a converged shift-invert window at ``shift``
+    has found every buckling pressure. The window returns the pressures p with the largest
+    ``mu = p / |p - s|``; with ``m`` the smallest of those, every pressure with mu >= m lies in
+    ``[m s / (m + 1), m s / (m - 1)]``, so none in that interval was missed."""
+    mu = min(p / abs(p - shift) for p in pressures if p != shift) if pressures else 0.0
+    return mu * shift / (mu - 1.0) if mu > 1.0 else float("inf")
 
 
 def _pending(run: ModelRun, shift: float, found: list[int], cells) -> Window:
