@@ -239,8 +239,8 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
             # highest found is known
             complete = float(run.pcr_mpa.max())
             for step in range(MAX_ABOVE_WINDOWS):
-                if set(cells) <= _moved(run):
-                    break
+                if set(cells) <= _moved(run) or not found or complete == float("inf"):
+                    break  # all moved; or the last window found nothing / the whole spectrum
                 # cells of the first group still unmoved (e.g. the inner cells of an array, held
                 # by their neighbours): the next window is centred where the known spectrum ends,
                 # so windows tile it upwards and no mode between them is skipped
