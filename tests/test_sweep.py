@@ -138,7 +138,7 @@ def test_point_key_is_the_design_not_the_order():
     "body, message",
     [
         ({"vary": {"L": [30]}, "sampler": "grid"}, "unknown key 'sampler'"),
-        ({"vary": {"L": [30]}, "stages": ["analytical", "nonlinear"]}, "'nonlinear' is not available"),
+        ({"vary": {"L": [30]}, "stages": ["analytical", "buckle"]}, "unknown stage 'buckle'"),
         ({"vary": {"h": {"min": 11, "max": 14, "steps": 3}}}, "no sampled point is a valid design"),
         ({"vary": {"Q": [1]}}, "cannot vary 'Q'"),
         ({"vary": {"L": {"min": 30, "max": 40}}}, "needs 'steps' for grid"),
@@ -304,3 +304,97 @@ def test_molds_check_stage_matches_the_casting_checks():
         else ("warn" if any(c.status == "warn" for c in checks) else "pass")
     )
     assert {r["molds_status"] for r in rows} == {expected} and rows[0]["status"] == "ok"
+
+
+# -- the nonlinear stage -------------------------------------------------------------------------
+def test_nonlinear_stage_options_are_parsed_and_keyed():
+    base = yaml.safe_load(GRIPPER.read_text())
+    plain = spec_from_dict({"base": base, "vary": {"L": [30]}, "stages": ["analytical", {"fe": None}]})
+    nl = spec_from_dict(
+        {
+            "base": base,
+            "vary": {"L": [30]},
+            "stages": [{"nonlinear": {"periodic": True, "imperfection": 0.05}}],
+        }
+    )
+    assert nl.options == {
+        "fidelity": None,
+        "nonlinear": {"fidelity": "coarse", "periodic": True, "imperfection": 0.05},
+    }
+    assert plain.options == {"fidelity": "coarse", "nonlinear": None}
+    # sweeps without the nonlinear stage keep the keys they had (a --resume still finds them)
+    _, (p,) = make_points(plain)
+    old = json.dumps({"design": p.raw, "stages": ["analytical", "fe"], "fidelity": "coarse"}, sort_keys=True)
+    assert p.key == __import__("hashlib").sha256(old.encode()).hexdigest()[:16]
+    # the nonlinear options are part of what a point computes, so they change its key
+    other = spec_from_dict(
+        {
+            "base": base,
+            "vary": {"L": [30]},
+            "stages": [{"nonlinear": {"periodic": True, "imperfection": 0.01}}],
+        }
+    )
+    assert make_points(nl)[1][0].key != make_points(other)[1][0].key
+
+
+@pytest.mark.parametrize(
+    ("stages", "words"),
+    [
+        ([{"nonlinear": {"periodic": "maybe"}}], "periodic"),
+        ([{"nonlinear": {"imperfection": -0.1}}], "imperfection"),
+        ([{"nonlinear": {"fidelity": "ultra"}}], "fidelity"),
+        ([{"nonlinear": {"steps": 3}}], "steps"),
+        ([{"molds-check": {"bed": 1}}], "takes no options"),
+    ],
+)
+def test_bad_nonlinear_stage_options_exit_2(tmp_path, stages, words):
+    spec = _spec_file(tmp_path, {"vary": {"L": [30]}, "stages": stages})
+    res = CliRunner().invoke(app, ["sweep", str(spec), "-o", str(tmp_path / "out")])
+    assert res.exit_code == 2 and words in res.output, res.output
+    assert len(res.output.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
+
+
+def test_periodic_nonlinear_stage_refuses_several_wall_thicknesses():
+    """gripper4x2 has two wall thicknesses; the periodic cell has one: a failed point, with why."""
+    spec = spec_from_dict(
+        {
+            "base": yaml.safe_load(GRIPPER.read_text()),
+            "vary": {"L": [30]},
+            "stages": [{"nonlinear": {"periodic": True}}],
+        }
+    )
+    _, points = make_points(spec)
+    rows = ev.evaluate_batch(points, spec.stages, spec.options)
+    assert {r["status"] for r in rows} == {"failed"}
+    assert "one wall thickness" in rows[0]["reason"] and rows[0]["nl_pcr_kpa"] is None
+
+
+@pytest.mark.slow
+def test_nonlinear_sweep_equals_direct_inflate(tmp_path):
+    """Two short periodic cells (L = 11, 12 mm) through the sweep on two workers; the L = 12 point
+    equals a direct inflate, and the shorter cell buckles later (stiffer)."""
+    from sponge_fab.solve.inflate import inflate
+
+    paper = ROOT / "templates" / "paper_L36.yaml"
+    spec_path = tmp_path / "spec.yaml"
+    opts = {"fidelity": "coarse", "periodic": True, "imperfection": 0.01}
+    spec_path.write_text(
+        yaml.safe_dump(
+            {"base": str(paper), "vary": {"L": [11.0, 12.0]}, "stages": ["analytical", {"nonlinear": opts}]}
+        )
+    )
+    out = tmp_path / "out"
+    run_sweep(load_spec(spec_path), out, workers=2, plots=True)
+    rows = pq.read_table(out / "results.parquet").to_pylist()
+    assert {r["status"] for r in rows} == {"ok"}, {r["reason"] for r in rows}
+    by_L = {L: [r for r in rows if r["var_L"] == L] for L in (11.0, 12.0)}
+    direct = inflate(load_design(paper).replace(L=12.0), periodic=True, imperfection_h=0.01, stop_at_pcr=True)
+    assert direct.pcr_kpa is not None
+    for r in by_L[12.0]:
+        assert r["nl_pcr_kpa"] == pytest.approx(direct.pcr_kpa, rel=1e-6)
+        assert r["nl_pattern"] == direct.pattern and r["nl_pcr_rule"] == direct.pcr.rule
+        cell = next(c for c in direct.cells if (c.row, c.col) == (r["cell_row"] % 2, r["cell_col"] % 2))
+        assert r["nl_n"] == cell.n
+        assert r["nl_dofs"] == direct.dofs and r["time_nonlinear_s"] > 0
+    assert by_L[11.0][0]["nl_pcr_kpa"] > by_L[12.0][0]["nl_pcr_kpa"]
+    assert (out / "plots" / "pcr_n_vs_L.png").stat().st_size > 0

@@ -3,18 +3,20 @@
 1. a 10,000-point analytical sweep (Latin hypercube over L, both rows' h and E of the gripper) on
    the default LocalCluster (one worker per core), wall time from SPEC to results.parquet;
 2. a 16-point coarse-FE sweep (fluidic2x1, L varied) on 1 worker and on 2 workers, in the same run,
-   and the speed-up, of the whole sweep and of its work once the cluster is up (the LocalCluster's
-   start-up is the same for 1 and 2 workers, so it only dilutes the ratio);
+   repeated (``--repeats``, default 3, the two counts interleaved), and the speed-up of the
+   medians, of the whole sweep and of its work once the cluster is up (the LocalCluster's start-up
+   is the same for 1 and 2 workers, so it only dilutes the ratio);
 3. the peak resident memory of each worker, and the machine's load average before and after
    (the machine may be shared: ratios within one run are what count).
 
-    python3 validate/bench_sweep.py [--skip-fe] [--points 10000] [--fe-points 16]
+    python3 validate/bench_sweep.py [--skip-fe] [--points 10000] [--fe-points 16] [--repeats 3]
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -66,6 +68,7 @@ def main() -> None:
     ap.add_argument("--points", type=int, default=10_000)
     ap.add_argument("--fe-points", type=int, default=16)
     ap.add_argument("--skip-fe", action="store_true")
+    ap.add_argument("--repeats", type=int, default=3, help="FE sweep pairs (1 and 2 workers), interleaved")
     args = ap.parse_args()
     print(f"cores {os.cpu_count()}, load average before {os.getloadavg()}", flush=True)
     analytical = {
@@ -94,19 +97,26 @@ def main() -> None:
         "vary": {"L": lengths},
         "stages": ["analytical", {"fe": {"fidelity": "coarse"}}],
     }
-    times, works = {}, {}
-    for workers in (1, 2):
-        wall, work, res = _run(fe, workers)
-        times[workers], works[workers] = wall, work
-        print(
-            f"FE sweep ({args.fe_points} points, coarse) on {workers} worker(s): {wall:.1f} s wall "
-            f"({work:.1f} s after the cluster is up), {res.progress.failed} failed; peak memory per "
-            f"worker {_mib(res)}; load average now {os.getloadavg()}",
-            flush=True,
-        )
+    times: dict[int, list[float]] = {1: [], 2: []}
+    works: dict[int, list[float]] = {1: [], 2: []}
+    for rep in range(args.repeats):  # interleaved, so a slow spell of the machine hits both counts
+        for workers in (1, 2):
+            wall, work, res = _run(fe, workers)
+            times[workers].append(wall)
+            works[workers].append(work)
+            print(
+                f"[{rep + 1}/{args.repeats}] FE sweep ({args.fe_points} points, coarse) on {workers} "
+                f"worker(s): {wall:.1f} s wall ({work:.1f} s after the cluster is up), "
+                f"{res.progress.failed} failed; peak memory per worker {_mib(res)}; load average now "
+                f"{os.getloadavg()}",
+                flush=True,
+            )
+    pairs = ", ".join(f"{a / b:.2f}x" for a, b in zip(times[1], times[2], strict=True))
     print(
-        f"FE speed-up 2 workers vs 1: {times[1] / times[2]:.2f}x whole sweep, "
-        f"{works[1] / works[2]:.2f}x once the cluster is up (target >= 1.7x)",
+        f"FE speed-up 2 workers vs 1 (medians of {args.repeats}): "
+        f"{statistics.median(times[1]) / statistics.median(times[2]):.2f}x whole sweep, "
+        f"{statistics.median(works[1]) / statistics.median(works[2]):.2f}x once the cluster is up "
+        f"(target >= 1.7x); each repeat, whole sweep: {pairs}",
         flush=True,
     )
 

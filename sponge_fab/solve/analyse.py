@@ -54,9 +54,11 @@ UPPER_SHIFTS = (1.05, 1.2, 1.4)
 # the upper end of the spectrum known so far (so they tile it without gaps), at most this many.
 MAX_ABOVE_WINDOWS = 4
 # The refinement solves mode 1 only, from a shift just below the chosen mesh's mode 1 (lower ones
-# if the finer mesh's mode 1 lies below it).
+# if the finer mesh's mode 1 lies below it). One mode is enough: the Cholesky factor at the shift
+# proves that no buckling pressure lies below it, so the nearest one above is the finer mesh's
+# mode 1 (one of a degenerate pair, with the same pressure).
 REFINE_SHIFTS = (0.97, 0.9, 0.75, 0.5)
-REFINE_MODES = 2
+REFINE_MODES = 1
 
 
 def analyse(

@@ -22,6 +22,7 @@ import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import ngsolve as ngs
 import numpy as np
@@ -33,6 +34,9 @@ from sponge_fab.errors import StageError
 from sponge_fab.solve.shell import ShellSpace, load_stiffness, pressure_load, stiffness
 
 EIG_TOL = 1e-6  # ARPACK relative tolerance on p / (p - s)
+# Lanczos vectors for a one-mode window (the refinement's mode 1 from a proven shift just below
+# it): on the fine periodic L36 cell 10 vectors took 11 solves, the general rule's 20 took 21.
+ONE_MODE_NCV = 10
 # BLAS threads for factorisations, solves and ARPACK (see the module docstring); SPONGE_BLAS_THREADS
 # overrides it.
 BLAS_THREADS = int(os.environ.get("SPONGE_BLAS_THREADS", "1"))
@@ -52,6 +56,8 @@ class Forms:
     follower: bool
     seconds: dict[str, float] = field(default_factory=dict)
     _factors: dict[float, Factor | Cholesky] = field(default_factory=dict)
+    _pencil: LowerPencil | None = None
+    _k0_factor: Any = None  # K0's CHOLMOD factor (pre-buckling solve): its symbolic part is reused
 
     @property
     def ndof(self) -> int:
@@ -74,9 +80,15 @@ class Forms:
         if isinstance(fac, Cholesky):
             return fac
         t0 = time.perf_counter()
+        if self._pencil is None:
+            self._pencil = LowerPencil(self.K, self.A, self._k0_factor)
+            self._k0_factor = None
+        # the pencil's one factor is refactorised: earlier Cholesky factors of this mesh are gone
+        for s in [s for s, f in self._factors.items() if isinstance(f, Cholesky)]:
+            del self._factors[s]
         try:
             with threadpool_limits(BLAS_THREADS):
-                fac = Cholesky.shifted(self, shift_mpa)
+                fac = self._pencil.cholesky(shift_mpa)
         finally:
             self.seconds["factorise"] = self.seconds.get("factorise", 0.0) + time.perf_counter() - t0
         self._factors[shift_mpa] = fac
@@ -86,6 +98,7 @@ class Forms:
         """Drop the kept factorisations and the assembled matrices (their memory) once no further
         window will be solved on this mesh; the space and the pre-buckling state stay."""
         self._factors.clear()
+        self._pencil = None
         empty = sp.csr_matrix((self.ndof, self.ndof))
         self.K, self.A = empty, empty
 
@@ -164,6 +177,7 @@ def assemble_forms(
         f = pressure_load(space, sign)
         gf0 = ngs.GridFunction(space.fes)
         gf0.vec.FV().NumPy()[idx] = k0.solve(f.vec.FV().NumPy()[idx])  # the moments are not needed
+        k0_factor = k0.factor  # its ordering and supernodes serve K0 + sA too (LowerPencil)
         del k0
         times["prebuckling"] = time.perf_counter() - t0
     with progress.step("assemble load stiffness KG - d2V"), ngs.TaskManager():
@@ -174,7 +188,9 @@ def assemble_forms(
     A = _free_block(b.mat, idx, n)  # symmetric: the form is (see load_stiffness)
     del b
     times["to_scipy"] += time.perf_counter() - t0
-    return Forms(space, free, idx, K, A, gf0, follower, times)
+    forms = Forms(space, free, idx, K, A, gf0, follower, times)
+    forms._k0_factor = k0_factor
+    return forms
 
 
 def _free_block(mat, idx: np.ndarray, n: int) -> sp.csr_matrix:
@@ -220,7 +236,7 @@ def window(
                 OPinv=fac.operator(),
                 which="LM",
                 tol=tol,
-                ncv=min(max(2 * k + 1, 20), nf - 1),
+                ncv=min(max(2 * k + 1, 20) if k > 1 else ONE_MODE_NCV, nf - 1),
                 v0=np.random.default_rng(0).standard_normal(nf),  # same design, same modes
             )
     except sla.ArpackNoConvergence as exc:
@@ -237,39 +253,94 @@ class Cholesky:
     """A symmetric positive definite sparse matrix factorised by CHOLMOD's supernodal Cholesky
     (through cvxopt's ``cholmod`` module: 3-4x faster to factorise than NGSolve's sparsecholesky
     here, and 2-3x faster to solve with). Raises :class:`NotDefinite` if the matrix is not
-    positive definite (CHOLMOD stops at the first non-positive pivot)."""
+    positive definite (CHOLMOD stops at the first non-positive pivot).
 
-    def __init__(self, m: sp.spmatrix, shift_mpa: float = 0.0) -> None:
-        from cvxopt import cholmod, spmatrix
+    ``symbolic``: a CHOLMOD symbolic factor of the same pattern to refactorise in place (see
+    :class:`LowerPencil`); by default the matrix gets its own."""
 
-        low = sp.tril(m, format="coo")
-        n = m.shape[0]
-        mat = spmatrix(low.data, low.row.astype(int), low.col.astype(int), (n, n))
-        del low
+    def __init__(self, m: sp.spmatrix | Any, shift_mpa: float = 0.0, symbolic: Any = None) -> None:
+        from cvxopt import cholmod
+
+        mat = m if symbolic is not None else _cvxopt_lower(m)
         cholmod.options["supernodal"] = 2  # always supernodal
         self.shift_mpa = shift_mpa
-        self._n = n
-        self._factor = cholmod.symbolic(mat)
+        self._n = mat.size[0]
+        self.factor = symbolic if symbolic is not None else cholmod.symbolic(mat)
         try:
-            cholmod.numeric(mat, self._factor)
+            cholmod.numeric(mat, self.factor)
         except ArithmeticError:  # the pivot at which the matrix stopped being positive definite
             raise NotDefinite(shift_mpa) from None
-
-    @classmethod
-    def shifted(cls, forms: Forms, shift_mpa: float) -> Cholesky:
-        """``K0 + s A``: with K0 positive definite (supported), positive definite exactly when no
-        buckling pressure lies in (0, s] (Sylvester's law of inertia)."""
-        return cls(forms.K + shift_mpa * forms.A, shift_mpa)
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         from cvxopt import cholmod, matrix
 
         x = matrix(np.ascontiguousarray(rhs, dtype=float).reshape(self._n))
-        cholmod.solve(self._factor, x)
+        cholmod.solve(self.factor, x)
         return np.asarray(x).reshape(self._n)
 
     def operator(self) -> sla.LinearOperator:
         return sla.LinearOperator((self._n, self._n), matvec=self.solve, dtype=float)
+
+
+def _cvxopt_lower(m: sp.spmatrix) -> Any:
+    """The lower triangle of the symmetric ``m`` as a cvxopt sparse matrix (index arrays passed
+    as cvxopt matrices: 3x faster than numpy arrays, which cvxopt reads element by element)."""
+    from cvxopt import matrix, spmatrix
+
+    low = sp.tril(m, format="coo")
+    return spmatrix(matrix(low.data), matrix(low.row.astype(int)), matrix(low.col.astype(int)), m.shape)
+
+
+class LowerPencil:
+    """``K0`` and ``A`` of one mesh as lower triangles on ONE pattern (their union, explicit zeros
+    kept), in cvxopt's index form. ``K0 + s A`` is then a data vector for any ``s``, every such
+    matrix has the same pattern, and CHOLMOD's symbolic analysis (fill-reducing ordering,
+    supernodes) is done once per mesh; each factorisation refactorises that one factor in place
+    (after a failed one too). So at most one Cholesky factor of a mesh is alive at a time."""
+
+    def __init__(self, K: sp.spmatrix, A: sp.spmatrix, symbolic_of_K: Any = None) -> None:
+        """``symbolic_of_K``: a CHOLMOD factor of K0's lower triangle (from the pre-buckling
+        solve), reused when A's pattern lies inside K0's (then the pencil's pattern is K0's)."""
+        from cvxopt import matrix
+
+        lk, la = sp.tril(K, format="coo"), sp.tril(A, format="coo")
+        nnz_k = lk.nnz
+        n = K.shape[0]
+        rows = np.concatenate([lk.row, la.row])
+        cols = np.concatenate([lk.col, la.col])
+        zk, za = np.zeros(lk.nnz), np.zeros(la.nnz)
+        # the same index arrays for both: the same summed pattern, zeros kept (scipy prunes none)
+        k = sp.csc_matrix((np.concatenate([lk.data, za]), (rows, cols)), shape=(n, n))
+        a = sp.csc_matrix((np.concatenate([zk, la.data]), (rows, cols)), shape=(n, n))
+        del lk, la, rows, cols, zk, za
+        k.has_sorted_indices = a.has_sorted_indices = False
+        k.sort_indices()
+        a.sort_indices()
+        if not (np.array_equal(k.indptr, a.indptr) and np.array_equal(k.indices, a.indices)):
+            raise StageError("FE: K0 and A could not be put on one sparsity pattern")  # never seen
+        self.n = n
+        self._k, self._a = k.data, a.data
+        self._rows = matrix(k.indices.astype(int))
+        self._cols = matrix(np.repeat(np.arange(n), np.diff(k.indptr)).astype(int))
+        self._symbolic: Any = symbolic_of_K if k.nnz == nnz_k else None
+
+    def matrix(self, shift_mpa: float) -> Any:
+        """``K0 + shift A`` (lower triangle) as a cvxopt sparse matrix on the pencil's pattern."""
+        from cvxopt import matrix, spmatrix
+
+        return spmatrix(matrix(self._k + shift_mpa * self._a), self._rows, self._cols, (self.n, self.n))
+
+    def cholesky(self, shift_mpa: float) -> Cholesky:
+        """The Cholesky factor of ``K0 + shift A``: with K0 positive definite (supported), it
+        exists exactly when no buckling pressure lies in (0, s] (Sylvester's law of inertia);
+        raises :class:`NotDefinite` otherwise."""
+        from cvxopt import cholmod
+
+        mat = self.matrix(shift_mpa)
+        if self._symbolic is None:
+            cholmod.options["supernodal"] = 2
+            self._symbolic = cholmod.symbolic(mat)
+        return Cholesky(mat, shift_mpa, symbolic=self._symbolic)
 
 
 class NotDefinite(StageError):

@@ -48,10 +48,18 @@ RESULT_COLUMNS = (
     "fe_pattern",
     "fe_array_pattern",
     "fe_dofs",
+    "nl_pcr_kpa",
+    "nl_pcr_rule",
+    "nl_n",
+    "nl_pattern",
+    "nl_supports",
+    "nl_dofs",
+    "nl_imperfection_h",
     "molds_status",
     "molds_detail",
     "time_analytical_s",
     "time_fe_s",
+    "time_nonlinear_s",
     "time_molds_s",
     "status",
     "reason",
@@ -59,18 +67,20 @@ RESULT_COLUMNS = (
 )
 
 
-def evaluate_batch(points: list[Point], stages: tuple[str, ...], fidelity: str | None) -> list[dict]:
+def evaluate_batch(
+    points: list[Point], stages: tuple[str, ...], options: dict[str, Any] | None = None
+) -> list[dict]:
     """Rows of every point in ``points`` (see :func:`evaluate_point`). The analytical model runs
     once for all the batch's cells (:func:`critical_pressures`, the vectorised ``predict``)."""
     points = [validate_point(p) for p in points]
-    ctx: dict[str, Any] = {"fidelity": fidelity}
+    ctx: dict[str, Any] = dict(options or {})
     if "analytical" in stages:
         t0 = time.perf_counter()
         ctx["analytical"] = batch_predict([p.design for p in points if p.design is not None])
         ctx["analytical_s"] = (time.perf_counter() - t0) / max(1, len(points))
     rows: list[dict] = []
     for p in points:
-        rows.extend(evaluate_point(p, stages, fidelity, ctx))
+        rows.extend(evaluate_point(p, stages, ctx))
     return rows
 
 
@@ -93,11 +103,13 @@ def batch_predict(designs: list[Design]) -> dict[int, list[tuple[int, int, float
     return out
 
 
-def evaluate_point(
-    p: Point, stages: tuple[str, ...], fidelity: str | None, ctx: dict | None = None
-) -> list[dict]:
-    """One row per cell of point ``p`` with its inputs and the results of ``stages``."""
-    ctx = ctx or {"fidelity": fidelity}
+def evaluate_point(p: Point, stages: tuple[str, ...], options: dict[str, Any] | None = None) -> list[dict]:
+    """One row per cell of point ``p`` with its inputs and the results of ``stages``.
+
+    ``options``: ``fidelity`` (the ``fe`` stage's mesh level), ``nonlinear`` (that stage's
+    options, :class:`~sponge_fab.sweep.spec.NonlinearStage` as a mapping), see
+    :attr:`SweepSpec.options`."""
+    ctx: dict[str, Any] = dict(options or {})
     p = validate_point(p)
     rows = _input_rows(p)
     if p.design is None:
@@ -112,7 +124,12 @@ def evaluate_point(
             _STAGES[stage](p, cells, ctx)
         except Exception as exc:  # a failing point is recorded, never fatal for the sweep
             status, reason = "failed", f"{stage}: {type(exc).__name__}: {exc}".splitlines()[0]
-        column = {"analytical": "time_analytical_s", "fe": "time_fe_s", "molds-check": "time_molds_s"}
+        column = {
+            "analytical": "time_analytical_s",
+            "fe": "time_fe_s",
+            "nonlinear": "time_nonlinear_s",
+            "molds-check": "time_molds_s",
+        }
         seconds = time.perf_counter() - t0 + (ctx.get("analytical_s", 0.0) if stage == "analytical" else 0.0)
         for r in rows:
             r[column[stage]] = seconds
@@ -173,7 +190,7 @@ def _fe(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict) -> No
     assert p.design is not None  # only valid points reach the stages
     ngsolve.SetNumThreads(1)
     # one spectral window per group of cells: every cell is reached by construction
-    result, _ = analyse(p.design, fidelity=ctx["fidelity"] or "coarse", convergence=False)
+    result, _ = analyse(p.design, fidelity=ctx.get("fidelity") or "coarse", convergence=False)
     for c in result.cells:
         cells[(c.row, c.col)].update(
             fe_pcr_kpa=c.pcr_kpa,
@@ -188,6 +205,47 @@ def _fe(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict) -> No
         raise RuntimeError(
             "FE reached no mode moving cell "
             + "; ".join(f"({c.row},{c.col}): {c.unreached}" for c in missing)
+        )
+
+
+def _nonlinear(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict) -> None:
+    """``sponge-fab inflate --stop-at-pcr`` on the point: pcr read from the pressure-volume path,
+    the pattern and each cell's lobes just past it. On the periodic 2 x 2 cell a design cell
+    (i, j) takes the reading of the cell (i mod 2, j mod 2) of the infinite array the cell
+    models; the periodic cell has one wall thickness, so designs with several are refused."""
+    import ngsolve
+
+    from sponge_fab.solve.inflate import inflate
+
+    assert p.design is not None  # only valid points reach the stages
+    opts = ctx.get("nonlinear") or {}
+    periodic = bool(opts.get("periodic", False))
+    if periodic and len({h for row in p.design.h for h in row}) > 1:
+        raise ValueError(
+            "nonlinear.periodic: the periodic 2x2 cell has one wall thickness; this point has several"
+        )
+    ngsolve.SetNumThreads(1)
+    result = inflate(
+        p.design,
+        fidelity=opts.get("fidelity", "coarse"),
+        periodic=periodic,
+        imperfection_h=float(opts.get("imperfection", 0.01)),
+        stop_at_pcr=True,
+    )
+    if result.stopped:
+        raise RuntimeError(f"the path stopped: {result.stopped}")
+    if result.pcr_kpa is None:
+        raise RuntimeError(f"no pcr on the path: {result.pcr.why if result.pcr else 'no points'}")
+    by_cell = {(c.row, c.col): c.n for c in result.cells}
+    for (i, j), r in cells.items():
+        r.update(
+            nl_pcr_kpa=result.pcr_kpa,
+            nl_pcr_rule=result.pcr.rule if result.pcr else None,
+            nl_n=by_cell.get((i % 2, j % 2) if periodic else (i, j)),
+            nl_pattern=result.pattern,
+            nl_supports=result.supports,
+            nl_dofs=result.dofs,
+            nl_imperfection_h=result.imperfection["amplitude_h"],
         )
 
 
@@ -209,4 +267,4 @@ def _molds(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict) ->
         r.update(molds_status=status, molds_detail=detail)
 
 
-_STAGES = {"analytical": _analytical, "fe": _fe, "molds-check": _molds}
+_STAGES = {"analytical": _analytical, "fe": _fe, "nonlinear": _nonlinear, "molds-check": _molds}

@@ -17,7 +17,8 @@ def _column(rows: list[dict], name: str) -> np.ndarray:
 
 
 def plot_parameters(rows: list[dict], varied: list[str], folder: Path) -> list[Path]:
-    """One PNG per varied key: pcr (analytical, FE) and n of each cell against the key."""
+    """One PNG per varied key: pcr (analytical, FE, nonlinear FE where computed) and n of each cell
+    against the key."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -29,11 +30,19 @@ def plot_parameters(rows: list[dict], varied: list[str], folder: Path) -> list[P
     for key in varied:
         x = _column(ok, f"var_{key}")
         fig, (ax_p, ax_n) = plt.subplots(1, 2, figsize=(9, 3.6), dpi=110)
-        for col, marker, label in (("analytical_pcr_kpa", "o", "analytical"), ("fe_pcr_kpa", "x", "FE")):
+        for col, marker, label in (
+            ("analytical_pcr_kpa", "o", "analytical"),
+            ("fe_pcr_kpa", "x", "FE"),
+            ("nl_pcr_kpa", "+", "nonlinear FE"),
+        ):
             y = _column(ok, col)
             if np.isfinite(y).any():
                 ax_p.plot(x, y, marker, ms=3, alpha=0.6, label=label)
-        for col, marker, label in (("analytical_n", "o", "analytical"), ("fe_n", "x", "FE")):
+        for col, marker, label in (
+            ("analytical_n", "o", "analytical"),
+            ("fe_n", "x", "FE"),
+            ("nl_n", "+", "nonlinear FE"),
+        ):
             y = _column(ok, col)
             if np.isfinite(y).any():
                 ax_n.plot(x, y, marker, ms=3, alpha=0.6, label=label)

@@ -55,7 +55,7 @@ class SweepResult:
 
 def batch_size(n_points: int, workers: int, stages: tuple[str, ...]) -> int:
     """Points per Dask task: 1 for FE and mold checks, else a few batches per worker (<= MAX_BATCH)."""
-    if "fe" in stages or "molds-check" in stages:
+    if "fe" in stages or "nonlinear" in stages or "molds-check" in stages:
         return 1
     return max(1, min(MAX_BATCH, math.ceil(n_points / (workers * BATCHES_PER_WORKER))))
 
@@ -101,7 +101,7 @@ def run_sweep(
     invalid = [p for p in todo if p.error is not None]  # refused while checking the SPEC
     valid = [p for p in todo if p.error is None]
     if invalid:
-        finish([r for p in invalid for r in evaluate_point(p, spec.stages, spec.fidelity)])
+        finish([r for p in invalid for r in evaluate_point(p, spec.stages, spec.options)])
     info, peaks, cpu = None, {}, {}
     if valid:
         with dask_client(scheduler, workers) as (client, info):
@@ -141,7 +141,7 @@ def _run_on(client, valid: list[Point], spec: SweepSpec, workers: int, finish) -
 
     size = batch_size(len(valid), workers, spec.stages)
     batches = [valid[i : i + size] for i in range(0, len(valid), size)]
-    futures = {client.submit(evaluate_batch, b, spec.stages, spec.fidelity, pure=False): b for b in batches}
+    futures = {client.submit(evaluate_batch, b, spec.stages, spec.options, pure=False): b for b in batches}
     for fut in as_completed(futures):
         batch = futures[fut]
         try:
@@ -151,7 +151,7 @@ def _run_on(client, valid: list[Point], spec: SweepSpec, workers: int, finish) -
             rows = [
                 dict(r, status="failed", reason=reason)
                 for p in batch
-                for r in evaluate_point(_as_invalid(p), (), None)
+                for r in evaluate_point(_as_invalid(p), ())
             ]
             finish(rows, write=False)  # not in OUT/points/, so --resume runs these points again
         else:

@@ -96,9 +96,14 @@ def apply_values(base: Design, values: dict[str, float]) -> dict[str, Any]:
     return raw
 
 
-def point_key(raw: dict[str, Any], stages: tuple[str, ...], fidelity: str | None) -> str:
-    """Hash (16 hex digits) of a point's design and of what is computed on it."""
-    text = json.dumps({"design": raw, "stages": list(stages), "fidelity": fidelity}, sort_keys=True)
+def point_key(raw: dict[str, Any], stages: tuple[str, ...], options: dict[str, Any]) -> str:
+    """Hash (16 hex digits) of a point's design and of what is computed on it (``options``: see
+    :attr:`SweepSpec.options`; the nonlinear options enter only when that stage runs, so the keys
+    of sweeps without it are what they were)."""
+    what = {"design": raw, "stages": list(stages), "fidelity": options.get("fidelity")}
+    if options.get("nonlinear") is not None:
+        what["nonlinear"] = options["nonlinear"]
+    text = json.dumps(what, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -120,7 +125,7 @@ def make_points(spec: SweepSpec) -> tuple[Design, list[Point]]:
     points, found = [], False
     for i, values in enumerate(samples):
         raw = apply_values(base, values)
-        p = Point(i, values, raw, point_key(raw, spec.stages, spec.fidelity), None, None)
+        p = Point(i, values, raw, point_key(raw, spec.stages, spec.options), None, None)
         if not found:  # the first valid point proves the SPEC; workers validate the rest
             p = validate_point(p)
             found = p.design is not None

@@ -9,6 +9,7 @@ Parsed once, at the edge, into a frozen :class:`SweepSpec`; unknown keys are ref
       E: {min: 200 kPa, max: 260 kPa}
     sampling: {method: lhs, n: 100, seed: 1}  # grid | random | lhs
     stages: [analytical, {fe: {fidelity: coarse}}, molds-check]
+    # or, slow (minutes a point): {nonlinear: {fidelity: coarse, periodic: true, imperfection: 0.01}}
 """
 
 from __future__ import annotations
@@ -36,8 +37,9 @@ SCALAR_KEYS = {
     "E": "pressure",
 }
 PER_GROUP_KEY = re.compile(r"^h\.(rows|cols)\[(\d+)\]$")
-STAGES = ("analytical", "fe", "molds-check")
-NOT_AVAILABLE = {"nonlinear": "the nonlinear (post-buckling) stage does not exist in sponge-fab yet"}
+STAGES = ("analytical", "fe", "molds-check", "nonlinear")
+# stages that take options, as ``{name: {option: value}}`` inside ``stages``
+OPTION_STAGES = ("fe", "nonlinear")
 
 
 def key_kind(key: str) -> str:
@@ -94,6 +96,15 @@ class FEStage(_Frozen):
         return v
 
 
+class NonlinearStage(FEStage):
+    """Options of the nonlinear inflation stage (as ``sponge-fab inflate --stop-at-pcr``): the
+    solid mesh level, the 2 x 2 periodic cell instead of the walled array, and the mode-1
+    imperfection amplitude as a fraction of h."""
+
+    periodic: bool = False
+    imperfection: float = Field(default=0.01, ge=0.0, le=0.5)
+
+
 class SweepSpec(_Frozen):
     """A validated SPEC. ``base`` is the base design as a mapping (as read from YAML); ``vary``
     maps each variable key to a list of values or a :class:`Range` (user units: mm, kPa)."""
@@ -104,6 +115,7 @@ class SweepSpec(_Frozen):
     sampling: Sampling = Sampling()
     stages: tuple[str, ...] = ("analytical",)
     fe: FEStage | None = None
+    nonlinear: NonlinearStage | None = None
     max_points: int = Field(default=100_000, ge=1)
 
     @field_validator("vary", mode="before")
@@ -136,10 +148,10 @@ class SweepSpec(_Frozen):
             name = next(iter(item)) if isinstance(item, dict) and len(item) == 1 else item
             if not isinstance(name, str):
                 raise ValueError(f"{item!r}: a stage is a name or {{fe: {{fidelity: ...}}}}")
-            if name in NOT_AVAILABLE:
-                raise ValueError(f"{name!r} is not available: {NOT_AVAILABLE[name]}")
             if name not in STAGES:
                 raise ValueError(f"unknown stage {name!r}; available: {', '.join(STAGES)}")
+            if isinstance(item, dict) and name not in OPTION_STAGES:
+                raise ValueError(f"stage {name!r} takes no options; only {', '.join(OPTION_STAGES)} do")
             names.append(name)
         if not names:
             raise ValueError("give at least one stage")
@@ -147,14 +159,16 @@ class SweepSpec(_Frozen):
 
     @model_validator(mode="before")
     @classmethod
-    def _fe_options(cls, data: Any) -> Any:
-        """``{fe: {fidelity: coarse}}`` inside ``stages`` becomes the ``fe`` options."""
+    def _stage_options(cls, data: Any) -> Any:
+        """``{fe: {fidelity: coarse}}`` (or ``{nonlinear: {...}}``) inside ``stages`` becomes the
+        ``fe`` (``nonlinear``) options."""
         if isinstance(data, dict):
             stages = data.get("stages")
             stages = [stages] if isinstance(stages, dict) else stages
             for item in stages if isinstance(stages, list) else []:
-                if isinstance(item, dict) and set(item) == {"fe"}:
-                    data = {**data, "fe": item["fe"] or {}}
+                if isinstance(item, dict) and len(item) == 1 and next(iter(item)) in OPTION_STAGES:
+                    name = next(iter(item))
+                    data = {**data, name: item[name] or {}}
         return data
 
     @model_validator(mode="after")
@@ -170,12 +184,21 @@ class SweepSpec(_Frozen):
             raise ValueError("sampling.n: a grid has every combination; n is for random or lhs")
         if "fe" in self.stages and self.fe is None:
             object.__setattr__(self, "fe", FEStage())
+        if "nonlinear" in self.stages and self.nonlinear is None:
+            object.__setattr__(self, "nonlinear", NonlinearStage())
         return self
 
     @property
     def fidelity(self) -> str | None:
         """FE mesh level when the ``fe`` stage runs, else None."""
         return self.fe.fidelity if "fe" in self.stages and self.fe else None
+
+    @property
+    def options(self) -> dict[str, Any]:
+        """What the workers need besides the stages: ``fidelity`` (the ``fe`` stage's mesh level
+        or None) and ``nonlinear`` (that stage's options as a mapping, or None)."""
+        nl = self.nonlinear.model_dump() if "nonlinear" in self.stages and self.nonlinear else None
+        return {"fidelity": self.fidelity, "nonlinear": nl}
 
 
 def load_spec(path: str | Path) -> SweepSpec:
@@ -213,6 +236,6 @@ def spec_from_dict(data: dict[str, Any], source: str = "spec") -> SweepSpec:
             loc = ".".join(str(p) for p in err["loc"])
             raise DesignError(
                 f"{source}: unknown key '{loc}' (check the spelling; the SPEC keys are "
-                "base, vary, sampling, stages, fe, max_points: docs/sweep.md)"
+                "base, vary, sampling, stages, fe, nonlinear, max_points: docs/sweep.md)"
             ) from None
         raise DesignError(f"{source}: {format_validation_error(exc)}") from None
