@@ -225,24 +225,42 @@ def window(
     fac = forms.factor(shift_mpa)
     nf = forms.ndof
     k = min(k, nf - 2)
+    ncv = min(max(2 * k + 1, 20) if k > 1 else ONE_MODE_NCV, nf - 1)
+    v0 = np.random.default_rng(0).standard_normal(nf)  # same design, same modes
     try:
         with threadpool_limits(BLAS_THREADS):
-            lam, vecs = sla.eigsh(
-                forms.K,
-                k=k,
-                M=-forms.A,
-                sigma=shift_mpa,
-                mode="buckling",
-                OPinv=fac.operator(),
-                which="LM",
-                tol=tol,
-                ncv=min(max(2 * k + 1, 20) if k > 1 else ONE_MODE_NCV, nf - 1),
-                v0=np.random.default_rng(0).standard_normal(nf),  # same design, same modes
-            )
+            if isinstance(fac, Cholesky):
+                lam, vecs = _definite_window(forms.K, fac, k, tol, ncv, v0)
+            else:
+                lam, vecs = sla.eigsh(
+                    forms.K,
+                    k=k,
+                    M=-forms.A,
+                    sigma=shift_mpa,
+                    mode="buckling",
+                    OPinv=fac.operator(),
+                    which="LM",
+                    tol=tol,
+                    ncv=ncv,
+                    v0=v0,
+                )
     except sla.ArpackNoConvergence as exc:
         raise StageError(f"FE eigen-solver did not converge ({exc})") from None
     order = np.argsort(lam)
     return lam[order], vecs[:, order]
+
+
+def _definite_window(K: sp.spmatrix, fac: Cholesky, k: int, tol: float, ncv: int, v0: np.ndarray):
+    """The window at a proven shift s, as a standard symmetric eigenproblem: with
+    ``P (K0 + sA) P' = L L'``, ``S = L^-1 P K0 P' L^-T`` has the eigenvalues ``mu = p / (p - s)``
+    (all buckling pressures lie above s, so the nearest ones have the largest mu) and the vectors
+    ``y = L' P phi``. ARPACK's standard mode needs one application of S per step (two triangular
+    solves, a K0 product); the buckling mode also takes K0-inner products, two more K0 products a
+    step. Returns (p, phi) as the buckling mode does."""
+    lam_mu, y = sla.eigsh(fac.whitened(K), k=k, which="LA", tol=tol, ncv=ncv, v0=v0)
+    if np.any(lam_mu <= 1.0):  # a pressure at infinity or below s: not possible above a proof
+        raise StageError(f"FE: the definite window gave mu = {lam_mu.min():.6g} <= 1")
+    return fac.shift_mpa * lam_mu / (lam_mu - 1.0), fac.unwhiten(y)
 
 
 class ShiftTooHigh(StageError):
@@ -280,6 +298,32 @@ class Cholesky:
 
     def operator(self) -> sla.LinearOperator:
         return sla.LinearOperator((self._n, self._n), matvec=self.solve, dtype=float)
+
+    def whitened(self, K: sp.spmatrix) -> sla.LinearOperator:
+        """``L^-1 P K P' L^-T`` for this factor ``P M P' = L L'`` (symmetric)."""
+        from cvxopt import cholmod, matrix
+
+        n = self._n
+
+        def apply(x: np.ndarray) -> np.ndarray:
+            b = matrix(np.ascontiguousarray(x, dtype=float).reshape(n))
+            cholmod.solve(self.factor, b, sys=5)  # L' t = x
+            cholmod.solve(self.factor, b, sys=8)  # P' t
+            b = matrix(K @ np.asarray(b).reshape(n))
+            cholmod.solve(self.factor, b, sys=7)  # P t
+            cholmod.solve(self.factor, b, sys=4)  # L t' = t
+            return np.asarray(b).reshape(n)
+
+        return sla.LinearOperator((n, n), matvec=apply, dtype=float)
+
+    def unwhiten(self, y: np.ndarray) -> np.ndarray:
+        """``P' L^-T y`` for the columns of ``y``: from :meth:`whitened`'s vectors to the pencil's."""
+        from cvxopt import cholmod, matrix
+
+        b = matrix(np.asfortranarray(y, dtype=float))
+        cholmod.solve(self.factor, b, sys=5)
+        cholmod.solve(self.factor, b, sys=8)
+        return np.asarray(b)
 
 
 def _cvxopt_lower(m: sp.spmatrix) -> Any:
