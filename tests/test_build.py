@@ -304,11 +304,18 @@ def test_report_and_manifest_hold_the_tolerance_section(fe_build, templates):
     assert 0.0 <= w["p_open"] <= 1.0 and w["lower_group"] == 0 and w["upper_group"] == 1
 
 
+def test_signed_percent_has_no_negative_zero():
+    from sponge_fab.solve.uncertainty import signed_percent
+
+    assert signed_percent(-0.00045) == "+0.0 %" and signed_percent(-0.0006) == "-0.1 %"
+    assert signed_percent(0.1834) == "+18.3 %"
+
+
 def test_report_and_manifest_hold_the_model_uncertainty(fe_build, templates):
     """Issue 12: the build (shell model only) reads the shell-solid difference off the stored h/R
     sweep at the design's wall thicknesses; the line is in the manifest's fe section and in the
     report, and it names the values the sweep gives there."""
-    from sponge_fab.solve.uncertainty import model_uncertainty, shell_over_solid
+    from sponge_fab.solve.uncertainty import model_uncertainty, shell_over_solid, signed_percent
 
     design = load_design(templates / "fluidic2x1.yaml")
     out, _ = fe_build
@@ -318,6 +325,6 @@ def test_report_and_manifest_hold_the_model_uncertainty(fe_build, templates):
     hs = sorted({h for row in design.h for h in row})
     for h in (hs[0], hs[-1]):
         ratio, _ = shell_over_solid(h / design.R)
-        assert f"{100 * (ratio - 1):+.1f} % at h/R = {h / design.R:.3f}" in line
+        assert f"{signed_percent(ratio - 1)} at h/R = {h / design.R:.3f}" in line
     html = (out / "report.html").read_text()
     assert "Model uncertainty (from the h/R sweep" in html

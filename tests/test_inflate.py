@@ -1,12 +1,14 @@
 """Nonlinear, volume-controlled inflation (``sponge-fab inflate``): the pcr rule on made-up
-paths, the reference cavity volume, the small-inflation slope against the linear solid, the
-command's refusals; the path runs are slow (``-m slow``)."""
+paths, the reference cavity volume, the small-inflation slope against the linear solid, the pore
+widths on known shapes and on the real mesh, the command's refusals; the path runs are slow
+(``-m slow``)."""
 
 from __future__ import annotations
 
 import csv
 import json
 import math
+from pathlib import Path
 
 import ngsolve as ngs
 import numpy as np
@@ -17,9 +19,11 @@ from sponge_fab.cli import app
 from sponge_fab.design import load_design
 from sponge_fab.geometry.volumes import cavity_volume_mm3
 from sponge_fab.mesh.solid import mesh_body
+from sponge_fab.solve import pores
 from sponge_fab.solve.inflate import VOL_TOL, build_problem, inflate, linear_compliance, newton
 from sponge_fab.solve.pcr_rule import read_pcr
 from sponge_fab.solve.solid import condensed_solve, solid_space, stiffness, unit_pressure_load
+from sponge_fab.solve.solid_model import cylinder_vertices
 
 
 def _cell(templates, L: float):
@@ -142,6 +146,90 @@ def test_small_inflation_follows_the_linear_solid(tiny_cell):
     assert problem.p_mpa / dv == pytest.approx(1.0 / c_linear, rel=2e-3)
 
 
+# ---- pore widths and contact onsets -------------------------------------------------------------
+
+
+def _ring(n: int, a: float, b: float, cx: float = 0.0, cy: float = 0.0) -> np.ndarray:
+    t = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    return np.column_stack([cx + a * np.cos(t), cy + b * np.sin(t)])
+
+
+def test_pore_section_of_a_circle_an_ellipse_and_an_offset_circle():
+    n = 720
+    circle = pores.section(_ring(n, 4.0, 4.0), 0.0, 0.0)
+    assert circle.min_width_mm == pytest.approx(8.0, rel=1e-4)
+    assert circle.max_width_mm == pytest.approx(8.0, rel=1e-4)
+    assert circle.inscribed_mm == pytest.approx(8.0, rel=1e-4)
+    ellipse = pores.section(_ring(n, 5.0, 3.0), 0.0, 0.0)  # a two-lobe pore: a slot
+    assert ellipse.min_width_mm == pytest.approx(6.0, rel=1e-4)
+    assert ellipse.max_width_mm == pytest.approx(10.0, rel=1e-4)
+    assert ellipse.inscribed_mm == pytest.approx(6.0, rel=1e-4)
+    moved = pores.section(_ring(n, 4.0, 4.0, cx=1.0), 0.0, 0.0)  # the pore slid off the axis by 1 mm
+    assert moved.min_width_mm == pytest.approx(8.0, rel=1e-4)
+    assert moved.inscribed_mm == pytest.approx(6.0, rel=1e-4)  # the object on the axis is touched first
+
+
+def test_pore_order_by_angle_closes_the_polygon():
+    ring = _ring(40, 4.0, 4.0, cx=10.0, cy=-2.0)
+    shuffled = ring[np.random.default_rng(0).permutation(40)]
+    ordered = shuffled[pores.ring_order(shuffled, 10.0, -2.0)]
+    assert pores.section(ordered, 10.0, -2.0).min_width_mm == pytest.approx(
+        8.0 * np.cos(np.pi / 40), rel=1e-3
+    )
+
+
+def test_contact_onset_is_interpolated_between_the_bracketing_states():
+    p = np.array([0.0, 1.0, 2.0, 3.0])
+    w = np.array([9.0, 8.5, 7.0, 5.0])
+    assert pores.contact_onset(p, w, 8.0) == pytest.approx(1.0 + 0.5 / 1.5)
+    assert pores.contact_onset(p, w, 4.0) is None  # never reached on the path
+    assert pores.contact_onset(p, w, 9.5) == 0.0  # touched at rest
+
+
+def test_pore_widths_read_from_the_mesh_follow_a_prescribed_ovalisation(tiny_cell):
+    """The pore faces' mid-height vertices of the real (periodic) mesh, moved by an exact
+    ovalisation u = eps (x', -y') about each pore's axis: widths (1 -/+ eps) 2(R - h/2)."""
+    from sponge_fab.solve.inflate import InflationResult, PathPoint, read_pores
+
+    design, body, _ = tiny_cell
+    mesh = body.mesh
+    rest = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]
+    eps = 0.1
+    u = np.zeros_like(rest)
+    for _, _, cx, cy, mask in cylinder_vertices(body, design.d, face="pore"):
+        u[mask, 0] = eps * (rest[mask, 0] - cx)
+        u[mask, 1] = -eps * (rest[mask, 1] - cy)
+    result = InflationResult(design.name, "periodic 2x2 cell", "coarse", 0, 1.0, 1.0, {})
+    result.points = [PathPoint(0.0, 0.0, 0, 0, 0.0), PathPoint(1.0, 0.001, 1, 1, 1.0)]
+    result.states = [np.zeros_like(rest), u]
+    with_object = design.replace(actuation={"object_diameter": 17.0})
+    read_pores(result, body, with_object, np.zeros_like(rest))
+    bore = 2 * design.R - design.h[0][0]
+    assert sorted(result.pores) == [(0, 0), (0, 1), (1, 0), (1, 1)]
+    for sections in result.pores.values():
+        at_rest, oval = sections
+        # the rest section is the circle; the ovalisation is read through the mesh's straight edges
+        assert at_rest.min_width_mm == pytest.approx(bore, rel=1e-9)
+        assert at_rest.max_width_mm == pytest.approx(bore, rel=1e-9)
+        assert oval.min_width_mm == pytest.approx((1 - eps) * bore, rel=3e-3)
+        assert oval.max_width_mm == pytest.approx((1 + eps) * bore, rel=3e-3)
+        assert oval.inscribed_mm == pytest.approx((1 - eps) * bore, rel=3e-3)
+    size, onset = result.objects[(0, 0)]  # 17 mm: reached between rest (18.5) and the oval (16.65)
+    at_rest, oval = result.pores[(0, 0)]
+    expected = (at_rest.inscribed_mm - 17.0) / (at_rest.inscribed_mm - oval.inscribed_mm)
+    assert size == 17.0 and onset == pytest.approx(expected)
+
+
+def test_object_diameter_must_fit_the_pore(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    text = (Path(__file__).resolve().parents[1] / "templates" / "paper_L36.yaml").read_text()
+    bad.write_text(text + "actuation: {object_diameter: 18.5}\n")
+    res = CliRunner().invoke(app, ["predict", str(bad)])
+    assert res.exit_code == 2
+    assert "actuation.object_diameter[0][0] = 18.5 mm: the object must fit the pore at rest" in res.output
+    assert len(res.output.strip().splitlines()) == 1
+
+
 # ---- the command -------------------------------------------------------------------------------
 
 
@@ -181,7 +269,7 @@ def test_inflate_command_writes_the_path(tmp_path, templates):
     """The short cell end to end: CSV, PNG, series, JSON; the path buckles (pcr from the path)."""
     design = tmp_path / "short.yaml"
     text = (templates / "paper_L36.yaml").read_text().replace("L: 36 ", "L: 12 ")
-    design.write_text(text)
+    design.write_text(text + "actuation: {object_diameter: 17.5}\n")
     out = tmp_path / "inflate"
     args = [
         "inflate",
@@ -203,7 +291,21 @@ def test_inflate_command_writes_the_path(tmp_path, templates):
     pvd = (out / "pv_states.pvd").read_text()
     assert pvd.count("<DataSet") == len(rows)
     assert data["pcr_kpa"] is not None and data["pattern"] is not None
-    assert len(data["cells"]) == 4 and all(c["min_width_mm"] is None for c in data["cells"])
+    assert len(data["cells"]) == 4
+    bore = 2 * 10.0 - 1.5
+    for c in data["cells"]:
+        assert len(c["min_width_mm"]) == len(c["max_width_mm"]) == len(data["steps"])
+        assert c["min_width_mm"][0] == pytest.approx(bore, rel=0.01)  # the imperfection: 0.01 h
+        # squeezed by the cavity pressure, then buckled: the pore closes in one direction
+        assert c["min_width_mm"][-1] < 0.97 * c["min_width_mm"][0]
+        assert c["max_width_mm"][-1] >= c["min_width_mm"][-1]
+        assert c["object_diameter_mm"] == 17.5
+        p = [s["p_kpa"] for s in data["steps"]]
+        if c["contact_kpa"] is not None:  # the onset lies inside the path, where the width crosses 17.5
+            k = next(k for k, w in enumerate(c["inscribed_mm"]) if w <= 17.5)
+            assert min(p[k - 1], p[k]) - 1e-9 <= c["contact_kpa"] <= max(p[k - 1], p[k]) + 1e-9
+    assert (out / "pores.png").stat().st_size > 0
+    assert len(list(csv.DictReader((out / "pores.csv").open()))) == 4 * len(rows)
 
 
 @pytest.mark.slow

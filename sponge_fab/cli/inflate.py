@@ -124,6 +124,9 @@ def _print(result, analytical_kpa: float, paths) -> None:
             f"analytical {analytical_kpa:.4f} kPa",
             highlight=False,
         )
+    for (i, j), (size, onset) in sorted(result.objects.items()):
+        reach = f"at {onset:.3f} kPa" if onset is not None else "not on this path"
+        console.print(f"contact onset, pore ({i}, {j}), {size:g} mm object: {reach}", highlight=False)
     imp = result.imperfection
     console.print(
         f"imperfection: {imp['shape']}, {imp['amplitude_h']:g} h = {imp['amplitude_mm']:.4g} mm",

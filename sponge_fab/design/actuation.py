@@ -5,7 +5,7 @@ object, or pinches a tube shut, depends on the object and is not modelled; until
 model exists these pressures come from the user, either measured per cell (``grasp``) or as one
 ratio to the predicted pcr (``grasp_ratio``). The planners always label them as user-supplied.
 
-``grasp`` and ``flow`` take the same forms as ``h`` (one number, ``{rows: [...]}``,
+``grasp``, ``flow`` and ``object_diameter`` take the same forms as ``h`` (one number, ``{rows: [...]}``,
 ``{cols: [...]}`` or a rows x cols matrix); the design expands them to full matrices using
 :data:`ACTUATION_CELL_FIELDS`. Units inside: grasp in MPa (default input unit kPa), flow in mL/s.
 """
@@ -51,8 +51,20 @@ def parse_flow(value: Any) -> float:
     return q
 
 
+def parse_object_diameter(value: Any) -> float:
+    """Diameter (mm) of the object held in a cell's pore (a test tube, tubing OD); 0 = none."""
+    d = parse_quantity(value, "length", "mm")
+    if d < 0:
+        raise ValueError(f"{d:g} mm: an object diameter cannot be negative")
+    return d
+
+
 # Keys of ``actuation`` given per cell, with the parser of one entry (used by ``Design``).
-ACTUATION_CELL_FIELDS: dict[str, Callable[[Any], float]] = {"grasp": parse_grasp, "flow": parse_flow}
+ACTUATION_CELL_FIELDS: dict[str, Callable[[Any], float]] = {
+    "grasp": parse_grasp,
+    "flow": parse_flow,
+    "object_diameter": parse_object_diameter,
+}
 
 Matrix = tuple[tuple[float, ...], ...]
 
@@ -62,7 +74,9 @@ class Actuation(BaseModel):
 
     ``grasp``: measured grasp/pinch pressure of each cell (MPa); ``grasp_ratio``: grasp pressure
     as a multiple of the predicted pcr (> 1); ``flow``: flow rate of the tube through each cell
-    (mL/s); ``source``: where the numbers come from (shown next to them).
+    (mL/s); ``object_diameter``: diameter of the object in each cell's pore (mm, 0 = none), for
+    the contact onsets of ``sponge-fab inflate``; ``source``: where the numbers come from (shown
+    next to them).
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -70,6 +84,7 @@ class Actuation(BaseModel):
     grasp: Matrix | None = None
     grasp_ratio: float | None = Field(default=None, gt=1.0)
     flow: Matrix | None = None
+    object_diameter: Matrix | None = None
     source: str = ""
 
     @field_validator("grasp_ratio")
@@ -82,6 +97,10 @@ class Actuation(BaseModel):
     def grasp_kpa(self, row: int, col: int) -> float | None:
         """Measured grasp pressure of cell (row, col) in kPa, or None when not given."""
         return None if self.grasp is None else self.grasp[row][col] * 1000.0
+
+    def object_mm(self, row: int, col: int) -> float | None:
+        """Diameter (mm) of the object in cell (row, col)'s pore; None when not given or 0."""
+        return None if self.object_diameter is None else (self.object_diameter[row][col] or None)
 
     def flow_ml_s(self, row: int, col: int) -> float | None:
         """Flow rate (mL/s) of the tube through cell (row, col), or None when not given."""

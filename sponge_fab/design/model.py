@@ -255,7 +255,24 @@ class Design(_Frozen):
                         f"{2 * self.R + h:g} mm must be < d = {self.d:g} mm"
                     )
         self._check_inlet()
+        self._check_objects()
         return self
+
+    def _check_objects(self) -> None:
+        sizes = self.actuation.object_diameter if self.actuation else None
+        for i, row in enumerate(sizes or ()):
+            for j, size in enumerate(row):
+                pore = 2 * self.R - self.h[i][j]
+                if size >= pore:
+                    where = (
+                        f"actuation.object_diameter[{i}][{j}]"
+                        if self.rows * self.cols > 1
+                        else "actuation.object_diameter"
+                    )
+                    raise ValueError(
+                        f"{where} = {size:g} mm: the object must fit the pore at rest, diameter "
+                        f"2R - h = {pore:g} mm"
+                    )
 
     def _check_inlet(self) -> None:
         inlet = self.inlet

@@ -52,6 +52,7 @@ from sponge_fab.errors import StageError
 from sponge_fab.mesh.solid import CAVITY, SolidMesh, mesh_body
 from sponge_fab.solve.modes import CellMode, cell_modes, classify
 from sponge_fab.solve.pcr_rule import PcrReading, read_pcr
+from sponge_fab.solve.pores import PoreSection, contact_onset, plane_cut, pore_section
 from sponge_fab.solve.solid import (
     ShiftTooHigh,
     SolidSpace,
@@ -119,6 +120,10 @@ class InflationResult:
     pattern_at: PathPoint | None = None
     cells: list[CellMode] = field(default_factory=list)  # each cell's reading there
     states: list[np.ndarray] = field(default_factory=list, repr=False)  # vertex u per point (mm)
+    # each pore's mid-height section at every state (sponge_fab.solve.pores), by (row, col)
+    pores: dict[tuple[int, int], list[PoreSection]] = field(default_factory=dict)
+    # the object diameter (mm) and the contact onset (kPa, None: not reached) of cells with an object
+    objects: dict[tuple[int, int], tuple[float, float | None]] = field(default_factory=dict)
 
     @property
     def pcr_kpa(self) -> float | None:
@@ -429,11 +434,15 @@ def inflate(
         t_path = time.perf_counter()
         trace_path(problem, result, dv_ref * step_scale, dv_end, to_pressure_mpa, on_step, stop_at_pcr)
         times["path"] = time.perf_counter() - t_path
+        imperfect = np.zeros((body.mesh.nv, 3))  # the imperfection at the vertices (mm)
+        if deformation is not None:
+            imperfect = deformation.vec.FV().NumPy()[vertex_dofs(deformation.space, body.mesh.nv)]
     finally:
         if deformation is not None:
             body.mesh.UnsetDeformation()
-    dv = np.array([pt.dv_mm3 for pt in result.points])
+    read_pores(result, body, design, imperfect)
     p = np.array([pt.p_mpa for pt in result.points])
+    dv = np.array([pt.dv_mm3 for pt in result.points])
     result.pcr = read_pcr(dv, p)
     if result.pcr.p_mpa is None:
         result.notes.append(f"pcr: {result.pcr.why}")
@@ -465,6 +474,46 @@ def read_pattern(result: InflationResult, body: SolidMesh, d: float) -> None:
             f"pattern read at the last state (dV = {result.points[k].dv_mm3:.1f} mm^3): the path ends "
             f"before {PATTERN_VOLUME} x the volume change at pcr"
         )
+
+
+def vertex_dofs(fes: ngs.FESpace, nv: int) -> np.ndarray:
+    """(nv, 3) dof numbers of a vector H1 space's values at the mesh vertices."""
+    return np.array([fes.GetDofNrs(ngs.NodeId(ngs.VERTEX, v))[:3] for v in range(nv)], dtype=int)
+
+
+def read_pores(result: InflationResult, body: SolidMesh, design: Design, imperfect: np.ndarray) -> None:
+    """Each pore's mid-height section at every state (:mod:`sponge_fab.solve.pores`) and, for the
+    cells whose ``actuation.object_diameter`` is given, the contact onset. The periodic cell's
+    four pores all take the object of the design's cell (0, 0), as they take its wall."""
+    mesh = body.mesh
+    geo = body.geometry
+    rest = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]  # the perfect shape
+    z_mid = 0.5 * (geo.z_bottom + geo.z_top)
+    names = mesh.GetBoundaries()
+    faces: dict[str, list[list[int]]] = {}
+    for el in mesh.Elements(ngs.BND):
+        if names[el.index].startswith("pore_"):
+            faces.setdefault(names[el.index], []).append([v.nr for v in el.vertices])
+    p_kpa = np.array([pt.p_kpa for pt in result.points])
+    act = design.actuation
+    periodic = result.supports.startswith("periodic")
+    for i, j, cx, cy, _ in cylinder_vertices(body, design.d, face="pore"):
+        cut = plane_cut(np.array(faces[f"pore_{i}_{j}"]), rest, z_mid, cx, cy)
+        if len(cut.t) < 3:
+            result.notes.append(
+                f"pore ({i}, {j}): its face's mesh crosses mid-height in {len(cut.t)} edges; no widths"
+            )
+            continue
+        radius = design.R - 0.5 * design.h[0 if periodic else i][0 if periodic else j]
+        result.pores[(i, j)] = [pore_section(cut, rest, imperfect + u, cx, cy, radius) for u in result.states]
+        size = (
+            None
+            if act is None
+            else act.object_mm(*((0, 0) if result.supports.startswith("periodic") else (i, j)))
+        )
+        if size is not None:
+            inscribed = np.array([s.inscribed_mm for s in result.pores[(i, j)]])
+            result.objects[(i, j)] = (size, contact_onset(p_kpa, inscribed, size))
 
 
 def _has_maximum(points: list[PathPoint]) -> bool:

@@ -7,6 +7,9 @@
   the step's ``dv_mm3`` / ``p_kpa`` as field data; the time value of each step is dV in ml;
 * ``pv.png``: pressure against dV/V0 in the style of the paper's Fig. 2, with pcr marked and the
   analytical pcr dashed;
+* ``pores.csv`` and ``pores.png``: each pore's smallest, largest and inscribed width at mid-height
+  at every state, against the pressure, with the contact onsets of cells that hold an object
+  (:mod:`sponge_fab.solve.pores`);
 * ``inflate.json``: the result as ``--json`` prints it.
 
 Each file is written under a temporary name and renamed.
@@ -27,10 +30,15 @@ import ngsolve as ngs  # noqa: E402
 import numpy as np  # noqa: E402
 
 from sponge_fab.errors import StageError  # noqa: E402
-from sponge_fab.solve.inflate import InflationProblem, InflationResult, PathPoint  # noqa: E402
+from sponge_fab.solve.inflate import InflationProblem, InflationResult, PathPoint, vertex_dofs  # noqa: E402
 from sponge_fab.solve.output import _atomic, write_vtu  # noqa: E402
 
 CSV_HEADER = "step,dv_mm3,dv_ml,dv_over_v0,p_kpa,newton_iterations,factorisations"
+CONTACT_RULE = (
+    "onset: the pressure at which the pore's inscribed width at mid-height (twice the distance from "
+    "the pore's axis at rest to the deformed pore face) falls to the object's diameter, linear "
+    "between states; no contact, friction or force is modelled"
+)
 SERIES = "pv_states"
 
 
@@ -58,7 +66,7 @@ class PathWriter:
             self._cells = np.array([[v.nr for v in el.vertices] for el in mesh.Elements(ngs.VOL)])
             pts = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]
             if problem.deformation is not None:
-                vd = _vertex_dofs(problem.deformation.space, mesh.nv)
+                vd = vertex_dofs(problem.deformation.space, mesh.nv)
                 pts = pts + problem.deformation.vec.FV().NumPy()[vd]
             self._points = pts
         v0 = problem.v0_mm3
@@ -92,18 +100,45 @@ class PathWriter:
                 self.paths.append(path)
 
 
-def _vertex_dofs(fes: ngs.FESpace, nv: int) -> np.ndarray:
-    return np.array([fes.GetDofNrs(ngs.NodeId(ngs.VERTEX, v))[:3] for v in range(nv)], dtype=int)
+def _cells(result: InflationResult) -> list[dict]:
+    """One record per pore: the lobe reading past pcr (None without pcr), the widths at every
+    state (one entry per step) and, with an object, its diameter and contact onset."""
+    reading = {(c.row, c.col): c for c in result.cells}
+    out = []
+    for (i, j), sections in sorted(result.pores.items()):
+        c = reading.get((i, j))
+        size, onset = result.objects.get((i, j), (None, None))
+        out.append(
+            {
+                "row": i,
+                "col": j,
+                "n": None if c is None else c.n,
+                "share": None if c is None else c.share,
+                "orientation_deg": None if c is None else c.orientation_deg,
+                "min_width_mm": [s.min_width_mm for s in sections],
+                "max_width_mm": [s.max_width_mm for s in sections],
+                "inscribed_mm": [s.inscribed_mm for s in sections],
+                "object_diameter_mm": size,
+                "contact_kpa": onset,
+            }
+        )
+    return out
 
 
 def result_dict(result: InflationResult, analytical_kpa: float) -> dict:
-    """The ``--json`` record (issue 11's shape; what is not computed yet is null, and ``notes``
-    says so)."""
-    notes = [
-        *result.notes,
-        "cells: min_width_mm (the pore's widths at mid-height against pressure) and contact_kpa "
-        "(contact onsets) are not computed yet (null)",
-    ]
+    """The ``--json`` record (issue 11's shape). ``cells[].min_width_mm`` / ``max_width_mm`` /
+    ``inscribed_mm`` hold one value per step; ``contact_kpa`` is the contact onset of a cell with
+    an object (None: not reached on the path, or no object given; ``notes`` says which)."""
+    notes = list(result.notes)
+    for (i, j), (size, onset) in sorted(result.objects.items()):
+        if onset is None:
+            smallest = min(s.inscribed_mm for s in result.pores[(i, j)])
+            notes.append(
+                f"cell ({i}, {j}): the pore does not reach the {size:g} mm object on this path "
+                f"(smallest inscribed width {smallest:.2f} mm); inflate further (--to-volume)"
+            )
+    if not result.objects:
+        notes.append("no actuation.object_diameter in the design: no contact onsets (contact_kpa null)")
     at = result.pattern_at
     if result.stopped:
         notes.insert(0, f"stopped early: {result.stopped}")
@@ -122,18 +157,8 @@ def result_dict(result: InflationResult, analytical_kpa: float) -> dict:
         "pattern": result.pattern,
         "pattern_at": None if at is None else {"dv_ml": at.dv_mm3 / 1000, "p_kpa": at.p_kpa},
         "steps": [{"dv_ml": pt.dv_mm3 / 1000, "p_kpa": pt.p_kpa} for pt in result.points],
-        "cells": [
-            {
-                "row": c.row,
-                "col": c.col,
-                "n": c.n,
-                "share": c.share,
-                "orientation_deg": c.orientation_deg,
-                "min_width_mm": None,
-                "contact_kpa": None,
-            }
-            for c in result.cells
-        ],
+        "cells": _cells(result),
+        "contact_rule": CONTACT_RULE,
         "imperfection": result.imperfection,
         "stopped": result.stopped or None,
         "timings_s": result.timings_s,
@@ -172,17 +197,84 @@ def plot_pv(result: InflationResult, analytical_kpa: float, path: Path) -> None:
     plt.close(fig)
 
 
+def write_pores_csv(result: InflationResult, path: Path) -> None:
+    """``pores.csv``: one row per (step, pore): dV, p, smallest / largest / inscribed width (mm)."""
+    rows = ["step,dv_ml,p_kpa,row,col,min_width_mm,max_width_mm,inscribed_mm"]
+    for (i, j), sections in sorted(result.pores.items()):
+        for k, (pt, sec) in enumerate(zip(result.points, sections, strict=True)):
+            rows.append(
+                f"{k},{pt.dv_mm3 / 1000:.9f},{pt.p_kpa:.9f},{i},{j},{sec.min_width_mm:.6f},"
+                f"{sec.max_width_mm:.6f},{sec.inscribed_mm:.6f}"
+            )
+    text = "\n".join(rows) + "\n"
+    _atomic(path, lambda p: p.write_text(text))
+
+
+def plot_pores(result: InflationResult, path: Path) -> None:
+    """Each pore's smallest and largest width at mid-height against the pressure, objects dashed
+    with their contact onsets marked."""
+    p = np.array([pt.p_kpa for pt in result.points])
+    fig, ax = plt.subplots(figsize=(5.6, 3.8))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, ((i, j), sections) in enumerate(sorted(result.pores.items())):
+        c = colours[k % len(colours)]
+        ax.plot(
+            p, [s.min_width_mm for s in sections], "-", lw=1.2, color=c, label=f"pore ({i}, {j}) smallest"
+        )
+        ax.plot(p, [s.max_width_mm for s in sections], ":", lw=1.2, color=c, label=f"pore ({i}, {j}) largest")
+        if (i, j) in result.objects:
+            size, onset = result.objects[(i, j)]
+            ax.axhline(size, ls="--", lw=0.8, color=c)
+            if onset is not None:
+                ax.plot(
+                    [onset],
+                    [size],
+                    "v",
+                    ms=7,
+                    color=c,
+                    label=f"({i}, {j}) reaches {size:g} mm at {onset:.2f} kPa",
+                )
+    if result.pcr_kpa is not None:
+        ax.axvline(result.pcr_kpa, lw=0.8, color="0.5")
+        ax.annotate(
+            "pcr", (result.pcr_kpa, ax.get_ylim()[0]), xytext=(3, 3), textcoords="offset points", fontsize=8
+        )
+    ax.set_xlabel("p (kPa)")
+    ax.set_ylabel("pore width at mid-height (mm)")
+    ax.set_title(f"{result.design}: pore widths (smallest solid, largest dotted)", fontsize=9)
+    if len(result.pores) <= 4:
+        ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    _atomic(path, lambda q: fig.savefig(q, dpi=150, format="png"))
+    plt.close(fig)
+
+
 def write_summary(result: InflationResult, analytical_kpa: float, out_dir: Path) -> list[Path]:
-    """``pv.png`` and ``inflate.json`` into ``out_dir``; returns their paths."""
+    """``pv.png``, ``pores.csv``, ``pores.png`` and ``inflate.json`` into ``out_dir``; returns
+    their paths."""
     out_dir = Path(out_dir)
     png, js = out_dir / "pv.png", out_dir / "inflate.json"
+    paths = [png]
     try:
         plot_pv(result, analytical_kpa, png)
+        if result.pores:
+            paths += [out_dir / "pores.csv", out_dir / "pores.png"]
+            write_pores_csv(result, paths[-2])
+            plot_pores(result, paths[-1])
         text = json.dumps(result_dict(result, analytical_kpa), indent=2)
         _atomic(js, lambda p: p.write_text(text))
     except OSError as exc:
         raise StageError(f"inflate: cannot write into {out_dir}: {exc.strerror or exc}") from None
-    return [png, js]
+    return [*paths, js]
 
 
-__all__ = ["CSV_HEADER", "SERIES", "PathWriter", "plot_pv", "result_dict", "write_summary"]
+__all__ = [
+    "CONTACT_RULE",
+    "CSV_HEADER",
+    "SERIES",
+    "PathWriter",
+    "plot_pores",
+    "plot_pv",
+    "result_dict",
+    "write_summary",
+]

@@ -12,6 +12,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import ngsolve as ngs
 import numpy as np
@@ -48,6 +49,7 @@ class ModelRun:
     readings: list[list[CellMode]] = field(default_factory=list)
     windows: list[tuple[float, float, float]] = field(default_factory=list)
     seconds: dict[str, float] = field(default_factory=dict)
+    cache: dict[str, Any] = field(default_factory=dict, repr=False)  # derived data of the outputs
 
     @property
     def ndof(self) -> int:
@@ -103,7 +105,9 @@ class ModelRun:
         Returns the shift used (MPa)."""
         t0 = time.perf_counter()
         shift_mpa = definite_shift(self.forms, shifts_mpa)
-        self.seconds["shift_check"] = self.seconds.get("shift_check", 0.0) + time.perf_counter() - t0
+        # the Cholesky factorisations of K0 + sA at the trial shifts (the last one is the window's)
+        key = "cholesky_shifts"
+        self.seconds[key] = self.seconds.get(key, 0.0) + time.perf_counter() - t0
         self.solve_window(shift_mpa, k, " 1")
         return shift_mpa
 

@@ -130,6 +130,15 @@ def write_mode_series(run: ModelRun, result: FEResult, pvd: Path) -> list[Path]:
 
 
 def _triangles(run: ModelRun):
+    """The surface triangles (vertex numbers), their region numbers and thicknesses (mm), read
+    once per run (the mode series asks for them once per mode)."""
+    cached = run.cache.get("triangles")
+    if cached is None:
+        cached = run.cache["triangles"] = _read_triangles(run)
+    return cached
+
+
+def _read_triangles(run: ModelRun):
     mesh = run.shell.mesh
     names = mesh.GetBoundaries()
     thickness = run.shell.thickness_mm

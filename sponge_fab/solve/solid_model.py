@@ -106,18 +106,19 @@ def run_solid(
     return run
 
 
-def cylinder_vertices(body: SolidMesh, d: float):
-    """Per cylinder: the vertices of its cavity-side face (radius R + h/2)."""
+def cylinder_vertices(body: SolidMesh, d: float, face: str = "cyl"):
+    """Per cylinder: (row, col, x, y of its axis, vertex mask) of its cavity-side face (radius
+    R + h/2), or with ``face="pore"`` of its pore face (radius R - h/2)."""
     mesh = body.mesh
     names = mesh.GetBoundaries()
     members: dict[str, set[int]] = {}
     for el in mesh.Elements(ngs.BND):
-        if names[el.index].startswith("cyl_"):
+        if names[el.index].startswith(f"{face}_"):
             members.setdefault(names[el.index], set()).update(v.nr for v in el.vertices)
     out = []
     for i in range(body.geometry.rows):
         for j in range(body.geometry.cols):
             mask = np.zeros(mesh.nv, dtype=bool)
-            mask[list(members[f"cyl_{i}_{j}"])] = True
+            mask[list(members[f"{face}_{i}_{j}"])] = True
             out.append((i, j, (j + 0.5) * d, (i + 0.5) * d, mask))
     return out

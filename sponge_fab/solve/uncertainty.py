@@ -36,6 +36,11 @@ def shell_over_solid(h_over_r: float) -> tuple[float, bool]:
     return float(np.interp(h_over_r, x, y)), inside
 
 
+def signed_percent(fraction: float) -> str:
+    """``fraction`` as a signed percentage to 0.1 %: ``-0.00045`` is ``+0.0 %``, not ``-0.0 %``."""
+    return f"{round(100.0 * fraction, 1) + 0.0:+.1f} %"
+
+
 def model_uncertainty(design: Design, shell: FEResult | None = None, solid: FEResult | None = None) -> str:
     """One line for the build report: the shell-solid difference of pcr (measured on ``design`` when
     both results are given, else from the sweep at the design's thinnest and thickest wall)."""
@@ -43,7 +48,7 @@ def model_uncertainty(design: Design, shell: FEResult | None = None, solid: FERe
         diff = shell.pcr_kpa / solid.pcr_kpa - 1.0
         return (
             f"model uncertainty (measured on this design, {solid.supports}, {solid.load} load): shell "
-            f"{shell.pcr_kpa:.3f} kPa vs solid {solid.pcr_kpa:.3f} kPa, shell {100 * diff:+.1f} %"
+            f"{shell.pcr_kpa:.3f} kPa vs solid {solid.pcr_kpa:.3f} kPa, shell {signed_percent(diff)}"
         )
     data = sweep()
     hs = sorted({h for row in design.h for h in row})
@@ -52,7 +57,7 @@ def model_uncertainty(design: Design, shell: FEResult | None = None, solid: FERe
     for h in (hs[0], hs[-1]) if len(hs) > 1 else hs:
         ratio, inside = shell_over_solid(h / design.R)
         outside |= not inside
-        parts.append(f"{100 * (ratio - 1):+.1f} % at h/R = {h / design.R:.3f}")
+        parts.append(f"{signed_percent(ratio - 1)} at h/R = {h / design.R:.3f}")
     note = " (outside the swept h/R range: nearest end value)" if outside else ""
     return (
         f"model uncertainty (from the h/R sweep, periodic cell, L = {data['L']:g} mm, {data['load']} "
