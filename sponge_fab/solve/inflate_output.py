@@ -214,26 +214,21 @@ def plot_pores(result: InflationResult, path: Path) -> None:
     """Each pore's smallest and largest width at mid-height against the pressure, objects dashed
     with their contact onsets marked."""
     p = np.array([pt.p_kpa for pt in result.points])
-    fig, ax = plt.subplots(figsize=(5.6, 3.8))
+    fig, ax = plt.subplots(figsize=(7.2, 3.8))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, ((i, j), sections) in enumerate(sorted(result.pores.items())):
         c = colours[k % len(colours)]
-        ax.plot(
-            p, [s.min_width_mm for s in sections], "-", lw=1.2, color=c, label=f"pore ({i}, {j}) smallest"
-        )
-        ax.plot(p, [s.max_width_mm for s in sections], ":", lw=1.2, color=c, label=f"pore ({i}, {j}) largest")
+        label = f"pore ({i}, {j})"
         if (i, j) in result.objects:
             size, onset = result.objects[(i, j)]
             ax.axhline(size, ls="--", lw=0.8, color=c)
             if onset is not None:
-                ax.plot(
-                    [onset],
-                    [size],
-                    "v",
-                    ms=7,
-                    color=c,
-                    label=f"({i}, {j}) reaches {size:g} mm at {onset:.2f} kPa",
-                )
+                ax.plot([onset], [size], "v", ms=7, color=c)
+            label += f": {size:g} mm object " + (
+                f"at {onset:.2f} kPa" if onset is not None else "not reached"
+            )
+        ax.plot(p, [s.min_width_mm for s in sections], "-", lw=1.2, color=c, label=label)
+        ax.plot(p, [s.max_width_mm for s in sections], ":", lw=1.2, color=c)
     if result.pcr_kpa is not None:
         ax.axvline(result.pcr_kpa, lw=0.8, color="0.5")
         ax.annotate(
@@ -241,9 +236,14 @@ def plot_pores(result: InflationResult, path: Path) -> None:
         )
     ax.set_xlabel("p (kPa)")
     ax.set_ylabel("pore width at mid-height (mm)")
-    ax.set_title(f"{result.design}: pore widths (smallest solid, largest dotted)", fontsize=9)
-    if len(result.pores) <= 4:
-        ax.legend(fontsize=7, loc="best")
+    ax.set_title(f"{result.design}: pore widths at mid-height, {result.supports}", fontsize=9)
+    ax.plot([], [], "-", color="0.4", label="smallest width")
+    ax.plot([], [], ":", color="0.4", label="largest width")
+    if result.objects:
+        ax.plot([], [], "--", lw=0.8, color="0.4", label="object diameter")
+        ax.plot([], [], "v", color="0.4", label="contact onset")
+    if len(result.pores) <= 8:
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.tight_layout()
     _atomic(path, lambda q: fig.savefig(q, dpi=150, format="png"))
     plt.close(fig)
