@@ -304,6 +304,7 @@ def test_inflate_command_writes_the_path(tmp_path, templates):
         if c["contact_kpa"] is not None:  # the onset lies inside the path, where the width crosses 17.5
             k = next(k for k, w in enumerate(c["inscribed_mm"]) if w <= 17.5)
             assert min(p[k - 1], p[k]) - 1e-9 <= c["contact_kpa"] <= max(p[k - 1], p[k]) + 1e-9
+    assert data["design_key"] == load_design(design).inflation_key()  # what --onsets checks
     assert (out / "pores.png").stat().st_size > 0
     assert len(list(csv.DictReader((out / "pores.csv").open()))) == 4 * len(rows)
 

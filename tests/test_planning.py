@@ -501,3 +501,106 @@ def test_design_cli_check_fe_with_the_fe_stage(tmp_path, templates):
     h = load_design(out).h[0]
     # the shell FE asks for a thicker f1 wall than the analytical model's 2.5 mm (2.89 mm measured)
     assert h[0] > 2.6 and abs(h[1] - 1.5) < 0.1
+
+
+# -- predicted grasp / pinch pressures: contact onsets of an inflation (--onsets) ----------------
+def _onsets_file(tmp_path, design, onsets, supports="side walls fixed", key=None):
+    """An inflate.json as 'sponge-fab inflate' writes it (the keys the planners read)."""
+    cells = [
+        {
+            "row": c.row,
+            "col": c.col,
+            "object_diameter_mm": design.actuation.object_mm(c.row, c.col),
+            "contact_kpa": onsets.get((c.row, c.col)),
+        }
+        for c in design.cells
+    ]
+    path = tmp_path / "inflate.json"
+    data = {"design": design.name, "design_key": key or design.inflation_key(), "supports": supports}
+    path.write_text(json.dumps({**data, "cells": cells}))
+    return path
+
+
+def _fluidic_with_tubes(templates, keep_grasp: bool):
+    text = (templates / "fluidic2x1.yaml").read_text()
+    if not keep_grasp:
+        text = text.replace("  grasp:\n    cols: [3.30, 0.92]   # kPa\n", "")
+    text = text.replace("  source:", "  object_diameter: {cols: [6.35, 6.35]}\n  source:")
+    return design_from_dict(yaml.safe_load(text))
+
+
+def test_predicted_onsets_fill_the_grasp_windows_with_their_margin(tmp_path, templates):
+    from sponge_fab.planning.onsets import PREDICTED, load_onsets, onset_margin
+
+    design = _fluidic_with_tubes(templates, keep_grasp=False)
+    assert design.actuation.grasp is None
+    onsets = load_onsets(_onsets_file(tmp_path, design, {(0, 0): 3.4, (0, 1): 1.1}), design)
+    plan = pressure_windows(design, onsets=onsets)
+    m = onset_margin().rel
+    assert 0.3 < m < 0.4  # the nonlinear path's largest pcr error on the published samples (L25)
+    assert plan.grasp_source == PREDICTED
+    hold = plan.grasp[(0, 1)]
+    assert hold.kpa == 1.1 and hold.band.lo_kpa == pytest.approx(1.1 * (1 - m))
+    (w,) = plan.windows  # thin tube (0, 1) pinched, thick (0, 0) not: 1.1 (1 + m) .. 3.4 (1 - m)
+    assert w.grasp.lo_kpa == pytest.approx(1.1 * (1 + m)) and w.grasp.hi_kpa == pytest.approx(3.4 * (1 - m))
+
+
+def test_measured_grasp_wins_over_a_predicted_onset(tmp_path, templates):
+    from sponge_fab.planning.onsets import load_onsets
+
+    design = _fluidic_with_tubes(templates, keep_grasp=True)
+    onsets = load_onsets(_onsets_file(tmp_path, design, {(0, 0): 3.4, (0, 1): 1.1}), design)
+    plan = pressure_windows(design, onsets=onsets)
+    assert plan.grasp[(0, 1)].kpa == pytest.approx(0.92) and plan.grasp_source.startswith("user-supplied")
+
+
+def test_schedule_uses_predicted_pinch_onsets(tmp_path, templates):
+    from sponge_fab.planning.onsets import PREDICTED, load_onsets
+
+    design = _fluidic_with_tubes(templates, keep_grasp=False)
+    onsets = load_onsets(_onsets_file(tmp_path, design, {(0, 0): 3.4, (0, 1): 1.1}), design)
+    sched = mixing_schedule(design, 0.2, volume_ml=100, onsets=onsets)
+    assert (sched.ch1.row, sched.ch1.col) == (0, 0) and sched.ch1.pinch.kpa == 3.4
+    assert sched.as_dict()["pinch_source"] == PREDICTED
+    with pytest.raises(DesignError, match="predicted onsets: --onsets"):
+        mixing_schedule(design, 0.2, volume_ml=100)
+
+
+@pytest.mark.parametrize(
+    ("kind", "words"),
+    [
+        ("other design", "made for another design"),
+        ("periodic", "periodic-cell inflation stands for an infinite uniform array"),
+        ("not reached", "does not reach its 6.35 mm object on that path"),
+        ("not json", "not a JSON file"),
+    ],
+)
+def test_bad_onsets_file_exits_2_with_one_line(tmp_path, templates, kind, words):
+    from typer.testing import CliRunner
+
+    from sponge_fab.cli import app
+
+    design = _fluidic_with_tubes(templates, keep_grasp=False)
+    design_file = tmp_path / "fluidic.yaml"
+    design_file.write_text(
+        (templates / "fluidic2x1.yaml")
+        .read_text()
+        .replace("  grasp:\n    cols: [3.30, 0.92]   # kPa\n", "")
+        .replace("  source:", "  object_diameter: {cols: [6.35, 6.35]}\n  source:")
+    )
+    onsets = {(0, 0): 3.4, (0, 1): None if kind == "not reached" else 1.1}
+    path = _onsets_file(
+        tmp_path,
+        design,
+        onsets,
+        supports="periodic 2x2 cell" if kind == "periodic" else "side walls fixed",
+        key="0123456789abcdef" if kind == "other design" else None,
+    )
+    if kind == "not json":
+        path.write_text("{cells: oops")
+    res = CliRunner().invoke(app, ["predict", str(design_file), "--onsets", str(path)])
+    assert res.exit_code == 2 and words in res.output, res.output
+    assert len(res.output.strip().splitlines()) == 1
+    ok = _onsets_file(tmp_path, design, {(0, 0): 3.4, (0, 1): 1.1})
+    res = CliRunner().invoke(app, ["predict", str(design_file), "--onsets", str(ok)])
+    assert res.exit_code == 0 and "predicted (nonlinear FE contact onset)" in res.output, res.output

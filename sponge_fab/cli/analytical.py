@@ -22,6 +22,26 @@ ModelOpt = Annotated[
 ]
 
 
+OnsetsOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--onsets",
+        metavar="INFLATE.json",
+        help="Predicted grasp/pinch pressures: the contact onsets of 'sponge-fab inflate' on this "
+        "design (its inflate.json); measured actuation.grasp values still win.",
+    ),
+]
+
+
+def read_onsets(path: Path | None, design) -> dict[tuple[int, int], float] | None:
+    """The contact onsets of ``--onsets`` (None without the option); refusals are one line."""
+    if path is None:
+        return None
+    from sponge_fab.planning.onsets import load_onsets
+
+    return load_onsets(path, design)
+
+
 def _check_model(model: str | None) -> None:
     if model is not None and model not in MODELS:
         raise DesignError(f"--model = {model!r}: must be one of {', '.join(MODELS)}")
@@ -32,6 +52,7 @@ def _check_model(model: str | None) -> None:
 def predict_cmd(
     design_file: DesignFile,
     model: ModelOpt = None,
+    onsets: OnsetsOpt = None,
     as_json: JsonFlag = False,
 ) -> None:
     """Per-cell critical pressure (kPa) and lobe count, the actuation order and pressure windows."""
@@ -44,7 +65,7 @@ def predict_cmd(
     _check_model(model)
     design = load_design(design_file)
     cells = predict(design, model)
-    plan = pressure_windows(design, model, cells)
+    plan = pressure_windows(design, model, cells, onsets=read_onsets(onsets, design))
     groups = plan.groups
     warnings = design.warnings() + list(plan.warnings)
     if as_json:
@@ -84,6 +105,8 @@ def predict_cmd(
 
 
 def _print_windows(plan: WindowPlan, design: Design) -> None:
+    from sponge_fab.planning.onsets import PREDICTED, onset_margin
+
     m = 100 * plan.margin.rel
     console.print("Actuation order (row 0 / col 0 is the corner at the origin):")
     for k, g in enumerate(plan.groups):
@@ -119,7 +142,13 @@ def _print_windows(plan: WindowPlan, design: Design) -> None:
     console.print(f"Model margin +-{m:.1f} %: {plan.margin.source}.", highlight=False)
     if plan.grasp_source is not None:
         src = (design.actuation.source if design.actuation else None) or "no source given in actuation.source"
-        console.print(f"Grasp pressures are {plan.grasp_source} ({src}), not predicted.", highlight=False)
+        text = f"Grasp pressures: {plan.grasp_source}"
+        if "user-supplied" in plan.grasp_source:
+            text += f" ({src})"
+        if PREDICTED in plan.grasp_source:
+            margin = onset_margin()
+            text += f"; onsets read with +-{100 * margin.rel:.1f} %, the {margin.source}"
+        console.print(text + ".", highlight=False)
 
 
 @app.command(

@@ -11,7 +11,7 @@ from typing import Annotated
 import typer
 import yaml
 
-from sponge_fab.cli.analytical import ModelOpt, _check_model
+from sponge_fab.cli.analytical import ModelOpt, OnsetsOpt, _check_model, read_onsets
 from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, example, user_errors, write_files
 from sponge_fab.errors import DesignError, StageError
 
@@ -151,6 +151,7 @@ def schedule_cmd(
         ),
     ] = None,
     model: ModelOpt = None,
+    onsets: OnsetsOpt = None,
     as_json: JsonFlag = False,
 ) -> None:
     """Two-fluid mixing: time in each pressure state for a concentration, as a pressure program."""
@@ -160,7 +161,14 @@ def schedule_cmd(
     _check_model(model)
     eta = _ratio(ratio)
     design = load_design(design_file)
-    sched = mixing_schedule(design, eta, volume_ml=volume, total_time_s=total_time, model=model)
+    sched = mixing_schedule(
+        design,
+        eta,
+        volume_ml=volume,
+        total_time_s=total_time,
+        model=model,
+        onsets=read_onsets(onsets, design),
+    )
     csv_path = output or Path("build") / f"{design.name}_schedule.csv"
     png_path = csv_path.with_suffix(".png")
     title = f"{design.name}: eta = {100 * eta:.3g} %, T = {sched.T:.3f}"
@@ -191,8 +199,12 @@ def schedule_cmd(
         highlight=False,
     )
     console.print(
-        f"Pinch pressures are {d['pinch_source']}, not predicted "
-        f"({(design.actuation.source if design.actuation else '') or 'no source given'}).",
+        f"Pinch pressures: {d['pinch_source']}"
+        + (
+            f" ({(design.actuation.source if design.actuation else '') or 'no source given'})."
+            if "user-supplied" in d["pinch_source"]
+            else "."
+        ),
         highlight=False,
     )
     console.print(f"wrote {csv_path} and {png_path}")

@@ -11,6 +11,8 @@ Conventions (see ``docs/conventions.md``):
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import re
 import unicodedata
@@ -294,6 +296,18 @@ class Design(_Frozen):
                 f"inlet.offset = {inlet.offset:g} mm: the boss (diameter {inlet.boss_d:g} mm) "
                 f"runs off the {inlet.side} wall; need |offset| <= {wall_len / 2 - half_boss:g} mm"
             )
+
+    def inflation_key(self) -> str:
+        """16 hex digits of a hash of what a nonlinear inflation of this design depends on: the
+        design without its name, description and measured actuation data (the object diameters
+        stay in). ``inflate.json`` records it; the planners' ``--onsets`` checks it."""
+        data = self.model_dump(mode="json")
+        for key in ("name", "description"):
+            data.pop(key, None)
+        act = data.get("actuation") or {}
+        data["actuation"] = {"object_diameter": act.get("object_diameter")}
+        text = json.dumps(data, sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def replace(self, **changes: Any) -> Design:
         """A validated copy with ``changes`` applied (same forms as in a design file).

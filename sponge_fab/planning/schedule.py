@@ -124,7 +124,7 @@ class Schedule:
             "ratio_max": max_ratio(self.ch1.flow_ml_s, self.ch2.flow_ml_s),
             "channel_1": {"row": self.ch1.row, "col": self.ch1.col, "pinch_kpa": self.ch1.pinch.kpa},
             "channel_2": {"row": self.ch2.row, "col": self.ch2.col, "pinch_kpa": self.ch2.pinch.kpa},
-            "pinch_source": self.ch1.pinch.source,
+            "pinch_source": ", ".join(dict.fromkeys((self.ch1.pinch.source, self.ch2.pinch.source))),
             "setpoints_kpa": {
                 "both_closed": round(sp.closed_kpa, 6),
                 "fluid_1_only": round(sp.f1_only_kpa, 6),
@@ -135,17 +135,23 @@ class Schedule:
         }
 
 
-def channels(design: Design, margin: Margin, model: str | None = None) -> tuple[Channel, Channel]:
-    """Channel 1 (higher pinch) and channel 2 (lower pinch): the two cells with a non-zero flow."""
+def channels(
+    design: Design,
+    margin: Margin,
+    model: str | None = None,
+    onsets: dict[tuple[int, int], float] | None = None,
+) -> tuple[Channel, Channel]:
+    """Channel 1 (higher pinch) and channel 2 (lower pinch): the two cells with a non-zero flow.
+    ``onsets``: predicted pinch onsets (kPa by cell) where no measured pinch is given."""
     act = design.actuation
     if act is None or act.flow is None:
         raise DesignError("actuation.flow: a mixing schedule needs the flow rate (mL/s) of each tube")
     cells = predict(design, model)
-    pinch = cell_grasp(design, cells, margin)
+    pinch = cell_grasp(design, cells, margin, onsets)
     if pinch is None:
         raise DesignError(
             "actuation.grasp: a mixing schedule needs each tube's pinch pressure "
-            "(actuation.grasp, measured, or actuation.grasp_ratio)"
+            "(actuation.grasp, measured, actuation.grasp_ratio, or predicted onsets: --onsets)"
         )
     tubed = [c for c in cells if (act.flow_ml_s(c.row, c.col) or 0.0) > 0]
     if len(tubed) != 2:
@@ -185,16 +191,18 @@ def mixing_schedule(
     volume_ml: float | None = None,
     total_time_s: float | None = None,
     model: str | None = None,
+    onsets: dict[tuple[int, int], float] | None = None,
 ) -> Schedule:
     """The schedule giving concentration ``ratio`` of fluid 2, for a total dispensed volume (mL) or a
-    total flow time (s) (exactly one). Raises :class:`DesignError` for unreachable requests."""
+    total flow time (s) (exactly one). ``onsets``: predicted pinch onsets (kPa by cell) for tubes
+    without a measured pinch pressure. Raises :class:`DesignError` for unreachable requests."""
     if (volume_ml is None) == (total_time_s is None):
         raise DesignError("give the batch size: --volume ML (total dispensed) or --time S (total flow time)")
     for name, v in (("--volume", volume_ml), ("--time", total_time_s)):
         if v is not None and not v > 0:
             raise DesignError(f"{name} = {v:g}: must be positive")
     margin = model_margin(model or design.model)
-    ch1, ch2 = channels(design, margin, model)
+    ch1, ch2 = channels(design, margin, model, onsets)
     q1, q2 = ch1.flow_ml_s, ch2.flow_ml_s
     T = time_ratio(ratio, q1, q2)
     total = total_time_s if total_time_s is not None else float(volume_ml or 0.0) / (q1 + q2 * T)

@@ -6,7 +6,10 @@ Two kinds of numbers meet here and are kept apart:
 * **predicted** — the analytical pcr of each cell, widened by the model's known error
   (:func:`sponge_fab.planning.margin.model_margin`);
 * **user-supplied** — grasp/pinch pressures from the design's ``actuation`` block: measured per
-  cell (taken as they are) or a ratio to the predicted pcr (then widened by the same margin).
+  cell (taken as they are) or a ratio to the predicted pcr (then widened by the same margin);
+* **predicted (nonlinear FE)** — where no measured value is given, the contact onsets of an
+  inflation (``--onsets OUT/inflate.json``, :mod:`sponge_fab.planning.onsets`), widened by the
+  nonlinear model's own margin.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from dataclasses import dataclass
 
 from sponge_fab.analytical import CellPrediction, Group, actuation_groups, predict
 from sponge_fab.design import Design
+from sponge_fab.errors import DesignError
 from sponge_fab.planning.margin import Margin, model_margin
 
 # A window is selective when its upper edge is at least this much above its lower edge: a set-point
@@ -117,25 +121,42 @@ class WindowPlan:
 
 
 def cell_grasp(
-    design: Design, cells: list[CellPrediction], margin: Margin
+    design: Design,
+    cells: list[CellPrediction],
+    margin: Margin,
+    onsets: dict[tuple[int, int], float] | None = None,
 ) -> dict[tuple[int, int], Hold] | None:
-    """Grasp/pinch pressure of each cell from the design's ``actuation`` block (None if absent).
+    """Grasp/pinch pressure of each cell (None if neither the design nor ``onsets`` give any).
 
-    Measured values are taken as they are (band of zero width); a ratio multiplies the predicted
-    pcr and is widened by the model margin.
+    Measured values (``actuation.grasp``) are taken as they are (band of zero width) and win;
+    else a predicted contact onset from ``onsets`` (kPa by cell, :mod:`sponge_fab.planning.onsets`)
+    widened by the nonlinear model's margin; else ``actuation.grasp_ratio`` times the predicted
+    pcr, widened by the analytical margin. A cell left without any makes the whole set None only
+    when no cell has one; otherwise it is an error (one line) naming the cell.
     """
+    from sponge_fab.planning.onsets import PREDICTED, onset_margin
+
     act = design.actuation
-    if act is None or (act.grasp is None and act.grasp_ratio is None):
+    ratio = act.grasp_ratio if act else None
+    if (act is None or act.grasp is None) and ratio is None and not onsets:
         return None
     out = {}
     for c in cells:
-        measured = act.grasp_kpa(c.row, c.col)
+        measured = act.grasp_kpa(c.row, c.col) if act else None
+        onset = (onsets or {}).get((c.row, c.col))
         if measured is not None:
             out[(c.row, c.col)] = Hold(measured, Band(measured, measured), MEASURED)
-        else:
-            assert act.grasp_ratio is not None  # grasp or grasp_ratio is given (checked above)
-            p = act.grasp_ratio * c.pcr_kpa
+        elif onset is not None:
+            m = onset_margin().rel
+            out[(c.row, c.col)] = Hold(onset, Band(onset * (1 - m), onset * (1 + m)), PREDICTED)
+        elif ratio is not None:
+            p = ratio * c.pcr_kpa
             out[(c.row, c.col)] = Hold(p, Band(p * (1 - margin.rel), p * (1 + margin.rel)), RATIO)
+        else:
+            raise DesignError(
+                f"cell ({c.row},{c.col}): no grasp pressure (no measured actuation.grasp, no "
+                "contact onset in --onsets: give it an actuation.object_diameter and inflate again)"
+            )
     return out
 
 
@@ -144,17 +165,20 @@ def pressure_windows(
     model: str | None = None,
     cells: list[CellPrediction] | None = None,
     margin: Margin | None = None,
+    onsets: dict[tuple[int, int], float] | None = None,
 ) -> WindowPlan:
     """Group the cells by predicted pcr and give the window between each consecutive pair.
 
     ``cells`` defaults to ``predict(design, model)``; ``margin`` to the model's published error
     (:func:`model_margin`). Pass both to use other predictions (e.g. FE) with their own margin.
+    ``onsets``: predicted contact onsets (kPa by cell) for the grasp windows (see
+    :func:`cell_grasp`).
     """
     model = model or design.model
     cells = cells if cells is not None else predict(design, model)
     margin = margin or model_margin(model)
     groups = actuation_groups(cells)
-    grasp = cell_grasp(design, cells, margin)
+    grasp = cell_grasp(design, cells, margin, onsets)
     windows, warnings = [], []
     for k, (lo, hi) in enumerate(zip(groups, groups[1:], strict=False)):
         g_band = None
@@ -188,7 +212,7 @@ def pressure_windows(
                     f"actuation.grasp of cell ({c.row},{c.col}) = {g.kpa:.3g} kPa lies below its "
                     f"predicted pcr {c.pcr_kpa:.3g} kPa even after the margin: check the measurement"
                 )
-    source = None if grasp is None else next(iter(grasp.values())).source
+    source = None if grasp is None else ", ".join(dict.fromkeys(g.source for g in grasp.values()))
     return WindowPlan(margin, tuple(groups), tuple(windows), grasp, source, tuple(warnings))
 
 

@@ -116,6 +116,7 @@ class InflationResult:
     stopped: str = ""  # why the path ended early ("" if it reached its target)
     notes: list[str] = field(default_factory=list)
     timings_s: dict[str, float] = field(default_factory=dict)
+    design_key: str = ""  # Design.inflation_key() of the inflated design
     pattern: str | None = None  # the post-buckling pattern, read at ``pattern_at``
     pattern_at: PathPoint | None = None
     cells: list[CellMode] = field(default_factory=list)  # each cell's reading there
@@ -431,6 +432,7 @@ def inflate(
             compliance,
             imperfection,
         )
+        result.design_key = design.inflation_key()
         t_path = time.perf_counter()
         trace_path(problem, result, dv_ref * step_scale, dv_end, to_pressure_mpa, on_step, stop_at_pcr)
         times["path"] = time.perf_counter() - t_path

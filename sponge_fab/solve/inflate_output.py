@@ -144,6 +144,7 @@ def result_dict(result: InflationResult, analytical_kpa: float) -> dict:
         notes.insert(0, f"stopped early: {result.stopped}")
     return {
         "design": result.design,
+        "design_key": result.design_key,
         "model": "solid (neo-Hookean, mixed u-p, P3/P1disc), volume controlled",
         "supports": result.supports,
         "fidelity": result.fidelity,
