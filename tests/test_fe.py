@@ -387,25 +387,28 @@ def test_shift_above_a_buckling_pressure_is_caught(report):
 
 
 def test_refactorised_pencil_solves_like_a_fresh_factorisation():
-    """The pencil's one CHOLMOD factor (K0's ordering, refactorised in place for every shift, also
-    after a failed one) solves K0 + sA exactly as a factorisation of its own does."""
+    """The pencil's one CHOLMOD factor (one ordering per mesh, refactorised in place for every
+    shift, also after a failed one) solves K0 + sA exactly as a factorisation of its own does."""
     from sponge_fab.solve.buckling import Cholesky
     from sponge_fab.solve.model import build_model
 
     run = build_model(design_from_dict(SMALL), "coarse")
-    k0 = run.forms._k0_factor
-    assert k0 is not None
     with pytest.raises(NotDefinite):
         run.forms.cholesky(2.0e-3)  # above mode 1 (0.88 kPa): fails
+    shared = run.forms.pencil._symbolic
+    assert shared is not None
     fac = run.forms.cholesky(0.5e-3)
-    assert fac.factor is k0  # K0's symbolic analysis was reused (A's pattern lies inside K0's)
+    assert fac.factor is shared  # the one symbolic analysis, refactorised after the failed shift
     rhs = np.random.default_rng(1).standard_normal(run.forms.ndof)
-    fresh = Cholesky(run.forms.K + 0.5e-3 * run.forms.A, 0.5e-3)
-    assert fresh.factor is not k0
+    full = run.forms.matrix(0.5e-3)
+    fresh = Cholesky(full, 0.5e-3)
+    assert fresh.factor is not shared
     x, y = fac.solve(rhs), fresh.solve(rhs)
     assert np.linalg.norm(x - y) < 1e-10 * np.linalg.norm(y)
-    residual = (run.forms.K + 0.5e-3 * run.forms.A) @ x - rhs
-    assert np.linalg.norm(residual) < 1e-8 * np.linalg.norm(rhs)
+    assert np.linalg.norm(full @ x - rhs) < 1e-8 * np.linalg.norm(rhs)
+    # the operators from the lower triangles are the full symmetric products
+    v = np.random.default_rng(2).standard_normal(run.forms.ndof)
+    assert np.allclose(run.forms.K @ v + 0.5e-3 * (run.forms.A @ v), full @ v, rtol=1e-12, atol=0)
 
 
 def test_vertex_modes_are_scaled_by_the_longest_displacement_vector():

@@ -50,18 +50,30 @@ class Forms:
     space: ShellSpace
     free: ngs.BitArray
     idx: np.ndarray
-    K: sp.csr_matrix
-    A: sp.csr_matrix
+    pencil: LowerPencil  # K0 and A, lower triangles on one pattern (the only copy kept)
     prebuckling: ngs.GridFunction
     follower: bool
     seconds: dict[str, float] = field(default_factory=dict)
     _factors: dict[float, Factor | Cholesky] = field(default_factory=dict)
-    _pencil: LowerPencil | None = None
-    _k0_factor: Any = None  # K0's CHOLMOD factor (pre-buckling solve): its symbolic part is reused
 
     @property
     def ndof(self) -> int:
         return len(self.idx)
+
+    @property
+    def K(self) -> sla.LinearOperator:
+        """K0 as an operator (products from its lower triangle)."""
+        return self.pencil.operator(1.0, 0.0)
+
+    @property
+    def A(self) -> sla.LinearOperator:
+        """A as an operator (products from its lower triangle)."""
+        return self.pencil.operator(0.0, 1.0)
+
+    def matrix(self, shift_mpa: float) -> sp.csr_matrix:
+        """``K0 + shift A`` as a full symmetric sparse matrix (for checks; the solver never forms it)."""
+        low = self.pencil.lower(shift_mpa)
+        return (low + sp.tril(low, -1).T).tocsr()
 
     def factor(self, shift_mpa: float) -> Factor | Cholesky:
         """The factorised ``K0 + shift A``: the Cholesky factor if :meth:`cholesky` made one at this
@@ -80,15 +92,12 @@ class Forms:
         if isinstance(fac, Cholesky):
             return fac
         t0 = time.perf_counter()
-        if self._pencil is None:
-            self._pencil = LowerPencil(self.K, self.A, self._k0_factor)
-            self._k0_factor = None
         # the pencil's one factor is refactorised: earlier Cholesky factors of this mesh are gone
         for s in [s for s, f in self._factors.items() if isinstance(f, Cholesky)]:
             del self._factors[s]
         try:
             with threadpool_limits(BLAS_THREADS):
-                fac = self._pencil.cholesky(shift_mpa)
+                fac = self.pencil.cholesky(shift_mpa)
         finally:
             self.seconds["factorise"] = self.seconds.get("factorise", 0.0) + time.perf_counter() - t0
         self._factors[shift_mpa] = fac
@@ -98,9 +107,8 @@ class Forms:
         """Drop the kept factorisations and the assembled matrices (their memory) once no further
         window will be solved on this mesh; the space and the pre-buckling state stay."""
         self._factors.clear()
-        self._pencil = None
         empty = sp.csr_matrix((self.ndof, self.ndof))
-        self.K, self.A = empty, empty
+        self.pencil = LowerPencil(empty, empty)
 
     def full(self, vec: np.ndarray) -> np.ndarray:
         """A free-dof vector as a full coefficient vector of the compound space."""
@@ -114,10 +122,10 @@ class Factor:
 
     def __init__(self, forms: Forms, shift_mpa: float) -> None:
         n = forms.space.fes.ndof
-        ks = (forms.K + shift_mpa * forms.A).tocoo()
-        low = ks.row >= ks.col
-        rows, cols = forms.idx[ks.row[low]], forms.idx[ks.col[low]]
-        mat = ngs.la.SparseMatrixd.CreateFromCOO(rows, cols, ks.data[low], n, n)
+        low = forms.pencil.lower(shift_mpa).tocoo()
+        rows, cols = forms.idx[low.row], forms.idx[low.col]
+        mat = ngs.la.SparseMatrixd.CreateFromCOO(rows, cols, low.data, n, n)
+        del low
         self.shift_mpa = shift_mpa
         self._idx = forms.idx
         self._inv = mat.Inverse(forms.free, inverse="sparsecholesky")
@@ -177,8 +185,7 @@ def assemble_forms(
         f = pressure_load(space, sign)
         gf0 = ngs.GridFunction(space.fes)
         gf0.vec.FV().NumPy()[idx] = k0.solve(f.vec.FV().NumPy()[idx])  # the moments are not needed
-        k0_factor = k0.factor  # its ordering and supernodes serve K0 + sA too (LowerPencil)
-        del k0
+        del k0  # (its symbolic part would serve K0 + sA too, but it holds the whole factor)
         times["prebuckling"] = time.perf_counter() - t0
     with progress.step("assemble load stiffness KG - d2V"), ngs.TaskManager():
         t0 = time.perf_counter()
@@ -188,9 +195,11 @@ def assemble_forms(
     A = _free_block(b.mat, idx, n)  # symmetric: the form is (see load_stiffness)
     del b
     times["to_scipy"] += time.perf_counter() - t0
-    forms = Forms(space, free, idx, K, A, gf0, follower, times)
-    forms._k0_factor = k0_factor
-    return forms
+    t0 = time.perf_counter()
+    pencil = LowerPencil(K, A)
+    del K, A  # the pencil's lower triangles are the only copy kept
+    times["to_scipy"] += time.perf_counter() - t0
+    return Forms(space, free, idx, pencil, gf0, follower, times)
 
 
 def _free_block(mat, idx: np.ndarray, n: int) -> sp.csr_matrix:
@@ -340,15 +349,16 @@ class LowerPencil:
     kept), in cvxopt's index form. ``K0 + s A`` is then a data vector for any ``s``, every such
     matrix has the same pattern, and CHOLMOD's symbolic analysis (fill-reducing ordering,
     supernodes) is done once per mesh; each factorisation refactorises that one factor in place
-    (after a failed one too). So at most one Cholesky factor of a mesh is alive at a time."""
+    (after a failed one too). So at most one Cholesky factor of a mesh is alive at a time.
 
-    def __init__(self, K: sp.spmatrix, A: sp.spmatrix, symbolic_of_K: Any = None) -> None:
-        """``symbolic_of_K``: a CHOLMOD factor of K0's lower triangle (from the pre-buckling
-        solve), reused when A's pattern lies inside K0's (then the pencil's pattern is K0's)."""
+    It is the only copy of K0 and A that a mesh keeps: products come from the lower triangles
+    (:meth:`operator`), the LDL^T windows take :meth:`lower`. On the L46 4 x 4 the full CSR
+    matrices and a separate pencil had raised the peak from 1.67 to 1.83 GB."""
+
+    def __init__(self, K: sp.spmatrix, A: sp.spmatrix) -> None:
         from cvxopt import matrix
 
         lk, la = sp.tril(K, format="coo"), sp.tril(A, format="coo")
-        nnz_k = lk.nnz
         n = K.shape[0]
         rows = np.concatenate([lk.row, la.row])
         cols = np.concatenate([lk.col, la.col])
@@ -363,16 +373,41 @@ class LowerPencil:
         if not (np.array_equal(k.indptr, a.indptr) and np.array_equal(k.indices, a.indices)):
             raise StageError("FE: K0 and A could not be put on one sparsity pattern")  # never seen
         self.n = n
-        self._k, self._a = k.data, a.data
+        self._low = k  # K0's lower triangle (CSC); A's values on the same pattern:
+        self._a = a.data
+        del a
+        self._diag_k = k.diagonal()
+        self._diag_a = sp.csc_matrix((self._a, k.indices, k.indptr), shape=(n, n)).diagonal()
         self._rows = matrix(k.indices.astype(int))
         self._cols = matrix(np.repeat(np.arange(n), np.diff(k.indptr)).astype(int))
-        self._symbolic: Any = symbolic_of_K if k.nnz == nnz_k else None
+        self._symbolic: Any = None
+
+    def lower(self, shift_mpa: float) -> sp.csc_matrix:
+        """The lower triangle of ``K0 + shift A`` (CSC, the pencil's pattern)."""
+        low = self._low
+        return sp.csc_matrix((low.data + shift_mpa * self._a, low.indices, low.indptr), shape=low.shape)
+
+    def operator(self, k: float, a: float) -> sla.LinearOperator:
+        """``k K0 + a A`` as a symmetric operator: ``L x + L' x - diag(L) x`` of its lower triangle."""
+        base = self._low
+        data = base.data if (k, a) == (1.0, 0.0) else k * base.data + a * self._a
+        low = sp.csc_matrix((data, base.indices, base.indptr), shape=base.shape)
+        diag = k * self._diag_k + a * self._diag_a
+        lt = low.T  # CSR view, no copy
+
+        def apply(x: np.ndarray) -> np.ndarray:
+            x = np.asarray(x).reshape(-1)
+            return low @ x + lt @ x - diag * x
+
+        return sla.LinearOperator(low.shape, matvec=apply, dtype=float)
 
     def matrix(self, shift_mpa: float) -> Any:
         """``K0 + shift A`` (lower triangle) as a cvxopt sparse matrix on the pencil's pattern."""
         from cvxopt import matrix, spmatrix
 
-        return spmatrix(matrix(self._k + shift_mpa * self._a), self._rows, self._cols, (self.n, self.n))
+        return spmatrix(
+            matrix(self._low.data + shift_mpa * self._a), self._rows, self._cols, (self.n, self.n)
+        )
 
     def cholesky(self, shift_mpa: float) -> Cholesky:
         """The Cholesky factor of ``K0 + shift A``: with K0 positive definite (supported), it
