@@ -12,18 +12,20 @@ import re
 from dataclasses import replace
 
 import meshio
+import ngsolve as ngs
 import numpy as np
 import pytest
+import scipy.sparse as sp
 from typer.testing import CliRunner
 
 from sponge_fab.analytical.shell import mode_pressures, ring_limit
 from sponge_fab.cli import app
 from sponge_fab.design import design_from_dict, load_design
-from sponge_fab.mesh import mesh_surface, tube_surface
+from sponge_fab.mesh import cavity_surface, maxh_for, mesh_surface, tube_surface
 from sponge_fab.solve import analyse
-from sponge_fab.solve.buckling import NotDefinite, assemble_forms, definite_shift, window
+from sponge_fab.solve.buckling import NotDefinite, _free_block, assemble_forms, definite_shift, window
 from sponge_fab.solve.modes import CellMode, classify, participating, ring_fourier, vertex_displacement
-from sponge_fab.solve.shell import shell_space
+from sponge_fab.solve.shell import _frame, _stress, shell_space, stiffness
 
 R, H, E, NU = 10.0, 1.5, 0.234, 0.49995  # the published cylinder and the material card's tangent
 
@@ -384,6 +386,53 @@ def test_shift_above_a_buckling_pressure_is_caught(report):
         f"mode 1 there {1000 * again:.4f} kPa"
     )
     assert moved == pytest.approx(0.9 * good) and again == pytest.approx(good, rel=1e-6)
+
+
+def _monolithic_k0(space) -> ngs.BilinearForm:
+    """K0 as one condensed form with the Regge interpolation inside the membrane integrand (as it
+    was assembled before the split): the reference for :func:`stiffness`."""
+    mesh, E, nu, h = space.shell.mesh, space.E, space.nu, space.h
+    nv, cnv, P = _frame(mesh)
+    (u, m, al), (v, dm, dal) = space.fes.TnT()
+    m, al, dm, dal = m.Trace(), al.Trace(), dm.Trace(), dal.Trace()
+    regge = ngs.HCurlCurl(mesh, order=space.shell.order - 1, discontinuous=True)
+    gu, gv = ngs.Grad(u).Trace(), ngs.Grad(v).Trace()
+    eu, ev = ngs.Interpolate(ngs.Sym(P * gu), regge), ngs.Interpolate(ngs.Sym(P * gv), regge)
+    hu = (u.Operator("hesseboundary").trans * nv).Reshape((3, 3))
+    hv = (v.Operator("hesseboundary").trans * nv).Reshape((3, 3))
+    cm = (1 + nu) / E * (m - nu / (1 + nu) * ngs.Trace(m) * P)
+    a = ngs.BilinearForm(space.fes, symmetric=True, condense=True)
+    a += h * ngs.InnerProduct(_stress(eu, P, E, nu), ev) * ngs.ds
+    a += -12 / h**3 * ngs.InnerProduct(cm, dm) * ngs.ds
+    a += (ngs.InnerProduct(dm, hu) + ngs.InnerProduct(m, hv)) * ngs.ds
+    edge = -m[cnv, cnv] * (gv[nv, cnv] - dal * cnv) - dm[cnv, cnv] * (gu[nv, cnv] - al * cnv)
+    a += edge * ngs.ds(element_boundary=True)
+    a.Assemble()
+    return a
+
+
+@pytest.mark.parametrize(
+    ("case", "order"), [("periodic L36 cell", 2), ("walled 1 x 2", 2), ("walled 1 x 2", 3)]
+)
+def test_split_stiffness_is_the_monolithic_form(templates, report, case, order):
+    """K0 assembled in parts (bending condensed, the membrane as B^T D B added after the
+    condensation) is the condensed whole form on the free dofs, to rounding: on the periodic cell
+    and on a walled design with clamped side walls, at the shell's order and one above."""
+    periodic = case.startswith("periodic")
+    design = load_design(templates / "paper_L36.yaml") if periodic else design_from_dict(SMALL)
+    surface = cavity_surface(design, periodic)
+    shell = mesh_surface(surface, maxh_for(surface, design.R, "coarse"), order)
+    mat = design.material
+    space = shell_space(shell, mat.E_mpa, mat.nu, clamped=None if periodic else "wall_.*", periodic=periodic)
+    idx = np.flatnonzero(np.array([space.free[i] for i in range(len(space.free))], dtype=bool))
+    n = space.fes.ndof
+    with ngs.TaskManager():
+        ref = _free_block(_monolithic_k0(space).mat, idx, n)
+        bending, membrane = stiffness(space)
+        split = _free_block(bending.mat, idx, n) + _free_block(membrane, idx, n)
+    diff = sp.linalg.norm(split - ref) / sp.linalg.norm(ref)
+    report(f"K0 split vs monolithic, {case}, order {order}, {len(idx)} free dofs: rel. Frobenius {diff:.1e}")
+    assert diff < 1e-10
 
 
 def test_vertex_modes_are_scaled_by_the_longest_displacement_vector():

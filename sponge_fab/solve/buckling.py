@@ -146,11 +146,11 @@ def assemble_forms(
     idx = np.flatnonzero(np.array([free[i] for i in range(len(free))], dtype=bool))
     with progress.step(f"assemble stiffness K0 ({len(idx)} dofs)"), ngs.TaskManager():
         t0 = time.perf_counter()
-        a = stiffness(space, spring)
+        a, membrane = stiffness(space, spring)
         times["assemble_K0"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    K = _free_block(a.mat, idx, n)
-    del a
+    K = _free_block(a.mat, idx, n) + _free_block(membrane, idx, n)  # see stiffness()
+    del a, membrane
     times["to_scipy"] = time.perf_counter() - t0
     with progress.step("pre-buckling state (factorise K0, solve)"), threadpool_limits(BLAS_THREADS):
         t0 = time.perf_counter()
@@ -178,14 +178,19 @@ def assemble_forms(
 
 
 def _free_block(mat, idx: np.ndarray, n: int) -> sp.csr_matrix:
-    """The free-dof block ``mat[idx][:, idx]`` of an assembled NGSolve matrix, read from its CSR
-    arrays in place (no COO copy) and filtered in one pass: the peak memory of the conversion is
-    a few index arrays of the matrix's size, not several copies of the matrix."""
-    vals, cols, rowptr = mat.CSR()  # ``mat`` may cover the first dofs only (A: the displacements)
+    """The free-dof block ``mat[idx][:, idx]`` of an assembled NGSolve matrix (or a scipy CSR
+    matrix), read from its CSR arrays in place (no COO copy) and filtered in one pass: the peak
+    memory of the conversion is a few index arrays of the matrix's size, not several copies of the
+    matrix."""
+    # ``mat`` may cover the first dofs only (A and the membrane stiffness: the displacements)
+    if sp.issparse(mat):
+        vals, cols, rowptr, height = mat.data, mat.indices, mat.indptr, mat.shape[0]
+    else:
+        (vals, cols, rowptr), height = mat.CSR(), mat.height
     vals, cols = np.asarray(vals), np.asarray(cols)
     ptr: np.ndarray = np.asarray(rowptr, dtype=np.int64)
     counts = ptr[1:] - ptr[:-1]
-    rows = np.repeat(np.arange(mat.height, dtype=np.int32), counts)
+    rows = np.repeat(np.arange(height, dtype=np.int32), counts)
     new = np.full(n, -1, dtype=np.int32)
     new[idx] = np.arange(len(idx), dtype=np.int32)
     rows, cols = new[rows], new[cols]

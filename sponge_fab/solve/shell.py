@@ -34,6 +34,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import ngsolve as ngs
+import numpy as np
+import scipy.sparse as sp
 from ngsolve import BND, Cross, Grad, Id, InnerProduct, OuterProduct, Sym, Trace, specialcf
 
 from sponge_fab.mesh import ShellMesh
@@ -100,48 +102,77 @@ def _stress(e, P, E: float, nu: float):
     return E / (1 - nu**2) * ((1 - nu) * e + nu * Trace(e) * P)
 
 
-def _compliance(s, P, E: float, nu: float):
-    return (1 + nu) / E * (s - nu / (1 + nu) * Trace(s) * P)
-
-
 def stiffness(
-    space: ShellSpace,
-    spring: tuple[str, float] | None = None,
-    shifted: tuple[float, ngs.CoefficientFunction, float, bool] | None = None,
-) -> ngs.BilinearForm:
-    """Assembled, statically condensed linear shell stiffness K0 (N/mm).
+    space: ShellSpace, spring: tuple[str, float] | None = None
+) -> tuple[ngs.BilinearForm, sp.csr_matrix]:
+    """The linear shell stiffness K0 (N/mm) in two parts, ``(bending, membrane)``: K0 is their sum.
 
-    ``shifted`` = (sigma, u0, sign, follower) assembles ``K0 + sigma (KG - d2V)`` instead: the
-    tangent stiffness at pressure sigma, positive definite below the first buckling pressure.
+    ``bending`` is the assembled form of the bending and coupling terms, statically condensed
+    (the moments eliminated); ``membrane`` is the membrane stiffness (:func:`membrane_stiffness`)
+    on the displacement dofs, the compound space's first block. The membrane term couples
+    displacements only, and every displacement dof stays in the condensed system, so adding it
+    after the condensation gives exactly the condensed form of the whole K0.
 
     ``spring`` = (edge regex, stiffness per length in N/mm^2) adds a weak axial spring
     ``k u_z v_z`` on those edges (removes the axial rigid motion of a free tube).
     """
     mesh, E, nu, h = space.shell.mesh, space.E, space.nu, space.h
-    k = space.shell.order
-    nv, cnv, P = _frame(mesh)
+    nv, cnv, _ = _frame(mesh)
     (u, m, al), (v, dm, dal) = space.fes.TnT()
     m, al, dm, dal = m.Trace(), al.Trace(), dm.Trace(), dal.Trace()
-    regge = ngs.HCurlCurl(mesh, order=k - 1, discontinuous=True)
     gu, gv = Grad(u).Trace(), Grad(v).Trace()
-    eu = ngs.Interpolate(Sym(P * gu), regge)
-    ev = ngs.Interpolate(Sym(P * gv), regge)
     hu = (u.Operator("hesseboundary").trans * nv).Reshape((3, 3))
     hv = (v.Operator("hesseboundary").trans * nv).Reshape((3, 3))
     a = ngs.BilinearForm(space.fes, symmetric=True, condense=True)
-    a += (h * InnerProduct(_stress(eu, P, E, nu), ev)).Compile() * ngs.ds
-    a += (-12 / h**3 * InnerProduct(_compliance(m, P, E, nu), dm)).Compile() * ngs.ds
+    # -12/h^3 C^-1 m : dm with C^-1 m = (1+nu)/E (m - nu/(1+nu) tr(m) P), written as two terms
+    # (m and dm are tangential, so P : dm = tr dm): NGSolve evaluates a term once per pair of
+    # proxy components it couples, 9 + 9 pairs here instead of 81
+    c = -12 / h**3 * (1 + nu) / E
+    a += (c * InnerProduct(m, dm)) * ngs.ds
+    a += (-nu / (1 + nu) * c * Trace(m) * Trace(dm)) * ngs.ds
     a += (InnerProduct(dm, hu) + InnerProduct(m, hv)).Compile() * ngs.ds
-    a += (
-        -m[cnv, cnv] * (gv[nv, cnv] - dal * cnv) - dm[cnv, cnv] * (gu[nv, cnv] - al * cnv)
-    ).Compile() * ngs.ds(element_boundary=True)
+    # -m_nn (d_mu v_nu - dalpha_mu) - dm_nn (d_mu u_nu - alpha_mu) on the element edges, one term
+    # per proxy pair: a single term is evaluated whole for each of its 216 component pairs (2x
+    # slower)
+    edge = ngs.ds(element_boundary=True)
+    mnn, dmnn = m[cnv, cnv], dm[cnv, cnv]
+    for term in (-mnn * gv[nv, cnv], -dmnn * gu[nv, cnv], mnn * (dal * cnv), dmnn * (al * cnv)):
+        a += term * edge
     if spring is not None:
         a += spring[1] * u[2] * v[2] * ngs.ds(definedon=mesh.BBoundaries(spring[0]))
-    if shifted is not None:
-        sigma, u0, sign, follower = shifted
-        a += (sigma * _load_integrand(space, u0, sign, follower, u, v)) * ngs.ds
     a.Assemble()
-    return a
+    return a, membrane_stiffness(space)
+
+
+def membrane_stiffness(space: ShellSpace) -> sp.csr_matrix:
+    """The membrane stiffness ``int h C(I_R eps(u)) : I_R eps(v)`` (N/mm) on the displacement
+    dofs, as ``B^T D B``: ``B`` the canonical Regge interpolation of the surface strain (a sparse
+    operator from the displacements to the discontinuous Regge space), ``D`` the C-weighted Regge
+    mass matrix (block diagonal). The same matrix as the form with ``Interpolate()`` inside (to
+    rounding), which redid the interpolation at every element for the trial and the test side.
+    """
+    mesh, E, nu, h = space.shell.mesh, space.E, space.nu, space.h
+    k = space.shell.order
+    _, _, P = _frame(mesh)
+    fes_u = space.fes.components[0]
+    regge = ngs.HCurlCurl(mesh, order=k - 1, discontinuous=True)
+    # the Regge dofs are tangential-tangential moments, which see grad_S u only through
+    # sym(P grad_S u): interpolating grad_S u itself gives the same B, 3x faster
+    interp = ngs.comp.ConvertOperator(fes_u, regge, trial_cf=Grad(fes_u.TrialFunction()).Trace(), vb=BND)
+    e, f = regge.TnT()
+    d = ngs.BilinearForm(regge)
+    # at the integration order of the form with Interpolate(): NGSolve takes trial + test order,
+    # 2k for the displacements, 2(k - 1) for the Regge space
+    d += (h * InnerProduct(_stress(e.Trace(), P, E, nu), f.Trace())).Compile() * ngs.ds(bonus_intorder=2)
+    d.Assemble()
+    b, dm = _csr(interp), _csr(d.mat)
+    return (b.T @ (dm @ b)).tocsr()
+
+
+def _csr(mat) -> sp.csr_matrix:
+    """An NGSolve sparse matrix (all entries stored) as a scipy CSR copy."""
+    vals, cols, rowptr = mat.CSR()
+    return sp.csr_matrix((np.array(vals), np.array(cols), np.array(rowptr)), shape=(mat.height, mat.width))
 
 
 def pressure_load(space: ShellSpace, sign: float = 1.0) -> ngs.LinearForm:
@@ -200,6 +231,7 @@ __all__ = [
     "ShellSpace",
     "load_stiffness",
     "membrane_force",
+    "membrane_stiffness",
     "pressure_load",
     "shell_space",
     "stiffness",
