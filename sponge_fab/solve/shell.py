@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import ngsolve as ngs
 import numpy as np
 import scipy.sparse as sp
-from ngsolve import BND, Cross, Grad, Id, InnerProduct, OuterProduct, Sym, Trace, specialcf
+from ngsolve import BND, CacheCF, Cross, Grad, Id, InnerProduct, OuterProduct, Sym, Trace, specialcf
 
 from sponge_fab.mesh import ShellMesh
 
@@ -133,10 +133,17 @@ def stiffness(
     a += (InnerProduct(dm, hu) + InnerProduct(m, hv)).Compile() * ngs.ds
     # -m_nn (d_mu v_nu - dalpha_mu) - dm_nn (d_mu u_nu - alpha_mu) on the element edges, one term
     # per proxy pair: a single term is evaluated whole for each of its 216 component pairs (2x
-    # slower)
+    # slower); the geometry factors are cached (CacheCF: computed once per integration point, not
+    # once per component pair)
     edge = ngs.ds(element_boundary=True)
-    mnn, dmnn = m[cnv, cnv], dm[cnv, cnv]
-    for term in (-mnn * gv[nv, cnv], -dmnn * gu[nv, cnv], mnn * (dal * cnv), dmnn * (al * cnv)):
+    cnn, ncn, cn = CacheCF(OuterProduct(cnv, cnv)), CacheCF(OuterProduct(nv, cnv)), CacheCF(cnv)
+    mnn, dmnn = InnerProduct(m, cnn), InnerProduct(dm, cnn)
+    for term in (
+        -mnn * InnerProduct(gv, ncn),
+        -dmnn * InnerProduct(gu, ncn),
+        mnn * (dal * cn),
+        dmnn * (al * cn),
+    ):
         a += term * edge
     if spring is not None:
         a += spring[1] * u[2] * v[2] * ngs.ds(definedon=mesh.BBoundaries(spring[0]))
