@@ -160,17 +160,20 @@ def membrane_stiffness(space: ShellSpace) -> sp.csr_matrix:
     """
     mesh, E, nu, h = space.shell.mesh, space.E, space.nu, space.h
     k = space.shell.order
-    _, _, P = _frame(mesh)
     fes_u = space.fes.components[0]
     regge = ngs.HCurlCurl(mesh, order=k - 1, discontinuous=True)
     # the Regge dofs are tangential-tangential moments, which see grad_S u only through
     # sym(P grad_S u): interpolating grad_S u itself gives the same B, 3x faster
     interp = ngs.comp.ConvertOperator(fes_u, regge, trial_cf=Grad(fes_u.TrialFunction()).Trace(), vb=BND)
     e, f = regge.TnT()
+    e, f = e.Trace(), f.Trace()
+    # h C(e) : f with C(e) = E/(1-nu^2) ((1-nu) e + nu tr(e) P), as two terms (f is tangential, so
+    # P : f = tr f; 9 + 9 component pairs instead of 81), at the integration order of the form with
+    # Interpolate(): NGSolve takes trial + test order, 2k for the displacements, 2(k - 1) here
+    c = E / (1 - nu**2) * h
     d = ngs.BilinearForm(regge)
-    # at the integration order of the form with Interpolate(): NGSolve takes trial + test order,
-    # 2k for the displacements, 2(k - 1) for the Regge space
-    d += (h * InnerProduct(_stress(e.Trace(), P, E, nu), f.Trace())).Compile() * ngs.ds(bonus_intorder=2)
+    d += ((1 - nu) * c * InnerProduct(e, f)) * ngs.ds(bonus_intorder=2)
+    d += (nu * c * Trace(e) * Trace(f)) * ngs.ds(bonus_intorder=2)
     d.Assemble()
     b, dm = _csr(interp), _csr(d.mat)
     return (b.T @ (dm @ b)).tocsr()
