@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import meshio
 import ngsolve as ngs
@@ -42,6 +43,7 @@ class SolidRun:
     seconds: dict[str, float] = field(default_factory=dict)
     shift_mpa: float = 0.0  # the Lanczos shift used (0 after the unshifted fallback)
     fallback: str = ""  # why the shifted solve was replaced by an unshifted one ("" if it was not)
+    cache: dict[str, Any] = field(default_factory=dict, repr=False)  # derived data of the outputs
 
     @property
     def shell(self) -> SolidMesh:
