@@ -460,6 +460,24 @@ def test_split_stiffness_is_the_monolithic_form(templates, report, case, order):
     assert diff < 1e-10
 
 
+def test_definite_window_equals_the_buckling_mode_window():
+    """At a proven shift the window is solved as the standard problem L^-1 P K0 P' L^-T; the same
+    shift through ARPACK's buckling mode with an LDL^T factor gives the same pressures and modes."""
+    from sponge_fab.solve.buckling import Factor
+    from sponge_fab.solve.model import build_model
+
+    run = build_model(design_from_dict(SMALL), "coarse")
+    shift = definite_shift(run.forms, [0.7e-3])
+    p_std, v_std = window(run.forms, shift, 6)
+    run.forms._factors[shift] = Factor(run.forms, shift)  # the indefinite windows' path
+    p_buck, v_buck = window(run.forms, shift, 6)
+    assert p_std == pytest.approx(p_buck, rel=1e-8)
+    K = run.forms.matrix(0.0)
+    for j in range(3):  # the lowest three are distinct: their vectors must be parallel
+        a, b = v_std[:, j], v_buck[:, j]
+        assert abs(a @ (K @ b)) / np.sqrt((a @ (K @ a)) * (b @ (K @ b))) > 1 - 1e-8
+
+
 def test_vertex_modes_are_scaled_by_the_longest_displacement_vector():
     """The mode picture draws the largest displacement as a quarter of R: the vertex modes are
     scaled by the longest displacement vector, not by the largest single component."""

@@ -272,8 +272,10 @@ def _definite_window(K: sp.spmatrix, fac: Cholesky, k: int, tol: float, ncv: int
     solves, a K0 product); the buckling mode also takes K0-inner products, two more K0 products a
     step. Returns (p, phi) as the buckling mode does."""
     lam_mu, y = sla.eigsh(fac.whitened(K), k=k, which="LA", tol=tol, ncv=ncv, v0=v0)
-    if np.any(lam_mu <= 1.0):  # a pressure at infinity or below s: not possible above a proof
-        raise StageError(f"FE: the definite window gave mu = {lam_mu.min():.6g} <= 1")
+    # mu < 1 is a negative pressure (a mode the load stiffens; the caller drops p <= 0), mu = 1 a
+    # pressure at infinity (dropped here); mu <= 0 cannot occur above a proven shift
+    keep = lam_mu != 1.0
+    lam_mu, y = lam_mu[keep], y[:, keep]
     return fac.shift_mpa * lam_mu / (lam_mu - 1.0), fac.unwhiten(y)
 
 
