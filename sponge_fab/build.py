@@ -46,6 +46,7 @@ STAGE_LABELS = {
     "molds": "casting molds and their checks",
     "analytical": "analytical model",
     "fe": "meshing and FE buckling analysis",
+    "nonlinear": "nonlinear inflation (solid, volume controlled)",
     "export": "writing STEP / STL / 3MF",
     "report": "report",
 }
@@ -68,10 +69,13 @@ LIBRARIES = (
 
 @dataclass(frozen=True)
 class BuildOptions:
-    """What to run: ``fe`` False skips the FE stage; ``fidelity`` picks the FE mesh."""
+    """What to run: ``fe`` False skips the FE stage; ``fidelity`` picks the FE mesh;
+    ``nonlinear`` adds the nonlinear inflation (``sponge-fab inflate`` of the walled body, coarse
+    solid mesh): minutes, so off by default."""
 
     fe: bool = True
     fidelity: str = "default"
+    nonlinear: bool = False
 
 
 @dataclass(frozen=True)
@@ -116,6 +120,7 @@ class BuildContext:
     fe_run: Any = None  # the FE stage's ModelRun (mesh and mode shapes), for the report's 3-D view
     model_uncertainty: str = ""  # the shell-solid line (solve.uncertainty), when the FE stage ran
     tolerance: Any = None  # sweep.tolerance.ToleranceResult (None when the profile gives no tolerances)
+    nonlinear: Any = None  # solve.inflate.InflationResult (None without --nonlinear)
     checks: list[Check] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     images: dict[str, Path] = field(default_factory=dict)
@@ -264,6 +269,84 @@ def fe_cell_record(c) -> dict:
     }
 
 
+def _nonlinear(ctx: BuildContext) -> None:
+    """The inflation path of the walled body (``sponge-fab inflate`` at the coarse solid mesh, to
+    twice the linear volume change at the analytical pcr) into ``inflate/``: pcr from the path, the
+    pattern, the pore widths and, for cells with an ``actuation.object_diameter``, the contact
+    onsets, which then serve the grasp windows where no measured grasp is given."""
+    if not ctx.options.nonlinear:
+        return
+    from sponge_fab.planning.onsets import PREDICTED
+    from sponge_fab.solve.inflate import inflate
+    from sponge_fab.solve.inflate_output import PathWriter, result_dict, write_summary
+
+    folder = ctx.out / "inflate"
+    writer = PathWriter(folder)
+    result = inflate(ctx.design, fidelity="coarse", on_step=writer)
+    analytical_kpa = min(c.pcr_kpa for c in ctx.analytical)
+    write_summary(result, analytical_kpa, folder)
+    ctx.nonlinear = result
+    ctx.images["pv"] = folder / "pv.png"
+    if result.pores:
+        ctx.images["pores"] = folder / "pores.png"
+    record = result_dict(result, analytical_kpa)
+    keys = ("model", "supports", "fidelity", "dofs", "pcr_kpa", "pcr_rule", "pattern", "imperfection")
+    ctx.manifest.add_section("nonlinear", {k: record[k] for k in keys} | {"folder": "inflate"})
+    ctx.manifest.add_cell_data(
+        {
+            (c["row"], c["col"]): {
+                "nonlinear": {
+                    "object_diameter_mm": c["object_diameter_mm"],
+                    "contact_kpa": c["contact_kpa"],
+                    "n": c["n"],
+                }
+            }
+            for c in record["cells"]
+        }
+    )
+    last = result.points[-1]
+    ctx.checks.append(
+        Check(
+            "nonlinear: the inflation path reached its end",
+            "fail" if result.stopped else "pass",
+            result.stopped
+            or f"{len(result.points) - 1} steps to dV = {last.dv_mm3 / 1000:.3f} ml, "
+            f"p = {last.p_kpa:.3f} kPa",
+        )
+    )
+    ctx.checks.append(
+        Check(
+            "nonlinear: pcr read from the path",
+            "pass" if result.pcr_kpa is not None else "warn",
+            f"{result.pcr_kpa:.3f} kPa ({result.pcr.rule}), analytical {analytical_kpa:.3f} kPa"
+            if result.pcr_kpa is not None and result.pcr is not None
+            else f"the path ends before buckling, at p = {last.p_kpa:.3f} kPa (analytical pcr "
+            f"{analytical_kpa:.3f} kPa): run sponge-fab inflate --to-volume ML for a longer path",
+        )
+    )
+    ctx.warnings.extend(f"nonlinear: {n}" for n in result.notes if not n.startswith("pcr:"))
+    if ctx.checks[-1].status != "pass":
+        ctx.warnings.append(f"nonlinear: no pcr read: {ctx.checks[-1].detail}")
+    onsets = {cell: onset for cell, (_, onset) in result.objects.items() if onset is not None}
+    missed = sorted(cell for cell, (_, onset) in result.objects.items() if onset is None)
+    if missed:
+        ctx.warnings.append(
+            "nonlinear: the pores of cells " + ", ".join(f"({r},{c})" for r, c in missed) + " do not "
+            "reach their objects on the path; their grasp pressures are not predicted"
+        )
+    elif onsets:
+        try:
+            ctx.windows = pressure_windows(ctx.design, cells=ctx.analytical, onsets=onsets)
+        except DesignError as exc:  # a cell with neither a measured grasp nor an onset
+            ctx.warnings.append(f"nonlinear: the grasp windows keep their data: {exc}")
+        else:
+            if PREDICTED in (ctx.windows.grasp_source or ""):
+                ctx.warnings.append(
+                    "grasp windows use predicted contact onsets (nonlinear FE) where no measured "
+                    "grasp is given: an onset is where the pore reaches the object, not a holding force"
+                )
+
+
 def _export(ctx: BuildContext) -> None:
     """Write body and molds now that every prediction is in the metadata they carry."""
     record = write_part(ctx.body, ctx.out, ctx.manifest.metadata)
@@ -323,6 +406,7 @@ STAGES: tuple[tuple[str, Stage], ...] = (
     ("molds", _molds),
     ("analytical", _analytical),
     ("fe", _fe),
+    ("nonlinear", _nonlinear),
     ("export", _export),
     ("report", _report),
 )
@@ -382,6 +466,8 @@ def build(
             label = (
                 "FE stage skipped (--no-fe)"
                 if name == "fe" and not options.fe
+                else "nonlinear stage not run (--nonlinear adds it)"
+                if name == "nonlinear" and not options.nonlinear
                 else STAGE_LABELS.get(name, name)
             )
             try:
@@ -412,7 +498,11 @@ def _finish(ctx: BuildContext) -> dict:
         "build",
         {
             "design_file_sha256": ctx.design_sha256,
-            "options": {"fe": ctx.options.fe, "fidelity": ctx.options.fidelity},
+            "options": {
+                "fe": ctx.options.fe,
+                "fidelity": ctx.options.fidelity,
+                "nonlinear": ctx.options.nonlinear,
+            },
             "versions": library_versions(),
             "timings_s": {k: round(v, 3) for k, v in ctx.timings.items()},
             "report": REPORT_NAME,
@@ -538,6 +628,7 @@ def report_data(ctx: BuildContext, views: dict[str, str] | None = None) -> Repor
         versions=library_versions(),
         fe_skipped_reason="--no-fe was given" if not ctx.options.fe else None,
         tolerance_html=ctx.tolerance.html_fragment() if ctx.tolerance is not None else "",
+        nonlinear=ctx.nonlinear,
         model_uncertainty=ctx.model_uncertainty,
     )
 

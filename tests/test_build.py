@@ -328,3 +328,40 @@ def test_report_and_manifest_hold_the_model_uncertainty(fe_build, templates):
         assert f"{signed_percent(ratio - 1)} at h/R = {h / design.R:.3f}" in line
     html = (out / "report.html").read_text()
     assert "Model uncertainty (from the h/R sweep" in html
+
+
+@pytest.mark.slow
+def test_build_nonlinear_adds_the_inflation_and_the_onsets(tmp_path, templates):
+    """build --nonlinear on one short walled cell with an object in its pore: the path's files in
+    inflate/, its pcr and the cell's contact onset in the manifest, a section with both pictures in
+    the report, and the checks."""
+    text = (templates / "paper_L36.yaml").read_text()
+    text = text.replace("rows: 4", "rows: 1").replace("cols: 4", "cols: 1").replace("L: 36 ", "L: 12 ")
+    design_file = tmp_path / "short.yaml"
+    design_file.write_text(text + "actuation: {object_diameter: 17}\n")
+    out = tmp_path / "out"
+    result = build(design_file, out, BuildOptions(fe=False, nonlinear=True))
+    for name in ("pv.csv", "pv.png", "pores.csv", "pores.png", "inflate.json", "pv_states.pvd"):
+        assert (out / "inflate" / name).is_file(), name
+    m = result.manifest
+    assert m["build"]["options"]["nonlinear"] is True
+    assert m["nonlinear"]["supports"] == "side walls fixed" and m["nonlinear"]["folder"] == "inflate"
+    (cell,) = m["cells"]
+    onset = cell["nonlinear"]["contact_kpa"]
+    data = json.loads((out / "inflate" / "inflate.json").read_text())
+    assert cell["nonlinear"]["object_diameter_mm"] == 17 and onset == data["cells"][0]["contact_kpa"]
+    assert onset is not None and 0 < onset < max(s["p_kpa"] for s in data["steps"])
+    names = {c.name: c for c in result.checks}
+    assert names["nonlinear: the inflation path reached its end"].status == "pass"
+    # this short walled cell stiffens: at the build's path end (twice the linear volume at the
+    # analytical pcr) it has not buckled yet; that is a warning that says so, never a silent pass
+    pcr_check = names["nonlinear: pcr read from the path"]
+    assert (pcr_check.status == "pass") == (m["nonlinear"]["pcr_kpa"] is not None)
+    if m["nonlinear"]["pcr_kpa"] is None:
+        assert (
+            "ends before buckling" in pcr_check.detail
+            and "sponge-fab inflate --to-volume" in pcr_check.detail
+        )
+    html = (out / "report.html").read_text()
+    assert "<h2>Nonlinear inflation</h2>" in html and "pore widths against pressure" in html
+    assert f"{onset:.3f}" in html

@@ -45,6 +45,14 @@ def build_cmd(
     ] = None,
     no_fe: Annotated[bool, typer.Option("--no-fe", help="Skip the FE stage (quick look).")] = False,
     fidelity: FidelityOpt = "default",
+    nonlinear: Annotated[
+        bool,
+        typer.Option(
+            "--nonlinear",
+            help="Add the nonlinear inflation (PV curve, pore widths, contact onsets) to the build "
+            "and the report; minutes.",
+        ),
+    ] = False,
 ) -> None:
     """Body (STEP/STL/3MF), casting molds, analytical and FE predictions, report.html."""
     from sponge_fab import progress
@@ -54,7 +62,7 @@ def build_cmd(
     design = load_design(design_file)  # bad input fails here, before any work
     out = output or Path("build") / design.name
     with progress.reporting():
-        result = build(design_file, out, BuildOptions(fe=not no_fe, fidelity=fidelity))
+        result = build(design_file, out, BuildOptions(fe=not no_fe, fidelity=fidelity, nonlinear=nonlinear))
     if _summary(result, out):
         raise typer.Exit(1)
 

@@ -15,6 +15,7 @@ import struct
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from sponge_fab.design import Design
 from sponge_fab.report.advice import Advice, advise
@@ -57,6 +58,7 @@ class ReportData:
     fe_skipped_reason: str | None = None
     tolerance_html: str = ""  # the fabrication-tolerance section (sweep.tolerance), its own <h2>
     model_uncertainty: str = ""  # shell vs solid pcr (solve.uncertainty.model_uncertainty)
+    nonlinear: Any = None  # solve.inflate.InflationResult of build --nonlinear (None without it)
 
 
 def png_size(data: bytes) -> tuple[int, int, float]:
@@ -178,8 +180,10 @@ def _fe(data: ReportData) -> str:
             "this design).</p>"
         )
     inflation = data.views.get("inflation") or (
-        "<p class='muted'>Nonlinear inflation states: this build has no nonlinear stage. When one "
-        "runs, its states appear here in the same viewer as the mode shapes.</p>"
+        "<p class='muted'>Nonlinear inflation: not run in this build (<code>sponge-fab build "
+        "--nonlinear</code> adds it; <code>sponge-fab inflate</code> runs it alone).</p>"
+        if data.nonlinear is None
+        else ""
     )
     return (
         f"<p>Model: {_e(r.model)} ({_e(r.supports)}), {_e(r.fidelity)} mesh, {r.dofs} degrees of "
@@ -268,6 +272,50 @@ li.fail{color:#c62828}td.disagree{background:#ffe0e0}td.agree{background:#e6f4e6
 """
 
 
+def _nonlinear(data: ReportData) -> str:
+    """The nonlinear inflation section (build --nonlinear): the path's pcr, the pictures, and each
+    cell's contact onset where the design gives an object."""
+    r = data.nonlinear
+    if r is None:
+        return ""
+    imp = r.imperfection
+    if r.pcr_kpa is not None and r.pcr is not None:
+        pcr = f"The path buckles at p<sub>cr</sub> = <b>{r.pcr_kpa:.3f} kPa</b> ({_e(r.pcr.rule)} rule)"
+    else:
+        why = (r.pcr.why if r.pcr else "no path").replace(" (raise --to-volume)", "")
+        pcr = (
+            f"<b>No pcr on the path</b>: {_e(why)}; <code>sponge-fab inflate --to-volume ML</code> "
+            "runs a longer one"
+        )
+    pattern = f", pattern past it: <b>{_e(r.pattern)}</b>" if r.pattern else ""
+    stopped = f"<p><b>The path stopped early:</b> {_e(r.stopped)}.</p>" if r.stopped else ""
+    rows = "".join(
+        f"<tr><td>({i}, {j})</td><td>{size:g}</td><td>"
+        + (f"{onset:.3f}" if onset is not None else "not reached on the path")
+        + "</td></tr>"
+        for (i, j), (size, onset) in sorted(r.objects.items())
+    )
+    onsets = (
+        "<table><tr><th>cell</th><th>object diameter (mm)</th><th>contact onset (kPa)</th></tr>"
+        f"{rows}</table><p class='muted'>An onset is the pressure at which the pore's inscribed "
+        "width at mid-height reaches the object: no contact, friction or force is modelled. Where "
+        "the design gives no measured grasp, the grasp windows above use it, widened by the "
+        "nonlinear model's margin.</p>"
+        if rows
+        else "<p class='muted'>No <code>actuation.object_diameter</code> in the design: no contact "
+        "onsets.</p>"
+    )
+    return (
+        "<h2>Nonlinear inflation</h2>"
+        f"<p>Model: neo-Hookean solid, {_e(r.supports)}, {_e(r.fidelity)} mesh, {r.dofs} degrees of "
+        f"freedom; the cavity volume prescribed step by step ({len(r.points) - 1} steps), the "
+        f"pressure its Lagrange multiplier; mode-1 imperfection {imp.get('amplitude_h', 0):g} h.</p>"
+        f"<p>{pcr}{pattern}.</p>{stopped}"
+        f"<div class='figrow'>{_img(data.images.get('pv'), 'pressure against volume')}"
+        f"{_img(data.images.get('pores'), 'pore widths against pressure')}</div>{onsets}"
+    )
+
+
 def render_report(data: ReportData) -> str:
     """The report as one HTML string that opens offline in any browser."""
     d = data.design
@@ -296,6 +344,7 @@ def render_report(data: ReportData) -> str:
 <h2>Actuation sequence</h2>{_windows(data.windows)}
 {data.tolerance_html}
 <h2>Finite-element check</h2>{_fe(data)}
+{_nonlinear(data)}
 <h2>Design space</h2>{_img(data.images.get("map"), "design-space map")}
 <h2>Casting plan</h2>{_casting(data)}
 <h2>Checks</h2>{_checks(data.checks)}
