@@ -360,7 +360,7 @@ class LowerPencil:
 
     It is the only copy of K0 and A that a mesh keeps: products come from the lower triangles
     (:meth:`operator`), the LDL^T windows take :meth:`lower`. On the L46 4 x 4 the full CSR
-    matrices and a separate pencil had raised the peak from 1.67 to 1.83 GB."""
+    matrices and a separate pencil had raised the peak from 1671 to 1789 MiB; alone it is 1527 MiB."""
 
     def __init__(self, K: sp.spmatrix, A: sp.spmatrix) -> None:
         from cvxopt import matrix

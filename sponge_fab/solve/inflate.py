@@ -508,11 +508,7 @@ def read_pores(result: InflationResult, body: SolidMesh, design: Design, imperfe
             continue
         radius = design.R - 0.5 * design.h[0 if periodic else i][0 if periodic else j]
         result.pores[(i, j)] = [pore_section(cut, rest, imperfect + u, cx, cy, radius) for u in result.states]
-        size = (
-            None
-            if act is None
-            else act.object_mm(*((0, 0) if result.supports.startswith("periodic") else (i, j)))
-        )
+        size = None if act is None else act.object_mm(*((0, 0) if periodic else (i, j)))
         if size is not None:
             inscribed = np.array([s.inscribed_mm for s in result.pores[(i, j)]])
             result.objects[(i, j)] = (size, contact_onset(p_kpa, inscribed, size))
