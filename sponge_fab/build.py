@@ -340,7 +340,7 @@ def _nonlinear(ctx: BuildContext) -> None:
         except DesignError as exc:  # a cell with neither a measured grasp nor an onset
             ctx.warnings.append(f"nonlinear: the grasp windows keep their data: {exc}")
         else:
-            if PREDICTED in (ctx.windows.grasp_source or ""):
+            if ctx.windows.windows and PREDICTED in (ctx.windows.grasp_source or ""):
                 ctx.warnings.append(
                     "grasp windows use predicted contact onsets (nonlinear FE) where no measured "
                     "grasp is given: an onset is where the pore reaches the object, not a holding force"
