@@ -23,7 +23,7 @@ from sponge_fab.cli import app
 from sponge_fab.design import design_from_dict, load_design
 from sponge_fab.mesh import cavity_surface, maxh_for, mesh_surface, tube_surface
 from sponge_fab.solve import analyse
-from sponge_fab.solve.buckling import NotDefinite, _free_block, assemble_forms, definite_shift, window
+from sponge_fab.solve.buckling import NotDefinite, assemble_forms, definite_shift, free_block, window
 from sponge_fab.solve.modes import CellMode, classify, participating, ring_fourier, vertex_displacement
 from sponge_fab.solve.shell import _frame, _stress, shell_space, stiffness
 
@@ -452,9 +452,9 @@ def test_split_stiffness_is_the_monolithic_form(templates, report, case, order):
     idx = np.flatnonzero(np.array([space.free[i] for i in range(len(space.free))], dtype=bool))
     n = space.fes.ndof
     with ngs.TaskManager():
-        ref = _free_block(_monolithic_k0(space).mat, idx, n)
+        ref = free_block(_monolithic_k0(space).mat, idx, n)
         bending, membrane = stiffness(space)
-        split = _free_block(bending.mat, idx, n) + _free_block(membrane, idx, n)
+        split = free_block(bending.mat, idx, n) + free_block(membrane, idx, n)
     diff = sp.linalg.norm(split - ref) / sp.linalg.norm(ref)
     report(f"K0 split vs monolithic, {case}, order {order}, {len(idx)} free dofs: rel. Frobenius {diff:.1e}")
     assert diff < 1e-10

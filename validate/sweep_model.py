@@ -2,7 +2,7 @@
 models at coarse fidelity, follower load. Writes sponge_fab/data/model_uncertainty.yaml (read by
 sponge_fab.solve.uncertainty) and docs/figures/model_uncertainty.png.
 
-    python3 validate/sweep_model.py            # 4 solid runs of a few minutes each
+    python3 validate/sweep_model.py            # 5 solid runs of one to a few minutes each
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from sponge_fab.design import load_design
 from sponge_fab.solve.analyse import analyse
 
 ROOT = Path(__file__).resolve().parents[1]
-H_MM = (1.0, 1.5, 2.0, 2.5)  # h/R = 0.10 .. 0.25 at R = 10 (0.05: too heavy for the session)
+H_MM = (0.5, 1.0, 1.5, 2.0, 2.5)  # h/R = 0.05 .. 0.25 at R = 10
 
 
 def main() -> None:
@@ -34,7 +34,6 @@ def main() -> None:
                 model=model,
                 load="follower",
                 convergence=False,
-                n_modes=6,
             )
             row.update(
                 {

@@ -19,7 +19,7 @@ from sponge_fab import progress
 from sponge_fab.analytical import predict
 from sponge_fab.analytical.predict import GROUP_REL_TOL, actuation_groups
 from sponge_fab.design import Design
-from sponge_fab.errors import DesignError
+from sponge_fab.errors import DesignError, StageError
 from sponge_fab.mesh import FIDELITIES, fidelity_table
 from sponge_fab.solve.model import ModelRun, build_model
 from sponge_fab.solve.modes import PATTERN_MAJORITY, CellMode, classify, participating
@@ -33,7 +33,6 @@ COLLECTIVE = 0.75
 GROUP_TOL = GROUP_REL_TOL
 LOADS = ("follower", "dead")
 FE_MODELS = ("shell", "solid")
-SOLID_MODES = 12  # the solid model's one window (its cost grows fast with the mode count)
 # Modes per window: the first window also gives the evidence on mode 1's group (near-degenerate
 # modes, lowest mode per lobe count), so it holds more.
 FIRST_WINDOW_MODES = 12
@@ -72,9 +71,9 @@ def analyse(
 ) -> tuple[FEResult, ModelRun]:
     """FE buckling of ``design``; returns the result and the solved run (for the output files).
 
-    ``model``: ``shell`` (mid-surface shell, spectral windows per group) or ``solid`` (tetrahedra
-    of the body, :mod:`sponge_fab.solve.solid_model`, one window from half the lowest analytical pcr;
-    cells none of its modes moves are reported unreached).
+    ``model``: ``shell`` (mid-surface shell) or ``solid`` (tetrahedra of the body,
+    :mod:`sponge_fab.solve.solid_model`); both get the same spectral windows per group and the
+    same one-mode refinement.
 
     ``convergence=False`` skips the refined run (then ``result.convergence`` is None);
     ``load="dead"`` drops the follower-pressure load stiffness; ``max_pcr_kpa`` is the search
@@ -88,8 +87,7 @@ def analyse(
         raise DesignError(f"--max-pcr-kpa = {max_pcr_kpa!r}: must be a pressure above 0 kPa")
     if model not in FE_MODELS:
         raise DesignError(f"--model = {model!r}: must be one of {', '.join(FE_MODELS)}")
-    if model == "solid":
-        return _analyse_solid(design, fidelity, periodic, convergence, load)
+    build, refine_level = _model(model)
     t0 = time.perf_counter()
     predictions = {(c.row, c.col): c for c in predict(design)}
     follower = load == "follower"
@@ -99,8 +97,10 @@ def analyse(
             f"--max-pcr-kpa = {max_pcr_kpa:g}: below the lowest analytical pcr "
             f"({groups[0][0]:.3f} kPa); nothing would be searched"
         )
-    run = build_model(design, fidelity, periodic, follower)
+    run = build(design, fidelity, periodic, follower)
     windows, unreached = _solve_windows(run, groups, max_pcr_kpa)
+    if model == "solid":
+        _check_not_spurious(design, run, groups[0][0])
     run.forms.release()  # before the refined model is built: the peak memory is one model's
     pcr_kpa = [float(p) * 1000.0 for p in run.pcr_mpa]
     modes = tuple(_mode(p, r) for p, r in zip(pcr_kpa, run.readings, strict=True))
@@ -108,10 +108,10 @@ def analyse(
     timings = {**run.seconds, "total": time.perf_counter() - t0}
     conv = None
     if convergence:
-        finer = fidelity_table()[fidelity]["refine"]
+        finer = refine_level(fidelity)
         t1 = time.perf_counter()
         with progress.step(f"refinement: mode 1 at the {finer} mesh"):
-            ref = build_model(design, finer, periodic, follower)
+            ref = build(design, finer, periodic, follower)
             ref.first_window([f * run.pcr_mpa[0] for f in REFINE_SHIFTS], REFINE_MODES)
         conv = Convergence(fidelity, pcr_kpa[0], run.ndof, finer, float(ref.pcr_mpa[0]) * 1000.0, ref.ndof)
         timings["refined_total"] = time.perf_counter() - t1
@@ -124,7 +124,7 @@ def analyse(
     group, array_pattern = first_group(modes, run.readings, len(cells))
     result = FEResult(
         design=design.name,
-        model="shell",
+        model=model,
         supports="periodic 2x2" if periodic else "side walls fixed",
         fidelity=fidelity,
         dofs=run.ndof,
@@ -141,70 +141,26 @@ def analyse(
     return result, run
 
 
-def _analyse_solid(design: Design, fidelity: str, periodic: bool, convergence: bool, load: str):
-    """The solid model's result in the shell's form (same cells, modes, notes, JSON)."""
-    from sponge_fab.mesh.solid import solid_fidelity_table
-    from sponge_fab.solve.solid_model import run_solid
+def _model(model: str):
+    """(the function that meshes and assembles a model, fidelity -> its refinement level)."""
+    if model == "solid":
+        from sponge_fab.mesh.solid import solid_fidelity_table
+        from sponge_fab.solve.solid_model import build_solid_model
 
-    t0 = time.perf_counter()
-    predictions = {(c.row, c.col): c for c in predict(design)}
-    follower = load == "follower"
-    with progress.step(f"solid model at the {fidelity} mesh: mesh, assemble, solve {SOLID_MODES} modes"):
-        run = run_solid(design, fidelity, periodic, SOLID_MODES, follower=follower)
-    pcr_kpa = [float(p) * 1000.0 for p in run.solution.pcr_mpa]
-    modes = tuple(_mode(p, r) for p, r in zip(pcr_kpa, run.readings, strict=True))
-    moved = {(c.row, c.col) for reading in run.readings for c in participating(reading)}
-    unreached = {
-        (c.row, c.col): (
-            f"none of the {len(modes)} computed solid modes ({pcr_kpa[0]:.3f}-{pcr_kpa[-1]:.3f} "
-            "kPa) moves it; the solid model solves one window"
+        return build_solid_model, lambda level: solid_fidelity_table()[level]["refine"]
+    return build_model, lambda level: fidelity_table()[level]["refine"]
+
+
+def _check_not_spurious(design: Design, run: ModelRun, pcr_kpa: float) -> None:
+    """A solid mode 1 far below the analytical estimate is a spurious mode of too coarse a mesh."""
+    from sponge_fab.solve.solid_model import SPURIOUS_FRACTION
+
+    if 1000.0 * run.pcr_mpa[0] < SPURIOUS_FRACTION * pcr_kpa:
+        raise StageError(
+            f"solid FE on {design.name}: mode 1 at {1000 * run.pcr_mpa[0]:.4g} kPa is below "
+            f"{SPURIOUS_FRACTION:.0%} of the analytical estimate: a spurious mode (mesh too coarse "
+            "for the wall?); try a finer --fidelity"
         )
-        for c in run.readings[0]
-        if (c.row, c.col) not in moved
-    }
-    cells = _cells(predictions, run.readings, pcr_kpa, periodic, unreached)
-    timings = {**run.seconds, "total": time.perf_counter() - t0}
-    conv = None
-    if convergence:
-        finer = solid_fidelity_table()[fidelity]["refine"]
-        t1 = time.perf_counter()
-        with progress.step(f"refinement: the solid model at the {finer} mesh"):
-            ref = run_solid(design, finer, periodic, 4, follower=follower)
-        conv = Convergence(
-            fidelity,
-            pcr_kpa[0],
-            run.solution.ndof,
-            finer,
-            float(ref.solution.pcr_mpa[0]) * 1000.0,
-            ref.solution.ndof,
-        )
-        timings["refined_total"] = time.perf_counter() - t1
-    group, array_pattern = first_group(modes, run.readings, len(cells))
-    result = FEResult(
-        design=design.name,
-        model="solid",
-        supports="periodic 2x2" if periodic else "side walls fixed",
-        fidelity=fidelity,
-        dofs=run.solution.ndof,
-        modes=modes,
-        cells=cells,
-        timings_s=timings,
-        convergence=conv,
-        notes=((run.fallback,) if run.fallback else ()) + _notes(modes, len(cells)),
-        group_modes=group,
-        array_pattern=array_pattern,
-        load=load,
-        windows=(
-            Window(
-                1000.0 * run.shift_mpa,
-                pcr_kpa[0],
-                pcr_kpa[-1],
-                tuple(range(1, len(modes) + 1)),
-                tuple(predictions),
-            ),
-        ),
-    )
-    return result, run
 
 
 def _groups(predictions, periodic: bool) -> list[tuple[float, tuple]]:

@@ -170,18 +170,12 @@ def assemble_forms(
         a, membrane = stiffness(space, spring)
         times["assemble_K0"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    K = _free_block(a.mat, idx, n) + _free_block(membrane, idx, n)  # see stiffness()
+    K = free_block(a.mat, idx, n) + free_block(membrane, idx, n)  # see stiffness()
     del a, membrane
     times["to_scipy"] = time.perf_counter() - t0
     with progress.step("pre-buckling state (factorise K0, solve)"), threadpool_limits(BLAS_THREADS):
         t0 = time.perf_counter()
-        try:
-            k0 = Cholesky(K)
-        except NotDefinite:
-            raise StageError(
-                "FE: the stiffness K0 is not positive definite: the supports do not hold the "
-                "structure (a rigid motion is free)"
-            ) from None
+        k0 = stiffness_cholesky(K)
         f = pressure_load(space, sign)
         gf0 = ngs.GridFunction(space.fes)
         gf0.vec.FV().NumPy()[idx] = k0.solve(f.vec.FV().NumPy()[idx])  # the moments are not needed
@@ -192,7 +186,7 @@ def assemble_forms(
         b = load_stiffness(space, gf0.components[0], sign, follower)
         times["assemble_KG"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    A = _free_block(b.mat, idx, n)  # symmetric: the form is (see load_stiffness)
+    A = free_block(b.mat, idx, n)  # symmetric: the form is (see load_stiffness)
     del b
     times["to_scipy"] += time.perf_counter() - t0
     t0 = time.perf_counter()
@@ -202,7 +196,19 @@ def assemble_forms(
     return Forms(space, free, idx, pencil, gf0, follower, times)
 
 
-def _free_block(mat, idx: np.ndarray, n: int) -> sp.csr_matrix:
+def stiffness_cholesky(K: sp.spmatrix) -> Cholesky:
+    """The Cholesky factor of the supported stiffness K0; a StageError if K0 is not positive
+    definite (the supports leave a rigid motion free)."""
+    try:
+        return Cholesky(K)
+    except NotDefinite:
+        raise StageError(
+            "FE: the stiffness K0 is not positive definite: the supports do not hold the "
+            "structure (a rigid motion is free)"
+        ) from None
+
+
+def free_block(mat, idx: np.ndarray, n: int) -> sp.csr_matrix:
     """The free-dof block ``mat[idx][:, idx]`` of an assembled NGSolve matrix (or a scipy CSR
     matrix), read from its CSR arrays in place (no COO copy) and filtered in one pass: the peak
     memory of the conversion is a few index arrays of the matrix's size, not several copies of the
@@ -222,7 +228,10 @@ def _free_block(mat, idx: np.ndarray, n: int) -> sp.csr_matrix:
     keep = (rows >= 0) & (cols >= 0)
     rows, cols, vals = rows[keep], cols[keep], vals[keep]
     del keep
-    m = sp.csr_matrix((vals, (rows, cols)), shape=(len(idx), len(idx)))
+    # the kept rows are still in order (``new`` is increasing on idx): CSR arrays directly, no sort
+    indptr = np.zeros(len(idx) + 1, dtype=np.int64)
+    np.cumsum(np.bincount(rows, minlength=len(idx)), out=indptr[1:])
+    m = sp.csr_matrix((vals, cols, indptr), shape=(len(idx), len(idx)))
     if mat.__class__.__name__.startswith("SparseMatrixSymmetric") and not np.any(rows < cols):
         m = (m + sp.tril(m, -1).T).tocsr()  # one triangle stored
     return m

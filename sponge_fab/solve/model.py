@@ -58,9 +58,12 @@ class ModelRun:
     def vertex_modes(self, k: int) -> np.ndarray:
         """Nodal displacement (nv, 3) of mode ``k``, scaled so that the longest vertex
         displacement vector has length 1."""
-        fes_u = self.forms.space.fes.components[0]
-        disp = vertex_displacement(self.modes[k], fes_u.ndof // 3, len(self.points))
+        disp = self.vertex_displacement(self.modes[k])
         return disp / (float(np.linalg.norm(disp, axis=1).max()) or 1.0)
+
+    def vertex_displacement(self, vec: np.ndarray) -> np.ndarray:
+        """(nv, 3) nodal displacement of a full coefficient vector."""
+        return vertex_displacement(vec, self.forms.space.fes.components[0].ndof // 3, len(self.points))
 
     def solve_window(self, shift_mpa: float, k: int, label: str = "") -> list[int]:
         """Compute the ``k`` modes nearest ``shift_mpa``, merge them into the run; returns the
@@ -94,7 +97,7 @@ class ModelRun:
         pos = int(np.searchsorted(self.pcr_mpa, p))
         self.pcr_mpa = np.insert(self.pcr_mpa, pos, p)
         self.modes.insert(pos, vec)
-        disp = vertex_displacement(vec, self.forms.space.fes.components[0].ndof // 3, len(self.points))
+        disp = self.vertex_displacement(vec)
         disp = disp / (np.abs(disp).max() or 1.0)
         self.readings.insert(pos, cell_modes(self.points, disp, self.cells, self.z_mid, self.length))
         return pos

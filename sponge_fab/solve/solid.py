@@ -31,9 +31,17 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 from ngsolve import Grad, Id, InnerProduct, Sym, Trace, div, specialcf
+from threadpoolctl import threadpool_limits
 
 from sponge_fab.errors import StageError
 from sponge_fab.mesh.solid import CAVITY, SUPPORTS, SolidMesh
+from sponge_fab.solve.buckling import (
+    BLAS_THREADS,
+    Forms,
+    LowerPencil,
+    free_block,
+    stiffness_cholesky,
+)
 
 EIG_TOL = 1e-6
 # The shifted solve is trusted only if the unshifted check finds nothing below this fraction of it.
@@ -170,6 +178,52 @@ def condensed_solve(a: ngs.BilinearForm, inv, rhs_in, out) -> None:
     out.data += a.inner_solve * rhs
 
 
+def assemble_solid_forms(space: SolidSpace, follower: bool = True) -> Forms:
+    """The solid's forms in the shell's :class:`~sponge_fab.solve.buckling.Forms`, assembled once:
+    the condensed K0 (displacements only: the element pressures are eliminated), the pre-buckling
+    state under unit cavity pressure (CHOLMOD's Cholesky of K0, then the pressures recovered
+    element by element) and ``A = KG - d2V`` on the same free dofs. The spectral windows, the
+    Cholesky proof of the first shift and the refinement are then the shell's
+    (:mod:`sponge_fab.solve.buckling`)."""
+    from sponge_fab import progress
+
+    times: dict[str, float] = {}
+    n = space.fes.ndof
+    idx = np.flatnonzero(np.array([space.free[i] for i in range(n)], dtype=bool))
+    with progress.step(f"assemble stiffness K0 ({len(idx)} dofs)"), ngs.TaskManager():
+        t0 = time.perf_counter()
+        a = stiffness(space)
+        times["assemble_K0"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    K = free_block(a.mat, idx, n)
+    times["to_scipy"] = time.perf_counter() - t0
+    with progress.step("pre-buckling state (factorise K0, solve)"), threadpool_limits(BLAS_THREADS):
+        t0 = time.perf_counter()
+        k0 = stiffness_cholesky(K)
+        gf0 = ngs.GridFunction(space.fes)
+        rhs = unit_pressure_load(space)
+        rhs.data += a.harmonic_extension_trans * rhs
+        out = gf0.vec
+        out[:] = 0.0
+        out.FV().NumPy()[idx] = k0.solve(rhs.FV().NumPy()[idx])
+        out.data += a.harmonic_extension * out
+        out.data += a.inner_solve * rhs
+        del k0, a
+        times["prebuckling"] = time.perf_counter() - t0
+    u0, p0 = gf0.components
+    with progress.step("assemble load stiffness KG - d2V"), ngs.TaskManager():
+        t0 = time.perf_counter()
+        A_full = load_matrix(space, u0, p0, follower)
+        times["assemble_KG"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    A = free_block(A_full, idx, n)
+    del A_full
+    pencil = LowerPencil(K, A)
+    del K, A
+    times["to_scipy"] += time.perf_counter() - t0
+    return Forms(space, ngs.BitArray(space.free), idx, pencil, gf0, follower, times)  # type: ignore[arg-type]
+
+
 @dataclass
 class SolidBuckling:
     """Buckling pressures (MPa, ascending), modes (full coefficient vectors), DOFs, timings."""
@@ -277,6 +331,7 @@ class ShiftTooHigh(StageError):
 
 __all__ = [
     "ShiftTooHigh",
+    "assemble_solid_forms",
     "SolidBuckling",
     "SolidSpace",
     "condensed_solve",
