@@ -296,7 +296,10 @@ def test_calculix_shell_deck_matches_ngsolve(deck, tmp_path, report):
 @pytest.mark.slow
 def test_calculix_shell_deck_matches_solid(deck, tmp_path, report):
     """The same ccx run against the P3 solid model (validate --model solid --load dead, coarse):
-    measured +2.5 %, the deck's coarse-mesh error (the fine deck is 2.5 % lower); 5 % allowed."""
+    issue 12's agreement, within 3 %. Measured +2.5 %, the deck's coarse-mesh error (the fine deck
+    lies 0.05 % from the solid). ccx expands the S6 shells into quadratic wedges through the wall,
+    which bend as the P3 tetrahedra do; the C3D10 solid deck does not converge to 3 % at meshes ccx
+    solves in a test (docs/fe.md, "CalculiX / Abaqus decks")."""
     exe = _ccx_or_skip()
     write_shell_deck(deck, tmp_path / "buckle.inp", "calculix")
     pcr_ccx = 1000 * read_factors(_run_ccx(exe, tmp_path, threads=1, timeout=600))[0] * deck.p_ref_mpa
@@ -305,4 +308,4 @@ def test_calculix_shell_deck_matches_solid(deck, tmp_path, report):
         f"CalculiX S6 shell deck 1x2 L36 coarse: {pcr_ccx:.4f} kPa; P3 solid, dead load: "
         f"{res.pcr_kpa:.4f} kPa ({100 * (pcr_ccx / res.pcr_kpa - 1):+.1f} %)"
     )
-    assert pcr_ccx == pytest.approx(res.pcr_kpa, rel=0.05)
+    assert pcr_ccx == pytest.approx(res.pcr_kpa, rel=0.03)

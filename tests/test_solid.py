@@ -177,9 +177,10 @@ def test_model_uncertainty_line(templates):
     assert "outside" in model_uncertainty(design.model_copy(update={"h": ((5.0,) * 4,) * 4}))
 
 
-@pytest.mark.slow
 def test_validate_solid_cli(tmp_path, report):
-    """validate --model solid on a 1 x 2 array: the shell's files, model and load in the JSON."""
+    """validate --model solid on a 1 x 2 array (about 20 s): the shell's engine and files, model and
+    load in the JSON. The first window's shift is proved below mode 1 (a Cholesky factorisation),
+    every cell takes pcr and n from one mode, and the refinement ran one mode at the next mesh."""
     src = tmp_path / "small.yaml"
     src.write_text(
         "name: small1x2\nmaterial: elite-double-8\nrows: 1\ncols: 2\nd: 30\nR: 10\nL: 36\n"
@@ -206,6 +207,15 @@ def test_validate_solid_cli(tmp_path, report):
     data = json.loads((out / "fe_result.json").read_text())
     assert data["model"] == "solid" and data["load"] == "dead" and len(data["cells"]) == 2
     assert all(c["pcr_kpa"] is not None for c in data["cells"])
+    modes = data["modes"]
+    for c in data["cells"]:
+        mode = modes[c["mode"] - 1]
+        assert c["pcr_kpa"] == mode["pcr_kpa"] and [c["row"], c["col"]] in mode["cells"]
+    first = data["windows"][0]
+    assert first["shift_kpa"] < data["pcr_kpa"] and data["timings_s"]["cholesky_shifts"] > 0
+    conv = data["convergence"]
+    assert conv["refined_fidelity"] == "default" and conv["refined_dofs"] > data["dofs"]
+    assert abs(conv["rel_diff"]) < 0.01
     mesh = meshio.read(out / "fe_modes.vtu")
     assert "tetra" in mesh.cells_dict and any(k.startswith("mode_1_") for k in mesh.point_data)
     assert (out / "fe_mode1.png").stat().st_size > 0 and (out / "fe_convergence.png").exists()

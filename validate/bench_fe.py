@@ -11,7 +11,14 @@ each run is printed too, as the steadier measure of the work done.
 
 Cases: ``periodic`` (validate --periodic paper_L36, default fidelity, refinement included),
 ``L46`` / ``L36`` / ``L25`` (validate of the published 4 x 4 sample, default, refinement included),
-``gripper-coarse`` / ``gripper`` (build templates/gripper4x2.yaml at coarse / default).
+``gripper-coarse`` / ``gripper`` (build templates/gripper4x2.yaml at coarse / default);
+``solid-periodic`` (validate --model solid --periodic paper_L36, default, refinement included:
+target <= 60 s) and ``solid-L36`` (the 4 x 4 solid at coarse, refined at default: target <= 5 min
+and <= 8 GB). The solid cases need a baseline that has the solid model (7d79742 has none):
+
+    git -C /work/main worktree add /tmp/solid-baseline 7401c5d   # before the solid used the windows
+    python3 validate/bench_fe.py --baseline /tmp/solid-baseline --cases solid-periodic,solid-L36 \
+        --new-only solid-L36                                     # the old 4 x 4 solid took > 10 min
 """
 
 from __future__ import annotations
@@ -29,6 +36,8 @@ CASES = {
     "L25": ("validate", "paper_L25.yaml", []),
     "gripper-coarse": ("build", "gripper4x2.yaml", ["--fidelity", "coarse"]),
     "gripper": ("build", "gripper4x2.yaml", []),
+    "solid-periodic": ("validate", "paper_L36.yaml", ["--model", "solid", "--periodic"]),
+    "solid-L36": ("validate", "paper_L36.yaml", ["--model", "solid", "--fidelity", "coarse"]),
 }
 
 # Runs one CLI command in this interpreter (sys.path[0] is the checkout's root, so its sponge_fab

@@ -288,10 +288,12 @@ pcr of mode k = factor_k x p_ref. {read}
 ## Accuracy
 
 Quadratic tetrahedra with about one element through a wall are stiff in bending: on the periodic
-L36 cell the CalculiX deck at `--fidelity coarse` gives a pcr 26 % above the converged P3 solid model
-(13 % at a 1.5x finer cylinder mesh), while it matches NGSolve's quadratic tetrahedra on the same
-mesh within 2 % (docs/fe.md, "CalculiX / Abaqus decks"). Export with a fine mesh (`--fidelity fine`)
-and check convergence before trusting the factors.
+L36 cell the CalculiX deck at `--fidelity coarse` gives a pcr 26 % above the converged P3 solid model,
+while it matches NGSolve's quadratic tetrahedra on the same mesh within 2 % (docs/fe.md, "CalculiX /
+Abaqus decks"). Quadratic tetrahedra converge slowly here: +7.5 % with cylinder tets of 2 h
+(`--fidelity fine`), +3.4 % at 0.75 h, the rest in the plates. For an answer within 3 % of the solid
+model, export the shell deck (`--elements shell`, walled designs): ccx expands it into quadratic
+wedges through the wall, +2.5 % at `--fidelity coarse` and -0.05 % at `fine` on a 1 x 2 L36 design.
 """
 
 

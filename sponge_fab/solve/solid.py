@@ -13,9 +13,12 @@ Formulation (all forms built explicitly, no automatic Hessians; see docs/fe.md, 
 * follower-pressure load stiffness ``-d2V(u, v)`` on the cavity faces (the same surface form as the
   shell, :mod:`sponge_fab.solve.shell`), with ``n`` the cavity's outward normal (into the body);
   ``follower=False`` drops it (a pressure that keeps its direction);
-* buckling: ``(K0 + p (KG - d2V)) phi = 0``, the lowest ``p`` by Lanczos in K_s's inner product,
-  ``K_s = K0 + s (KG - d2V)`` with a shift ``s`` below the first pressure (factorised once by
-  NGSolve's sparse Cholesky, wrapped as a scipy LinearOperator).
+* buckling: ``(K0 + p (KG - d2V)) phi = 0``. ``validate --model solid`` assembles the forms once
+  (:func:`assemble_solid_forms`) and solves them with the shell's engine
+  (:mod:`sponge_fab.solve.buckling`: CHOLMOD, Cholesky-proved shifts, windows per group).
+  :func:`solve_solid_buckling` is the small direct path kept for the inflation's imperfection mode
+  and the tests: Lanczos in K_s's inner product, ``K_s = K0 + s (KG - d2V)`` with a shift ``s``
+  below the first pressure (NGSolve's sparse Cholesky, wrapped as a scipy LinearOperator).
 
 Supports: the outer faces of the side walls fixed, or the 2 x 2 periodic supercell with one
 vertex pinned (the load is self-equilibrated, so the pin carries no force).
