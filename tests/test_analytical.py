@@ -155,3 +155,26 @@ def test_map_cli_writes_png_and_csv(tmp_path, templates):
     b = critical_pressure(10, 10 / float(rb), 10 * float(hr), 30, E, NU, "donnell")
     assert float(pb) == pytest.approx(b.pcr_mpa / E, rel=1e-4) and int(n) == b.n
     assert math.isclose(float(rb), 0.1)
+
+
+def test_closed_form_pencil_eigenvalue_is_lapacks():
+    """The element-wise 3 x 3 solver of mode_pressures against numpy's eigvalsh on random pencils,
+    and on the cases its formula divides through: A a multiple of I (all three equal), a double
+    largest eigenvalue, a double smallest one. Near a double largest eigenvalue the arccos loses
+    half the digits (2e-8 relative measured), far below the model's own error."""
+    from sponge_fab.analytical.shell import largest_pencil_eigenvalue
+
+    rng = np.random.default_rng(3)
+    X = rng.standard_normal((5000, 3, 3))
+    S = X @ np.swapaxes(X, -1, -2) + 0.05 * np.eye(3)
+    G = rng.standard_normal((5000, 3, 3))
+    M = G + np.swapaxes(G, -1, -2)
+    C = np.linalg.cholesky(S)
+    Ci = np.linalg.inv(C)
+    ref = np.linalg.eigvalsh(Ci @ M @ np.swapaxes(Ci, -1, -2))[:, -1]
+    scale = np.abs(ref).max()
+    assert np.max(np.abs(largest_pencil_eigenvalue(S, M) - ref)) < 1e-10 * scale
+    special = np.stack([np.diag([2.0, 2.0, 2.0]), np.diag([3.0, 3.0, -1.0]), np.diag([5.0, -2.0, -2.0])])
+    assert largest_pencil_eigenvalue(np.broadcast_to(np.eye(3), special.shape), special) == pytest.approx(
+        [2.0, 3.0, 5.0], rel=1e-7
+    )

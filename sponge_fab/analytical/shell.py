@@ -172,13 +172,53 @@ def mode_pressures(
     n_arr, m_arr = np.broadcast_arrays(np.asarray(n), np.asarray(m))
     alpha = axial_load_factor(R, d) if axial else 0.0
     S, G = _matrices(R, L, h, E, nu, alpha, n_arr, m_arr, model)
-    # S = C C^T; eigenvalues mu of C^-1 (-G) C^-T; p = 1 / max(mu) for mu > 0
-    C = np.linalg.cholesky(S)
-    Ci = np.linalg.inv(C)
-    A = Ci @ (-G) @ np.swapaxes(Ci, -1, -2)
-    mu = np.linalg.eigvalsh(0.5 * (A + np.swapaxes(A, -1, -2)))[..., -1]
+    mu = largest_pencil_eigenvalue(S, -G)
     with np.errstate(divide="ignore"):
         return np.where(mu > 0, 1.0 / np.where(mu > 0, mu, 1.0), np.inf)
+
+
+def largest_pencil_eigenvalue(S: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """Largest ``mu`` of ``M q = mu S q`` for stacks (..., 3, 3) of symmetric ``M`` and positive
+    definite ``S``, in closed form, element by element: ``S = C C'`` (Cholesky), ``W = C^-1``,
+    ``A = W M W'`` and the largest eigenvalue of the symmetric 3 x 3 ``A`` by the trigonometric
+    formula (O. K. Smith, Comm. ACM 4 (1961) 168). numpy's batched cholesky / inv / matmul /
+    eigvalsh took 2.5 s for the build's 720,000 modes (1000 tolerance samples x 8 cells x 90
+    modes), most of it in per-matrix overhead; this is the same arithmetic on whole arrays.
+    Accuracy: 1e-10 of the eigenvalues' size on random pencils; near a double largest eigenvalue
+    the arccos loses half the digits (2e-8 relative)."""
+    shape = np.broadcast_shapes(S.shape, M.shape)[:-2]
+    # each entry as one contiguous array (strided views of the stacks are several times slower)
+    s = np.ascontiguousarray(np.broadcast_to(S, (*shape, 3, 3)).reshape(-1, 9).T).reshape(3, 3, -1)
+    M = np.ascontiguousarray(np.broadcast_to(M, (*shape, 3, 3)).reshape(-1, 9).T).reshape(3, 3, -1)
+    c11 = np.sqrt(s[0, 0])
+    c21, c31 = s[1, 0] / c11, s[2, 0] / c11
+    c22 = np.sqrt(s[1, 1] - c21 * c21)
+    c32 = (s[2, 1] - c31 * c21) / c22
+    c33 = np.sqrt(s[2, 2] - c31 * c31 - c32 * c32)
+    w11, w22, w33 = 1.0 / c11, 1.0 / c22, 1.0 / c33
+    w21 = -c21 * w11 * w22
+    w32 = -c32 * w22 * w33
+    w31 = -(c31 * w11 + c32 * w21) * w33
+    m = [[M[i, j] for j in range(3)] for i in range(3)]
+    rows = ((w11, None, None), (w21, w22, None), (w31, w32, w33))
+
+    def row_times_m(r):  # the row vector r W-row times M
+        return [sum(r[k] * m[k][j] for k in range(3) if r[k] is not None) for j in range(3)]
+
+    def dot(t, r):
+        return sum(t[k] * r[k] for k in range(3) if r[k] is not None)
+
+    t = [row_times_m(r) for r in rows]
+    a11, a12, a13 = dot(t[0], rows[0]), dot(t[0], rows[1]), dot(t[0], rows[2])
+    a22, a23, a33 = dot(t[1], rows[1]), dot(t[1], rows[2]), dot(t[2], rows[2])
+    q = (a11 + a22 + a33) / 3.0
+    p1 = a12 * a12 + a13 * a13 + a23 * a23
+    b11, b22, b33 = a11 - q, a22 - q, a33 - q
+    p = np.sqrt((b11 * b11 + b22 * b22 + b33 * b33 + 2.0 * p1) / 6.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        det = b11 * (b22 * b33 - a23 * a23) - a12 * (a12 * b33 - a23 * a13) + a13 * (a12 * a23 - b22 * a13)
+        r = np.clip(np.where(p > 0, det / (2.0 * p**3), 0.0), -1.0, 1.0)
+    return (q + 2.0 * p * np.cos(np.arccos(r) / 3.0)).reshape(shape)
 
 
 @lru_cache(maxsize=4096)
@@ -211,10 +251,12 @@ def critical_pressures(
     E,
     nu: float,
     model: str = "sanders",
-    chunk: int = 2000,
+    chunk: int = 100,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`critical_pressure` of many cells at once: 1-D arrays (broadcast) of R, L, h, d, E in,
-    arrays of pcr (MPa), n and m out (``inf``, 0, 0 where no mode buckles)."""
+    arrays of pcr (MPa), n and m out (``inf``, 0, 0 where no mode buckles). ``chunk`` cells are
+    solved at a time: 100 keeps the temporaries (100 x 90 modes of 3 x 3) in cache; 2000 took
+    2.5x as long for the build's 1000 tolerance samples (1.2 against 0.45 s)."""
     R, L, h, d, E = np.broadcast_arrays(*(np.atleast_1d(np.asarray(x, dtype=float)) for x in (R, L, h, d, E)))
     ns = np.arange(N_RANGE[0], N_RANGE[1] + 1)
     ms = np.arange(1, M_MAX + 1)

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
-import trimesh
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401 - registers the OpenGL back end
 from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray, vtk_to_numpy
 from vtkmodules.vtkCommonCore import vtkObject, vtkPoints
@@ -29,18 +29,44 @@ from vtkmodules.vtkRenderingCore import (
 vtkObject.GlobalWarningDisplayOff()  # VTK warns on stderr when it probes for an X display
 
 
+class TriangleMesh(Protocol):
+    """What :func:`render` reads of a mesh: a ``trimesh.Trimesh`` or :class:`Triangles`."""
+
+    @property
+    def vertices(self) -> np.ndarray: ...
+
+    @property
+    def faces(self) -> np.ndarray: ...
+
+    @property
+    def bounds(self) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class Triangles:
+    """A bare triangle mesh (vertices (n, 3) in mm, faces (m, 3)): what the FE pictures draw,
+    without importing trimesh (0.8 s of a ``validate`` run)."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+
+    @property
+    def bounds(self) -> np.ndarray:
+        return np.array([self.vertices.min(axis=0), self.vertices.max(axis=0)])
+
+
 @dataclass(frozen=True)
 class Shape:
     """One mesh to draw: RGB colour (0-1) or per-vertex ``scalars`` in 0-1 through ``cmap``."""
 
-    mesh: trimesh.Trimesh
+    mesh: TriangleMesh
     color: tuple[float, float, float] = (0.88, 0.54, 0.24)
     opacity: float = 1.0
     scalars: np.ndarray | None = None
     cmap: str = "viridis"
 
 
-def _polydata(mesh: trimesh.Trimesh) -> vtkPolyData:
+def _polydata(mesh: TriangleMesh) -> vtkPolyData:
     pts = vtkPoints()
     pts.SetData(numpy_to_vtk(np.ascontiguousarray(mesh.vertices, dtype=np.float64), deep=True))
     faces = np.asarray(mesh.faces, dtype=np.int64)

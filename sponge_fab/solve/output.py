@@ -177,9 +177,7 @@ def cylinder_surface(run: ModelRun) -> tuple[np.ndarray, np.ndarray]:
 def plot_mode(run: ModelRun, result: FEResult, path: Path, k: int = 0) -> None:
     """Mode ``k``: deformed cylinders in 3D (depth-buffered, plates hidden) above the mid-height
     sections seen from above, both coloured by displacement magnitude."""
-    import trimesh
-
-    from sponge_fab.geometry.render import Shape, crop, render
+    from sponge_fab.geometry.render import Shape, Triangles, crop, render
 
     _, cyl_tris = cylinder_surface(run)
     disp = run.vertex_modes(k)
@@ -187,7 +185,7 @@ def plot_mode(run: ModelRun, result: FEResult, path: Path, k: int = 0) -> None:
     pts = run.points + scale * disp
     mag = np.linalg.norm(disp, axis=1)
     mag = mag / (mag.max() or 1.0)
-    mesh = trimesh.Trimesh(pts, cyl_tris, process=False)
+    mesh = Triangles(pts, cyl_tris)
     image, _ = render([Shape(mesh, scalars=mag)], elev=32, azim=-60, size=(1500, 1000))
     image, _ = crop(image)
     r = radius(run)
