@@ -362,6 +362,10 @@ def test_build_nonlinear_adds_the_inflation_and_the_onsets(tmp_path, templates):
             "ends before buckling" in pcr_check.detail
             and "sponge-fab inflate --to-volume" in pcr_check.detail
         )
+    from sponge_fab.report.advice import RULES
+
+    for warning in (w for w in result.warnings if "nonlinear" in w or "onset" in w):
+        assert any(p.search(warning) for p, _ in RULES), warning  # plain advice, not the fallback
     html = (out / "report.html").read_text()
     assert "<h2>Nonlinear inflation</h2>" in html and "pore widths against pressure" in html
     assert f"{onset:.3f}" in html

@@ -82,6 +82,17 @@ def test_every_stage_warning_gets_plain_advice(templates):
         "believe the FE value",
         "3 cell walls are thinner than the fdm-0.4 process's minimum of 1.2 mm: [(0, 0)]",
         "h/R = 0.30 exceeds 0.25: thin-shell predictions are less reliable (trust the FE result)",
+        # the nonlinear stage's (sponge_fab.build._nonlinear; the slow build --nonlinear test
+        # checks that the warnings of a real run match these rules too)
+        "nonlinear: no pcr read: the path ends before buckling, at p = 3.412 kPa (analytical pcr "
+        "2.950 kPa): run sponge-fab inflate --to-volume ML for a longer path",
+        "nonlinear: the pores of cells (0,1), (0,2) do not reach their objects on the path; their "
+        "grasp pressures are not predicted",
+        "nonlinear: the grasp windows keep their data: actuation: cell (1,0) has no grasp",
+        "grasp windows use predicted contact onsets (nonlinear FE) where no measured grasp is "
+        "given: an onset is where the pore reaches the object, not a holding force",
+        "nonlinear: pattern read at the last state (dV = 812.0 mm^3): the path ends before 1.2 x "
+        "the volume change at pcr",
     ]
     # the FE stage's own advice (solve.advice), from a result with every kind of disagreement
     cells = (
@@ -92,7 +103,7 @@ def test_every_stage_warning_gets_plain_advice(templates):
     fe_texts = fe_warnings(fe)
     assert len(fe_texts) == 3  # lobe count, pressure ratio, unreached
     texts += fe_texts
-    assert len(texts) == 10
+    assert len(texts) == 15
     for text in texts:
         a = advise(text)
         assert any(p.search(text) for p, _ in RULES), text

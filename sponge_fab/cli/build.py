@@ -112,7 +112,13 @@ def _summary(result: BuildResult, out: Path) -> bool:
     if result.fe is not None:
         console.print(f"FE mode 1: {result.fe.pcr_kpa:.3f} kPa, pattern {result.fe.pattern}", highlight=False)
     fails = [c for c in result.checks if c.status == "fail"]
-    console.print(f"checks: {len(result.checks) - len(fails)} of {len(result.checks)} pass", highlight=False)
+    warns = sum(c.status == "warn" for c in result.checks)
+    passed = len(result.checks) - len(fails) - warns
+    console.print(
+        f"checks: {passed} of {len(result.checks)} pass"
+        + (f", {warns} {'warns' if warns == 1 else 'warn'} (see the warnings below)" if warns else ""),
+        highlight=False,
+    )
     for c in fails:
         console.print(f"[bold red]FAILED:[/] {c.name}: {c.detail}", highlight=False)
     for w in result.warnings:

@@ -153,7 +153,75 @@ def _mold_check(m: re.Match, text: str) -> Advice:
     )
 
 
+def _nl_no_pcr(m: re.Match, text: str) -> Advice:
+    return Advice(
+        "The nonlinear inflation ended before the pores buckled",
+        f"The build follows the inflation to a fixed volume. At its end, {m['p']} kPa, the pores "
+        f"had not buckled yet (the formula says {m['ana']} kPa): the body stiffens as it inflates, "
+        "so the nonlinear check gives no buckling pressure. The buckling pressures elsewhere in "
+        "this report come from the formula and, where it ran, the linear FE.",
+        "Run sponge-fab inflate on the design with a larger --to-volume (or --to-pressure) to "
+        "follow the path through buckling before you rely on its numbers.",
+        text,
+    )
+
+
+def _nl_no_contact(m: re.Match, text: str) -> Advice:
+    return Advice(
+        f"Cells {m['cells']}: no predicted grasp pressure",
+        "On the computed inflation these pores never close down to the object diameter given in "
+        "the design, so no contact pressure could be predicted for them.",
+        "Check actuation.object_diameter (mm), follow the path further with sponge-fab inflate "
+        "--to-volume, or give measured grasp pressures (actuation.grasp).",
+        text,
+    )
+
+
+def _nl_windows_kept(m: re.Match, text: str) -> Advice:
+    return Advice(
+        "The grasp windows were not re-planned from the predicted contact pressures",
+        "Some cells have neither a measured grasp pressure nor a predicted one, so the windows "
+        "above are still planned from the design's own data.",
+        "Give an object diameter or a measured grasp pressure for every cell that must grasp.",
+        text,
+    )
+
+
+def _nl_predicted_windows(m: re.Match, text: str) -> Advice:
+    return Advice(
+        "For information: the grasp windows use predicted contact pressures",
+        "Where the design gives no measured grasp pressure, the windows use the pressure at which "
+        "the nonlinear inflation closes each pore onto its object. That is the onset of contact, "
+        "not the pressure at which the part holds the object firmly.",
+        "Plan a little above these pressures and measure the grasp on the first cast part.",
+        text,
+        level="note",
+    )
+
+
+def _nl_pattern_early(m: re.Match, text: str) -> Advice:
+    return Advice(
+        "For information: the buckling pattern was read just after buckling",
+        "The inflation ended before 1.2 x the volume at buckling, where the pattern is normally "
+        "read, so the pattern shown is the one at the path's last state.",
+        "Follow the path further with sponge-fab inflate --to-volume if the pattern matters.",
+        text,
+        level="note",
+    )
+
+
 RULES: tuple[Rule, ...] = (
+    (
+        re.compile(
+            r"^nonlinear: no pcr read: the path ends before buckling, at p = (?P<p>[\d.]+) kPa "
+            r"\(analytical pcr (?P<ana>[\d.]+) kPa\)"
+        ),
+        _nl_no_pcr,
+    ),
+    (re.compile(r"^nonlinear: the pores of cells (?P<cells>.+?) do not reach their objects"), _nl_no_contact),
+    (re.compile(r"^nonlinear: the grasp windows keep their data"), _nl_windows_kept),
+    (re.compile(r"^grasp windows use predicted contact onsets"), _nl_predicted_windows),
+    (re.compile(r"^nonlinear: pattern read at the last state"), _nl_pattern_early),
     (re.compile(r"^(?P<k>\d+) modes lie within 2 %"), _near_modes),
     (re.compile(r"^lowest mode per lobe count"), _lobes),
     (re.compile(r"^first collective mode .*?: (?P<p>[\d.]+) kPa"), _collective),
