@@ -112,15 +112,18 @@ def _summary(result: BuildResult, out: Path) -> bool:
     if result.fe is not None:
         console.print(f"FE mode 1: {result.fe.pcr_kpa:.3f} kPa, pattern {result.fe.pattern}", highlight=False)
     fails = [c for c in result.checks if c.status == "fail"]
-    warns = sum(c.status == "warn" for c in result.checks)
-    passed = len(result.checks) - len(fails) - warns
+    warns = [c for c in result.checks if c.status == "warn"]
+    passed = len(result.checks) - len(fails) - len(warns)
     console.print(
         f"checks: {passed} of {len(result.checks)} pass"
-        + (f", {warns} {'warns' if warns == 1 else 'warn'} (see the warnings below)" if warns else ""),
+        + (f", {len(warns)} {'warns' if len(warns) == 1 else 'warn'}" if warns else ""),
         highlight=False,
     )
     for c in fails:
         console.print(f"[bold red]FAILED:[/] {c.name}: {c.detail}", highlight=False)
+    for c in warns:  # a warning check whose detail no warning line below repeats
+        if not any(c.detail in w for w in result.warnings):
+            console.print(f"[yellow]check warns:[/] {c.name}: {c.detail}", highlight=False)
     for w in result.warnings:
         console.print(f"[yellow]warning:[/] {w}", highlight=False)
     parts = len(result.manifest["parts"])
