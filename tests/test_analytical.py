@@ -178,3 +178,5 @@ def test_closed_form_pencil_eigenvalue_is_lapacks():
     assert largest_pencil_eigenvalue(np.broadcast_to(np.eye(3), special.shape), special) == pytest.approx(
         [2.0, 3.0, 5.0], rel=1e-7
     )
+    with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
+        largest_pencil_eigenvalue(-np.eye(3), np.eye(3))  # as numpy's cholesky: never a silent inf

@@ -190,11 +190,15 @@ def largest_pencil_eigenvalue(S: np.ndarray, M: np.ndarray) -> np.ndarray:
     # each entry as one contiguous array (strided views of the stacks are several times slower)
     s = np.ascontiguousarray(np.broadcast_to(S, (*shape, 3, 3)).reshape(-1, 9).T).reshape(3, 3, -1)
     M = np.ascontiguousarray(np.broadcast_to(M, (*shape, 3, 3)).reshape(-1, 9).T).reshape(3, 3, -1)
-    c11 = np.sqrt(s[0, 0])
-    c21, c31 = s[1, 0] / c11, s[2, 0] / c11
-    c22 = np.sqrt(s[1, 1] - c21 * c21)
-    c32 = (s[2, 1] - c31 * c21) / c22
-    c33 = np.sqrt(s[2, 2] - c31 * c31 - c32 * c32)
+    with np.errstate(invalid="ignore", divide="ignore"):  # a bad pivot is reported below
+        c11 = np.sqrt(s[0, 0])
+        c21, c31 = s[1, 0] / c11, s[2, 0] / c11
+        c22 = np.sqrt(s[1, 1] - c21 * c21)
+        c32 = (s[2, 1] - c31 * c21) / c22
+        c33 = np.sqrt(s[2, 2] - c31 * c31 - c32 * c32)
+    if not (np.all(c11 > 0) and np.all(c22 > 0) and np.all(c33 > 0)):  # NaN too
+        # numpy's cholesky raised here; NaN would otherwise read as "no mode buckles" (p = inf)
+        raise np.linalg.LinAlgError("the shell stiffness of a mode is not positive definite")
     w11, w22, w33 = 1.0 / c11, 1.0 / c22, 1.0 / c33
     w21 = -c21 * w11 * w22
     w32 = -c32 * w22 * w33
