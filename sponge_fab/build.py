@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 from sponge_fab import progress
 from sponge_fab.analytical import CellPrediction, predict
+from sponge_fab.choices import MESH_CHECKS
 from sponge_fab.design import Design, load_design
 from sponge_fab.errors import DesignError, SpongeError, StageError
 from sponge_fab.export.atomic import MANIFEST_NAME, atomic_output_dir, check_output_dir
@@ -69,13 +70,15 @@ LIBRARIES = (
 
 @dataclass(frozen=True)
 class BuildOptions:
-    """What to run: ``fe`` False skips the FE stage; ``fidelity`` picks the FE mesh;
-    ``nonlinear`` adds the nonlinear inflation (``sponge-fab inflate`` of the walled body, coarse
-    solid mesh): minutes, so off by default."""
+    """What to run: ``fe`` False skips the FE stage; ``fidelity`` picks the FE mesh and
+    ``mesh_check`` its convergence evidence (:func:`sponge_fab.solve.analyse`); ``nonlinear``
+    adds the nonlinear inflation (``sponge-fab inflate`` of the walled body, coarse solid mesh):
+    minutes, so off by default."""
 
     fe: bool = True
     fidelity: str = "default"
     nonlinear: bool = False
+    mesh_check: str = "auto"
 
 
 @dataclass(frozen=True)
@@ -214,7 +217,7 @@ def _fe(ctx: BuildContext) -> None:
     from sponge_fab.solve.advice import fe_warnings
     from sponge_fab.solve.uncertainty import model_uncertainty
 
-    result, run = analyse(ctx.design, fidelity=ctx.options.fidelity)
+    result, run = analyse(ctx.design, fidelity=ctx.options.fidelity, mesh_check=ctx.options.mesh_check)
     fe_dir = ctx.out / "fe"
     paths = write_outputs(result, run, fe_dir)
     ctx.fe, ctx.fe_run = result, run
@@ -240,11 +243,8 @@ def _fe(ctx: BuildContext) -> None:
     ctx.checks.append(
         Check(
             "FE mesh convergence",
-            "pass" if result.convergence is None or abs(result.convergence.rel_diff) < 0.05 else "warn",
-            "not run"
-            if result.convergence is None
-            else f"{result.convergence.pcr_kpa:.4f} vs {result.convergence.refined_pcr_kpa:.4f} kPa "
-            f"({100 * result.convergence.rel_diff:+.2f} %)",
+            "pass" if result.convergence is not None and abs(result.convergence.change) < 0.05 else "warn",
+            "not run (--mesh-check off)" if result.convergence is None else result.convergence.summary(),
         )
     )
 
@@ -446,6 +446,8 @@ def build(
     """
     if options.fidelity not in FIDELITIES:
         raise DesignError(f"--fidelity = {options.fidelity!r}: must be one of {', '.join(FIDELITIES)}")
+    if options.mesh_check not in MESH_CHECKS:
+        raise DesignError(f"--mesh-check = {options.mesh_check!r}: must be one of {', '.join(MESH_CHECKS)}")
     out = Path(out)
     protect: tuple[Path, ...] = ()
     if isinstance(design_file, Design):
@@ -584,11 +586,6 @@ def report_data(ctx: BuildContext, views: dict[str, str] | None = None) -> Repor
                     "note": "user-supplied grasp pressures",
                 }
             )
-    convergence = []
-    if ctx.fe is not None:
-        from sponge_fab.solve.output import convergence_levels
-
-        convergence = convergence_levels(ctx.fe)
     casting = None
     if ctx.molds is not None:
         from sponge_fab.casting import plan
@@ -619,7 +616,6 @@ def report_data(ctx: BuildContext, views: dict[str, str] | None = None) -> Repor
         cells=cells,
         windows=windows,
         fe=ctx.fe,
-        convergence=convergence,
         casting=casting,
         checks=ctx.checks,
         warnings=ctx.warnings,

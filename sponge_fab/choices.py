@@ -19,3 +19,6 @@ LOADS: tuple[str, ...] = get_args(Load)
 
 FEModel = Literal["shell", "solid"]
 FE_MODELS: tuple[str, ...] = get_args(FEModel)
+
+MeshCheck = Literal["auto", "finer", "both", "off"]
+MESH_CHECKS: tuple[str, ...] = get_args(MeshCheck)

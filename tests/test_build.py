@@ -127,7 +127,7 @@ def test_fe_numbers_are_the_library_s_and_reproducible(fe_build, templates):
 
     out, _ = fe_build
     m = json.loads((out / "manifest.json").read_text())
-    result, _ = analyse(load_design(templates / "fluidic2x1.yaml"), fidelity="coarse", convergence=False)
+    result, _ = analyse(load_design(templates / "fluidic2x1.yaml"), fidelity="coarse", mesh_check="off")
     assert m["fe"]["dofs"] == result.dofs
     assert [md["pcr_kpa"] for md in m["fe"]["modes"]] == pytest.approx(
         [md.pcr_kpa for md in result.modes], rel=1e-6

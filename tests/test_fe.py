@@ -25,6 +25,7 @@ from sponge_fab.mesh import cavity_surface, maxh_for, mesh_surface, tube_surface
 from sponge_fab.solve import analyse
 from sponge_fab.solve.buckling import NotDefinite, assemble_forms, definite_shift, free_block, window
 from sponge_fab.solve.modes import CellMode, classify, participating, ring_fourier, vertex_displacement
+from sponge_fab.solve.result import Convergence, MeshLevel
 from sponge_fab.solve.shell import _frame, _stress, shell_space, stiffness
 
 R, H, E, NU = 10.0, 1.5, 0.234, 0.49995  # the published cylinder and the material card's tangent
@@ -152,7 +153,7 @@ def test_tube_mesh_convergence(report):
 @pytest.mark.slow
 def test_gripper_thin_row_buckles_first(templates, report):
     design = load_design(templates / "gripper4x2.yaml")
-    res, _ = analyse(design, fidelity="coarse", convergence=False)
+    res, _ = analyse(design, fidelity="coarse", mesh_check="off")
     thin = sum(c.share_mode1 for c in res.cells if design.h[c.row][c.col] < 2.0)
     thick = sum(c.share_mode1 for c in res.cells if design.h[c.row][c.col] >= 2.0)
     report(
@@ -168,7 +169,7 @@ def test_uniform_design_buckles_over_the_array(report):
     """Equal cells buckle at nearly one pressure: every cell takes part in a mode within 3 % of
     mode 1 (the lowest modes form a near-degenerate cluster)."""
     design = design_from_dict({**SMALL, "name": "uniform3x3", "rows": 3, "cols": 3})
-    res, _ = analyse(design, fidelity="coarse", convergence=False)
+    res, _ = analyse(design, fidelity="coarse", mesh_check="off")
     part1 = sum(c.participates_mode1 for c in res.cells) / len(res.cells)
     report(
         f"uniform 3x3: mode 1 {res.pcr_kpa:.3f} kPa, {part1:.0%} of cells take part in mode 1; "
@@ -194,7 +195,7 @@ def test_gripper_every_cell_reached_at_coarse(templates, report):
     """The gripper's thick row lies above many modes of the thin row: its own spectral window
     reaches it, within 20 % of its analytical pcr; every cell's n is that of its pcr's mode."""
     design = load_design(templates / "gripper4x2.yaml")
-    res, run = analyse(design, fidelity="coarse", convergence=False)
+    res, run = analyse(design, fidelity="coarse", mesh_check="off")
     thick = [c for c in res.cells if design.h[c.row][c.col] >= 2.0]
     report(
         f"gripper coarse: windows {[(round(w.shift_kpa, 3), w.modes) for w in res.windows]}; thick row "
@@ -211,7 +212,7 @@ def test_checkerboard_of_three_thicknesses_every_cell_reached(report):
     array): every cell gets an FE pcr from one mode."""
     h = [[1.5, 2.0, 2.5], [2.0, 2.5, 1.5], [2.5, 1.5, 2.0]]
     design = design_from_dict({**SMALL, "name": "checker3x3", "rows": 3, "cols": 3, "h": h})
-    res, run = analyse(design, fidelity="coarse", convergence=False)
+    res, run = analyse(design, fidelity="coarse", mesh_check="off")
     by_h: dict[float, list[float]] = {}
     for c in res.cells:
         by_h.setdefault(h[c.row][c.col], []).append(round(c.pcr_kpa, 3) if c.pcr_kpa else None)
@@ -277,7 +278,14 @@ def test_validate_cli_end_to_end(tmp_path, report):
     # the two walled cells sit close to the analytical single-cell value (0.88 kPa)
     ana = data["cells"][0]["analytical_kpa"]
     assert 0.85 * ana < pcr < 1.15 * ana
-    assert abs(data["convergence"]["rel_diff"]) < 0.02
+    conv = data["convergence"]
+    # the mesh check (auto): mode 1 at the next coarser level, within 2 %, so no finer mesh
+    assert conv["evidence"] == "coarser" and [m["fidelity"] for m in conv["levels"]] == ["draft", "coarse"]
+    assert conv["levels"][0]["dofs"] < data["dofs"] and conv["levels"][1]["pcr_kpa"] == pytest.approx(
+        pcr, rel=1e-5
+    )
+    lo = conv["levels"][0]["pcr_kpa"]
+    assert conv["change"] == pytest.approx((pcr - lo) / pcr, abs=2e-6) and abs(conv["change"]) < 0.02
     for name in ("fe_result.json", "fe_modes.vtu", "fe_mode1.png", "fe_convergence.png"):
         assert (out / name).stat().st_size > 0
     vtu = meshio.read(out / "fe_modes.vtu")
@@ -303,7 +311,8 @@ def test_validate_cli_end_to_end(tmp_path, report):
     assert (out / "fe_result.json").stat().st_mode & 0o044  # readable by others, as usual files
     report(
         f"CI FE case: pcr {pcr:.3f} kPa (analytical {ana:.3f}), {data['dofs']} dofs, "
-        f"{data['timings_s']['total']:.1f} s + refined {data['timings_s']['refined_total']:.1f} s"
+        f"{data['timings_s']['total']:.1f} s + mesh check {data['timings_s']['mesh_check_total']:.1f} s "
+        f"({100 * conv['change']:+.2f} % from the {conv['levels'][0]['fidelity']} mesh)"
     )
 
 
@@ -318,6 +327,94 @@ def test_validate_rejects_bad_fidelity(tmp_path):
     assert not (tmp_path / "x").exists()
 
 
+def test_validate_rejects_bad_mesh_check(tmp_path):
+    design_file = tmp_path / "small.yaml"
+    design_file.write_text(json.dumps(SMALL))
+    res = CliRunner().invoke(
+        app, ["validate", str(design_file), "-o", str(tmp_path / "x"), "--mesh-check", "up"]
+    )
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    assert "--mesh-check = 'up'" in res.output and "auto, finer, both, off" in res.output
+    assert not (tmp_path / "x").exists()
+
+
+# ---------------------------------------------------------------- the mesh check
+def test_convergence_pair_and_change():
+    chosen, lo, hi = (
+        MeshLevel("default", 0.86, 26000),
+        MeshLevel("coarse", 0.85, 16000),
+        MeshLevel("fine", 0.87, 58000),
+    )
+    down = Convergence(chosen, coarser=lo)
+    assert down.evidence == "coarser" and down.pair == (lo, chosen) and down.levels == (lo, chosen)
+    assert down.change == pytest.approx((0.86 - 0.85) / 0.86)
+    both = Convergence(chosen, coarser=lo, finer=hi)
+    assert both.evidence == "finer" and both.levels == (lo, chosen, hi)
+    assert both.change == pytest.approx((0.87 - 0.86) / 0.87)
+    assert "coarse, 16000 dofs" in down.summary() and "+1.16 %" in down.summary()
+    with pytest.raises(ValueError, match="no level"):
+        Convergence(chosen)
+
+
+def test_mesh_check_rules(monkeypatch):
+    """auto: the next coarser level, and the finer one too only when the change exceeds the limit;
+    finer / both / off as asked. Every level is a real solve of mode 1 on its own mesh."""
+    import importlib
+
+    analyse_mod = importlib.import_module("sponge_fab.solve.analyse")  # the package exports the function
+
+    design = design_from_dict(SMALL)
+    auto, _ = analyse(design, fidelity="coarse")
+    c = auto.convergence
+    assert c is not None and c.evidence == "coarser" and [m.fidelity for m in c.levels] == ["draft", "coarse"]
+    assert abs(c.change) <= analyse_mod.ACCEPT_CHANGE and "no finer mesh" in c.rule
+    assert c.coarser is not None and c.coarser.dofs < auto.dofs and c.chosen.pcr_kpa == auto.modes[0].pcr_kpa
+    finer, _ = analyse(design, fidelity="coarse", mesh_check="finer")
+    f = finer.convergence
+    assert f is not None and [m.fidelity for m in f.levels] == ["coarse", "default"] and f.evidence == "finer"
+    assert f.finer is not None and f.finer.dofs > auto.dofs
+    # the coarser level's pcr is the same in both runs (same mesh, same solve)
+    monkeypatch.setattr(analyse_mod, "ACCEPT_CHANGE", 0.1 * abs(c.change))
+    wide, _ = analyse(design, fidelity="coarse")
+    w = wide.convergence
+    assert w is not None and [m.fidelity for m in w.levels] == ["draft", "coarse", "default"]
+    assert w.evidence == "finer" and "exceeds" in w.rule
+    assert w.coarser == c.coarser and w.finer == f.finer
+    off, _ = analyse(design, fidelity="coarse", mesh_check="off")
+    assert off.convergence is None
+
+
+@pytest.mark.slow
+def test_mesh_check_bound_holds_on_a_ladder(report):
+    """The auto mesh check's claim: the change from the next coarser level bounds the chosen
+    mesh's error. Measured on the 1 x 2 design from draft to extra-fine: the error of coarse and
+    default against the Richardson extrapolation of the three finest levels is below that change
+    (docs/fe.md has the templates' ladders)."""
+    from sponge_fab.solve.analyse import FIRST_SHIFTS
+    from sponge_fab.solve.model import build_model
+    from sponge_fab.solve.output import observed_rate
+
+    design = design_from_dict(SMALL)
+    ladder = {}
+    for level in ("draft", "coarse", "default", "fine", "extra-fine"):
+        run = build_model(design, level, False, True)
+        run.first_window([f * 0.878e-3 for f in FIRST_SHIFTS], 1)
+        ladder[level] = (run.ndof, 1000.0 * float(run.pcr_mpa[0]))
+    levels = list(ladder.values())
+    p = observed_rate(levels)
+    assert p is not None and 2.5 < p < 5.5  # order-2 elements: eigenvalue error ~ h^4
+    (_, _), (n1, p1), (n2, p2) = levels[-3:]
+    h1, h2 = n1**-0.5, n2**-0.5
+    exact = p2 + (p2 - p1) * h2**p / (h1**p - h2**p)
+    lines = []
+    for chosen, coarser in (("coarse", "draft"), ("default", "coarse")):
+        err = abs(exact - ladder[chosen][1]) / exact
+        change = abs(ladder[chosen][1] - ladder[coarser][1]) / ladder[chosen][1]
+        assert err < change, (chosen, err, change)
+        lines.append(f"{chosen}: error {100 * err:.2f} % < change from {coarser} {100 * change:.2f} %")
+    report(f"mesh check bound, 1 x 2 L36: order {p:.2f}, extrapolated {exact:.4f} kPa; " + "; ".join(lines))
+
+
 # ---------------------------------------------------------------- the published samples (slow)
 @pytest.mark.slow
 @pytest.mark.parametrize("sample_id", ["L46", "L36", "L25"])
@@ -328,7 +425,7 @@ def test_published_sample(sample_id, published, templates, report):
     is reached, the inner ones too (at L25 they buckle 11 % above mode 1, above a 16-mode cluster of
     the edge cells: the windows above the first tile the spectrum until they are moved)."""
     s = next(x for x in published["samples"] if x["id"] == sample_id)
-    res, run = analyse(load_design(templates / s["template"]), fidelity="default", convergence=False)
+    res, run = analyse(load_design(templates / s["template"]), fidelity="default", mesh_check="off")
     assert not res.unreached, [(c.row, c.col, c.unreached) for c in res.unreached]
     inner = [c for c in res.cells if 0 < c.row < 3 and 0 < c.col < 3]
     report(

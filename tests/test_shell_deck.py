@@ -270,7 +270,7 @@ def test_calculix_shell_deck_matches_ngsolve(deck, tmp_path, report):
     factors = read_factors(_run_ccx(exe, tmp_path, threads=1, timeout=600))
     assert len(factors) == 10, "no buckling factors in buckle.dat"
     pcr_ccx = factors[0] * deck.p_ref_mpa
-    res, run = analyse(DESIGN, fidelity="coarse", load="dead", convergence=False)
+    res, run = analyse(DESIGN, fidelity="coarse", load="dead", mesh_check="off")
     ratio = 1000 * pcr_ccx / res.pcr_kpa
     lobes = _lobes(deck, _frd_displacements((tmp_path / "buckle.frd").read_text())[1])  # [0]: base state
     report(
@@ -303,7 +303,7 @@ def test_calculix_shell_deck_matches_solid(deck, tmp_path, report):
     exe = _ccx_or_skip()
     write_shell_deck(deck, tmp_path / "buckle.inp", "calculix")
     pcr_ccx = 1000 * read_factors(_run_ccx(exe, tmp_path, threads=1, timeout=600))[0] * deck.p_ref_mpa
-    res, _ = analyse(DESIGN, fidelity="coarse", load="dead", convergence=False, model="solid")
+    res, _ = analyse(DESIGN, fidelity="coarse", load="dead", mesh_check="off", model="solid")
     report(
         f"CalculiX S6 shell deck 1x2 L36 coarse: {pcr_ccx:.4f} kPa; P3 solid, dead load: "
         f"{res.pcr_kpa:.4f} kPa ({100 * (pcr_ccx / res.pcr_kpa - 1):+.1f} %)"

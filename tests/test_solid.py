@@ -214,12 +214,13 @@ def test_validate_solid_cli(tmp_path, report):
     first = data["windows"][0]
     assert first["shift_kpa"] < data["pcr_kpa"] and data["timings_s"]["cholesky_shifts"] > 0
     conv = data["convergence"]
-    assert conv["refined_fidelity"] == "default" and conv["refined_dofs"] > data["dofs"]
-    assert abs(conv["rel_diff"]) < 0.01
+    # the solid's coarse level has no coarser one: the mesh check solves the next finer level
+    assert conv["evidence"] == "finer" and [m["fidelity"] for m in conv["levels"]] == ["coarse", "default"]
+    assert conv["levels"][1]["dofs"] > data["dofs"] and abs(conv["change"]) < 0.01
     mesh = meshio.read(out / "fe_modes.vtu")
     assert "tetra" in mesh.cells_dict and any(k.startswith("mode_1_") for k in mesh.point_data)
     assert (out / "fe_mode1.png").stat().st_size > 0 and (out / "fe_convergence.png").exists()
     report(
         f"validate --model solid 1x2 L36 coarse dead: {data['pcr_kpa']:.4f} kPa, {data['dofs']} dofs, "
-        f"convergence {100 * data['convergence']['rel_diff']:+.2f} %"
+        f"convergence {100 * conv['change']:+.2f} % to the default mesh"
     )

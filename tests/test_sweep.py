@@ -270,7 +270,7 @@ def test_fe_sweep_equals_direct_fe_on_three_points(tmp_path):
     assert {r["status"] for r in rows} == {"ok"}
     base = load_design(fluidic)
     for L in (40.0, 44.0, 48.0):
-        direct, _ = analyse(base.replace(actuation=None, L=L), fidelity="coarse", convergence=False)
+        direct, _ = analyse(base.replace(actuation=None, L=L), fidelity="coarse", mesh_check="off")
         for c in direct.cells:
             (r,) = [r for r in rows if r["var_L"] == L and (r["cell_row"], r["cell_col"]) == (c.row, c.col)]
             assert r["fe_pcr_kpa"] == pytest.approx(c.pcr_kpa, rel=1e-6)

@@ -68,7 +68,8 @@ else:
     cells = [c.get("fe", {}) for c in man["cells"]]
 conv = fe.get("convergence") or {}
 print(json.dumps({"wall_s": wall, "cpu_s": cpu, "peak_mb": peak, "exit": code, "pcr_kpa": fe.get("pcr_kpa"),
-                  "dofs": fe.get("dofs"), "refined_kpa": conv.get("refined_pcr_kpa"),
+                  "dofs": fe.get("dofs"), "check_kpa": conv.get("refined_pcr_kpa")
+                  or [m["pcr_kpa"] for m in conv.get("levels", []) if m["dofs"] != fe.get("dofs")],
                   "cells": len(cells), "covered": sum(c.get("pcr_kpa") is not None for c in cells)}))
 """
 
@@ -79,6 +80,10 @@ def run_case(name: str, root: Path) -> dict:
         return run_child(
             CHILD, Path(tmp) / "out", command, str(ROOT / "templates" / template), *extra, root=root
         )
+
+
+def _checks(kpa) -> str:
+    return ", ".join(f"{p:.4f}" for p in kpa) if isinstance(kpa, list) else f"{kpa}"
 
 
 def main() -> None:
@@ -103,9 +108,9 @@ def main() -> None:
     print(
         "\n| case | baseline wall (s) | new wall (s) | speed-up | baseline CPU (s) | new CPU (s) "
         "| CPU ratio | baseline peak (MB) | new peak (MB) | baseline pcr (kPa) | new pcr (kPa) | drift "
-        "| cells with FE pcr (baseline / new) | dofs |"
+        "| cells with FE pcr (baseline / new) | dofs | mesh check: other meshes' mode 1, new (kPa) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name, b, n in rows:
         if b is None:
             b = {
@@ -121,7 +126,8 @@ def main() -> None:
             f"| {name} | {b['wall_s']:.1f} | {n['wall_s']:.1f} | {b['wall_s'] / n['wall_s']:.1f}x "
             f"| {b['cpu_s']:.1f} | {n['cpu_s']:.1f} | {b['cpu_s'] / n['cpu_s']:.1f}x | {b['peak_mb']:.0f} "
             f"| {n['peak_mb']:.0f} | {bp} | {n['pcr_kpa']:.4f} | {drift} "
-            f"| {b['covered']} / {n['covered']} of {n['cells']} | {n['dofs']} |"
+            f"| {b['covered']} / {n['covered']} of {n['cells']} | {n['dofs']} "
+            f"| {_checks(n['check_kpa'])} |"
         )
     if args.dead_load:
         for name in ("L46", "L36", "L25"):
@@ -141,7 +147,7 @@ DEAD = r"""
 import json, sys
 from sponge_fab.design import load_design
 from sponge_fab.solve import analyse
-res, _ = analyse(load_design(sys.argv[1]), load=sys.argv[2], convergence=False)
+res, _ = analyse(load_design(sys.argv[1]), load=sys.argv[2], mesh_check="off")
 print(json.dumps({"pcr_kpa": res.pcr_kpa}))
 """
 

@@ -30,7 +30,7 @@ def main() -> None:
         for model in ("shell", "solid"):
             for load in ("follower", "dead"):
                 t0 = time.perf_counter()
-                res, _ = analyse(design, FIDELITY[model], model=model, load=load, convergence=False)
+                res, _ = analyse(design, FIDELITY[model], model=model, load=load, mesh_check="off")
                 row = {
                     "sample": sample["id"],
                     "model": model,

@@ -33,7 +33,7 @@ def main() -> None:
                 periodic=True,
                 model=model,
                 load="follower",
-                convergence=False,
+                mesh_check="off",
             )
             row.update(
                 {

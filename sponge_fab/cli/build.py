@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from sponge_fab.choices import FIDELITIES
+from sponge_fab.choices import FIDELITIES, MESH_CHECKS
 from sponge_fab.cli.app import DesignFile, app, choice, console, example, user_errors
 
 if TYPE_CHECKING:
@@ -19,7 +19,18 @@ FidelityOpt = Annotated[
         "--fidelity",
         "--mesh",
         metavar=choice(FIDELITIES),
-        help="FE mesh (the next finer level is run once more for the convergence figure).",
+        help="FE mesh level.",
+    ),
+]
+
+MeshCheckOpt = Annotated[
+    str,
+    typer.Option(
+        "--mesh-check",
+        metavar=choice(MESH_CHECKS),
+        help="Mesh-convergence evidence on mode 1: auto solves the next coarser mesh (and the "
+        "next finer one too when pcr changes by more than 2 %), finer the next finer, both "
+        "both, off none.",
     ),
 ]
 
@@ -45,6 +56,7 @@ def build_cmd(
     ] = None,
     no_fe: Annotated[bool, typer.Option("--no-fe", help="Skip the FE stage (quick look).")] = False,
     fidelity: FidelityOpt = "default",
+    mesh_check: MeshCheckOpt = "auto",
     nonlinear: Annotated[
         bool,
         typer.Option(
@@ -62,7 +74,11 @@ def build_cmd(
     design = load_design(design_file)  # bad input fails here, before any work
     out = output or Path("build") / design.name
     with progress.reporting():
-        result = build(design_file, out, BuildOptions(fe=not no_fe, fidelity=fidelity, nonlinear=nonlinear))
+        result = build(
+            design_file,
+            out,
+            BuildOptions(fe=not no_fe, fidelity=fidelity, nonlinear=nonlinear, mesh_check=mesh_check),
+        )
     if _summary(result, out):
         raise typer.Exit(1)
 

@@ -11,7 +11,7 @@ import typer
 from sponge_fab.choices import FE_MODELS as MODELS
 from sponge_fab.choices import LOADS
 from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, err_console, example, user_errors
-from sponge_fab.cli.build import FidelityOpt
+from sponge_fab.cli.build import FidelityOpt, MeshCheckOpt
 
 
 @app.command(
@@ -43,6 +43,7 @@ def validate_cmd(
             "wall; dead: it keeps its direction, as CalculiX *BUCKLE).",
         ),
     ] = "follower",
+    mesh_check: MeshCheckOpt = "auto",
     max_pcr_kpa: Annotated[
         float | None,
         typer.Option(
@@ -63,7 +64,13 @@ def validate_cmd(
     design = load_design(design_file)
     with progress.reporting():
         result, run = analyse(
-            design, fidelity=fidelity, periodic=periodic, load=load, max_pcr_kpa=max_pcr_kpa, model=model
+            design,
+            fidelity=fidelity,
+            periodic=periodic,
+            load=load,
+            max_pcr_kpa=max_pcr_kpa,
+            model=model,
+            mesh_check=mesh_check,
         )
         with progress.step("writing the FE files"):
             paths = write_outputs(result, run, output)
@@ -154,12 +161,7 @@ def _print(name: str, result, paths) -> None:
     # piped output has no width limit: keep every number whole (a terminal wraps as usual)
     console.print(table, width=None if console.is_terminal else 170)
     if result.convergence is not None:
-        cv = result.convergence
-        console.print(
-            f"mesh convergence: {cv.pcr_kpa:.4f} kPa ({cv.dofs} dofs) vs {cv.refined_pcr_kpa:.4f}"
-            f" kPa ({cv.refined_dofs} dofs): {100 * cv.rel_diff:+.2f} %",
-            highlight=False,
-        )
+        console.print(f"mesh convergence: {result.convergence.summary()}", highlight=False, soft_wrap=True)
     for w in fe_warnings(result):
         console.print(f"[yellow]warning:[/] {w}", highlight=False)
     for note in result.notes:

@@ -12,7 +12,6 @@ from __future__ import annotations
 import base64
 import html
 import struct
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,9 +37,9 @@ class Check:
 class ReportData:
     """Everything the report shows. Pressures in kPa, volumes in mL, masses in g.
 
-    ``fe`` is the FE stage's own :class:`FEResult`; ``convergence`` its mesh levels as
-    (DOFs, mode-1 pcr in kPa); ``views`` maps a place in the report (``body``, ``molds``,
-    ``fe_modes``, ``inflation``) to the HTML of an interactive view.
+    ``fe`` is the FE stage's own :class:`FEResult` (with its mesh check); ``views`` maps a place
+    in the report (``body``, ``molds``, ``fe_modes``, ``inflation``) to the HTML of an
+    interactive view.
     """
 
     design: Design
@@ -48,7 +47,6 @@ class ReportData:
     cells: list[dict]  # row, col, h_mm, analytical {pcr_kpa, n}, fe {mode, pcr_kpa, n, share} | None
     windows: list[dict] = field(default_factory=list)  # label, lo_kpa, hi_kpa, note, ok
     fe: FEResult | None = None
-    convergence: Sequence[tuple[int, float]] = ()
     casting: dict | None = None  # profile, strategy, parts [{name, pour}], pours, steps, waste_margin
     checks: list[Check] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
@@ -156,22 +154,29 @@ def _fe(data: ReportData) -> str:
         f"<td>{len(m.cells)}</td></tr>"
         for k, m in enumerate(r.modes[:6])
     )
-    levels = sorted(data.convergence)
-    if len(levels) >= 2:
-        (n0, p0), (n1, p1) = levels[-2], levels[-1]
+    conv = r.convergence
+    if conv is not None:
+        lo, hi = conv.pair
         conv_txt = (
-            f"<p>Mesh convergence: mode 1 at {len(levels)} meshes; between the last two "
-            f"({n0} and {n1} DOFs) p<sub>cr</sub> goes from {p0:.4f} to {p1:.4f} kPa "
-            f"({100 * (p0 - p1) / p1:+.2f} %)."
+            f"<p>Mesh convergence (mode 1): {lo.pcr_kpa:.4f} kPa on the {_e(lo.fidelity)} mesh "
+            f"({lo.dofs} DOFs), {hi.pcr_kpa:.4f} kPa on the {_e(hi.fidelity)} mesh ({hi.dofs} DOFs): "
+            f"{100 * conv.change:+.2f} %. "
         )
+        conv_txt += (
+            "This result is the finer of the two. Each mesh level at least halves the error of "
+            "these models (measured on every template), so the change bounds this result's error."
+            if conv.evidence == "coarser"
+            else "This result is the coarser of the two; the finer mesh's own error comes on top."
+        )
+        conv_txt += f" ({_e(conv.rule)}.)"
         conv_txt += (
             " Two meshes show the size of the last change but not an observed rate of "
             "convergence; that needs three.</p>"
-            if len(levels) < 3
+            if len(conv.levels) < 3
             else "</p>"
         )
     else:
-        conv_txt = "<p class='muted'>No mesh-convergence study in this build.</p>"
+        conv_txt = "<p class='muted'>No mesh-convergence study in this build (--mesh-check off).</p>"
     if data.model_uncertainty:
         conv_txt += (
             f"<p>{_e(data.model_uncertainty[0].upper() + data.model_uncertainty[1:])}. The shell is a "

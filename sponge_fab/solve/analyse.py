@@ -7,8 +7,9 @@ and is checked: no buckling pressure may lie below its shift. A group whose cell
 modes already computed needs no window of its own. Every cell then takes its pcr, lobes, share and
 orientation from ONE mode: the lowest computed mode that moves it. A cell no window reaches is
 reported as unreached with its reason (a failed check), never silently. The mesh-convergence
-evidence is mode 1 solved once more at the next finer level, by a window just below the mode-1
-pressure (with the same check).
+evidence is mode 1 solved once more at the next coarser level (and at the next finer one when
+that change is larger than ACCEPT_CHANGE), by a window just below the mode-1 pressure (with the
+same Cholesky proof).
 """
 
 from __future__ import annotations
@@ -18,12 +19,13 @@ import time
 from sponge_fab import progress
 from sponge_fab.analytical import predict
 from sponge_fab.analytical.predict import GROUP_REL_TOL, actuation_groups
+from sponge_fab.choices import MESH_CHECKS
 from sponge_fab.design import Design
 from sponge_fab.errors import DesignError, StageError
 from sponge_fab.mesh import FIDELITIES, fidelity_table
 from sponge_fab.solve.model import ModelRun, build_model
 from sponge_fab.solve.modes import PATTERN_MAJORITY, CellMode, classify, participating
-from sponge_fab.solve.result import RATIO_FLAG, Convergence, FECell, FEMode, FEResult, Window
+from sponge_fab.solve.result import RATIO_FLAG, Convergence, FECell, FEMode, FEResult, MeshLevel, Window
 
 # A mode is "collective" when at least this fraction of the cells take part in it.
 COLLECTIVE = 0.75
@@ -52,19 +54,25 @@ UPPER_SHIFTS = (1.05, 1.2, 1.4)
 # Cells of the first group no mode of the first window moves get further windows, each centred at
 # the upper end of the spectrum known so far (so they tile it without gaps), at most this many.
 MAX_ABOVE_WINDOWS = 4
-# The refinement solves mode 1 only, from a shift just below the chosen mesh's mode 1 (lower ones
-# if the finer mesh's mode 1 lies below it). One mode is enough: the Cholesky factor at the shift
-# proves that no buckling pressure lies below it, so the nearest one above is the finer mesh's
-# mode 1 (one of a degenerate pair, with the same pressure).
-REFINE_SHIFTS = (0.97, 0.9, 0.75, 0.5)
-REFINE_MODES = 1
+# The mesh check (docs/fe.md): mode 1 once more at the next coarser level. Convergence is
+# monotone and each refinement step at least halves the error (measured on every template), so
+# that change bounds the chosen mesh's error; while it is within ACCEPT_CHANGE (the tolerance
+# within which modes count as one group) no finer mesh is solved, above it the next finer level is
+# solved as well. ``finer`` asks for the next finer level only, ``both`` for both, ``off`` for
+# none. The check solves mode 1 only, from a shift just below the chosen mesh's mode 1 (lower ones
+# if the other mesh's mode 1 lies below it). One mode is enough: the Cholesky factor at the shift
+# proves that no buckling pressure lies below it, so the nearest one above is that mesh's mode 1
+# (one of a degenerate pair, with the same pressure).
+ACCEPT_CHANGE = GROUP_REL_TOL
+CHECK_SHIFTS = (0.97, 0.9, 0.75, 0.5)
+CHECK_MODES = 1
 
 
 def analyse(
     design: Design,
     fidelity: str = "default",
     periodic: bool = False,
-    convergence: bool = True,
+    mesh_check: str = "auto",
     load: str = "follower",
     max_pcr_kpa: float | None = None,
     model: str = "shell",
@@ -73,9 +81,11 @@ def analyse(
 
     ``model``: ``shell`` (mid-surface shell) or ``solid`` (tetrahedra of the body,
     :mod:`sponge_fab.solve.solid_model`); both get the same spectral windows per group and the
-    same one-mode refinement.
+    same one-mode mesh check.
 
-    ``convergence=False`` skips the refined run (then ``result.convergence`` is None);
+    ``mesh_check``: ``auto`` (mode 1 at the next coarser level; the next finer one as well when
+    the change exceeds ACCEPT_CHANGE), ``finer``, ``both``, or ``off`` (then
+    ``result.convergence`` is None);
     ``load="dead"`` drops the follower-pressure load stiffness; ``max_pcr_kpa`` is the search
     limit: groups whose analytical pcr lies above it get no window (their cells are unreached).
     """
@@ -87,7 +97,9 @@ def analyse(
         raise DesignError(f"--max-pcr-kpa = {max_pcr_kpa!r}: must be a pressure above 0 kPa")
     if model not in FE_MODELS:
         raise DesignError(f"--model = {model!r}: must be one of {', '.join(FE_MODELS)}")
-    build, refine_level = _model(model)
+    if mesh_check not in MESH_CHECKS:
+        raise DesignError(f"--mesh-check = {mesh_check!r}: must be one of {', '.join(MESH_CHECKS)}")
+    build, levels = _model(model)
     t0 = time.perf_counter()
     predictions = {(c.row, c.col): c for c in predict(design)}
     follower = load == "follower"
@@ -107,14 +119,11 @@ def analyse(
     cells = _cells(predictions, run.readings, pcr_kpa, periodic, unreached)
     timings = {**run.seconds, "total": time.perf_counter() - t0}
     conv = None
-    if convergence:
-        finer = refine_level(fidelity)
+    if mesh_check != "off":
         t1 = time.perf_counter()
-        with progress.step(f"refinement: mode 1 at the {finer} mesh"):
-            ref = build(design, finer, periodic, follower)
-            ref.first_window([f * run.pcr_mpa[0] for f in REFINE_SHIFTS], REFINE_MODES)
-        conv = Convergence(fidelity, pcr_kpa[0], run.ndof, finer, float(ref.pcr_mpa[0]) * 1000.0, ref.ndof)
-        timings["refined_total"] = time.perf_counter() - t1
+        chosen = MeshLevel(fidelity, pcr_kpa[0], run.ndof)
+        conv = _mesh_check(design, chosen, run.pcr_mpa[0], levels, build, mesh_check, periodic, follower)
+        timings["mesh_check_total"] = time.perf_counter() - t1
     notes = _notes(modes, len(cells))
     if periodic and len({h for row in design.h for h in row}) > 1:
         notes = (
@@ -142,13 +151,49 @@ def analyse(
 
 
 def _model(model: str):
-    """(the function that meshes and assembles a model, fidelity -> its refinement level)."""
+    """(the function that meshes and assembles a model, its fidelity table)."""
     if model == "solid":
         from sponge_fab.mesh.solid import solid_fidelity_table
         from sponge_fab.solve.solid_model import build_solid_model
 
-        return build_solid_model, lambda level: solid_fidelity_table()[level]["refine"]
-    return build_model, lambda level: fidelity_table()[level]["refine"]
+        return build_solid_model, solid_fidelity_table()
+    return build_model, fidelity_table()
+
+
+def _mesh_check(design, chosen: MeshLevel, pcr1_mpa: float, levels, build, how, periodic, follower):
+    """Mode 1 at the next coarser level and/or the next finer one (module doc, docs/fe.md)."""
+    cfg = levels[chosen.fidelity]
+
+    def solve(level: str, label: str) -> MeshLevel:
+        with progress.step(f"mesh check: mode 1 at the {label} mesh ({level})"):
+            other = build(design, level, periodic, follower)
+            other.first_window([f * pcr1_mpa for f in CHECK_SHIFTS], CHECK_MODES)
+            other.forms.release()
+        return MeshLevel(level, float(other.pcr_mpa[0]) * 1000.0, other.ndof)
+
+    coarser = None
+    if how in ("auto", "both") and cfg.get("coarser"):
+        coarser = solve(cfg["coarser"], "next coarser")
+        change = (chosen.pcr_kpa - coarser.pcr_kpa) / chosen.pcr_kpa
+        if how == "auto" and abs(change) <= ACCEPT_CHANGE:
+            rule = (
+                f"the change from the next coarser mesh is within {ACCEPT_CHANGE:.0%}: it bounds "
+                "the chosen mesh's error (each refinement at least halves it); no finer mesh solved"
+            )
+            return Convergence(chosen, coarser=coarser, rule=rule)
+    finer = solve(cfg["refine"], "next finer")
+    if how == "finer":
+        rule = "asked for (--mesh-check finer): the next finer mesh"
+    elif how == "both":
+        rule = "asked for (--mesh-check both): the next coarser and the next finer mesh"
+    elif coarser is None:
+        rule = f"{chosen.fidelity} has no coarser level in this model: the next finer mesh"
+    else:
+        rule = (
+            f"the change from the next coarser mesh exceeds {ACCEPT_CHANGE:.0%}: the next finer "
+            "mesh was solved as well"
+        )
+    return Convergence(chosen, coarser=coarser, finer=finer, rule=rule)
 
 
 def _check_not_spurious(design: Design, run: ModelRun, pcr_kpa: float) -> None:

@@ -256,7 +256,7 @@ def convergence_levels(result: FEResult) -> list[tuple[int, float]]:
     c = result.convergence
     if c is None:
         return []
-    return sorted({(c.dofs, c.pcr_kpa), (c.refined_dofs, c.refined_pcr_kpa)})
+    return sorted({(m.dofs, m.pcr_kpa) for m in c.levels})
 
 
 def observed_rate(levels: Sequence[tuple[int, float]]) -> float | None:

@@ -60,19 +60,71 @@ class FEMode:
 
 
 @dataclass(frozen=True)
-class Convergence:
-    """Mode-1 pcr (kPa) at the chosen mesh and at one refinement, and their relative difference."""
+class MeshLevel:
+    """Mode-1 pcr (kPa) at one mesh level."""
 
     fidelity: str
     pcr_kpa: float
     dofs: int
-    refined_fidelity: str
-    refined_pcr_kpa: float
-    refined_dofs: int
+
+
+@dataclass(frozen=True)
+class Convergence:
+    """The mesh-convergence evidence on mode 1: the chosen mesh and the level(s) it was checked
+    against (``coarser``, ``finer`` or both; see docs/fe.md, "mesh check").
+
+    ``change`` is the relative change of mode-1 pcr across the evidence pair, from its coarser to
+    its finer mesh, relative to the finer: the pair is (chosen, finer) when the finer level was
+    solved, else (coarser, chosen). Checked against the coarser level, ``|change|`` bounds the
+    chosen mesh's error when each refinement at least halves the error (measured on the templates:
+    the error was 48-83 % of that change, docs/fe.md); checked against the finer level it is the
+    part of the chosen mesh's error the finer mesh removes, the smaller number.
+    """
+
+    chosen: MeshLevel
+    coarser: MeshLevel | None = None
+    finer: MeshLevel | None = None
+    rule: str = ""
+
+    def __post_init__(self) -> None:
+        if self.coarser is None and self.finer is None:
+            raise ValueError("mesh check: no level to compare the chosen mesh with")
 
     @property
-    def rel_diff(self) -> float:
-        return (self.pcr_kpa - self.refined_pcr_kpa) / self.refined_pcr_kpa
+    def evidence(self) -> str:
+        """``"finer"`` or ``"coarser"``: the level the reported change is measured against."""
+        return "finer" if self.finer is not None else "coarser"
+
+    @property
+    def pair(self) -> tuple[MeshLevel, MeshLevel]:
+        """(coarser, finer) mesh of the evidence."""
+        if self.finer is not None:
+            return self.chosen, self.finer
+        assert self.coarser is not None
+        return self.coarser, self.chosen
+
+    @property
+    def change(self) -> float:
+        lo, hi = self.pair
+        return (hi.pcr_kpa - lo.pcr_kpa) / hi.pcr_kpa
+
+    @property
+    def levels(self) -> tuple[MeshLevel, ...]:
+        """Every mesh solved, coarsest first."""
+        return tuple(m for m in (self.coarser, self.chosen, self.finer) if m is not None)
+
+    def summary(self) -> str:
+        """One line: the two meshes of the evidence, the change and what it means."""
+        lo, hi = self.pair
+        meaning = (
+            "the chosen mesh's error is at most about this"
+            if self.evidence == "coarser"
+            else "the finer mesh's own error comes on top"
+        )
+        return (
+            f"{lo.pcr_kpa:.4f} kPa ({lo.fidelity}, {lo.dofs} dofs) -> {hi.pcr_kpa:.4f} kPa "
+            f"({hi.fidelity}, {hi.dofs} dofs): {100 * self.change:+.2f} %; {meaning}"
+        )
 
 
 @dataclass(frozen=True)
@@ -149,13 +201,13 @@ class FEResult:
         if self.convergence is not None:
             c = self.convergence
             out["convergence"] = {
-                "fidelity": c.fidelity,
-                "pcr_kpa": round(c.pcr_kpa, 6),
-                "dofs": c.dofs,
-                "refined_fidelity": c.refined_fidelity,
-                "refined_pcr_kpa": round(c.refined_pcr_kpa, 6),
-                "refined_dofs": c.refined_dofs,
-                "rel_diff": round(c.rel_diff, 6),
+                "fidelity": c.chosen.fidelity,
+                "pcr_kpa": round(c.chosen.pcr_kpa, 6),
+                "dofs": c.chosen.dofs,
+                "levels": [_rounded(asdict(m)) for m in c.levels],
+                "evidence": c.evidence,
+                "change": round(c.change, 6),
+                "rule": c.rule,
             }
         return out
 

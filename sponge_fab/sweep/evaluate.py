@@ -190,7 +190,7 @@ def _fe(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict) -> No
     assert p.design is not None  # only valid points reach the stages
     ngsolve.SetNumThreads(1)
     # one spectral window per group of cells: every cell is reached by construction
-    result, _ = analyse(p.design, fidelity=ctx.get("fidelity") or "coarse", convergence=False)
+    result, _ = analyse(p.design, fidelity=ctx.get("fidelity") or "coarse", mesh_check="off")
     for c in result.cells:
         cells[(c.row, c.col)].update(
             fe_pcr_kpa=c.pcr_kpa,
