@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 from sponge_fab import progress
 from sponge_fab.analytical import CellPrediction, predict
-from sponge_fab.choices import MESH_CHECKS
+from sponge_fab.choices import MESH_CHECKS, WALLS
 from sponge_fab.design import Design, load_design
 from sponge_fab.errors import DesignError, SpongeError, StageError
 from sponge_fab.export.atomic import MANIFEST_NAME, atomic_output_dir, check_output_dir
@@ -71,7 +71,8 @@ LIBRARIES = (
 @dataclass(frozen=True)
 class BuildOptions:
     """What to run: ``fe`` False skips the FE stage; ``fidelity`` picks the FE mesh and
-    ``mesh_check`` its convergence evidence (:func:`sponge_fab.solve.analyse`); ``nonlinear``
+    ``mesh_check`` its convergence evidence and ``walls`` how the body is held
+    (:func:`sponge_fab.solve.analyse`); ``nonlinear``
     adds the nonlinear inflation (``sponge-fab inflate`` of the walled body, coarse solid mesh):
     minutes, so off by default."""
 
@@ -79,6 +80,7 @@ class BuildOptions:
     fidelity: str = "default"
     nonlinear: bool = False
     mesh_check: str = "auto"
+    walls: str = "clamped"
 
 
 @dataclass(frozen=True)
@@ -217,7 +219,8 @@ def _fe(ctx: BuildContext) -> None:
     from sponge_fab.solve.advice import fe_warnings
     from sponge_fab.solve.uncertainty import model_uncertainty
 
-    result, run = analyse(ctx.design, fidelity=ctx.options.fidelity, mesh_check=ctx.options.mesh_check)
+    opts = ctx.options
+    result, run = analyse(ctx.design, fidelity=opts.fidelity, mesh_check=opts.mesh_check, walls=opts.walls)
     fe_dir = ctx.out / "fe"
     paths = write_outputs(result, run, fe_dir)
     ctx.fe, ctx.fe_run = result, run
@@ -448,6 +451,8 @@ def build(
         raise DesignError(f"--fidelity = {options.fidelity!r}: must be one of {', '.join(FIDELITIES)}")
     if options.mesh_check not in MESH_CHECKS:
         raise DesignError(f"--mesh-check = {options.mesh_check!r}: must be one of {', '.join(MESH_CHECKS)}")
+    if options.walls not in WALLS:
+        raise DesignError(f"--walls = {options.walls!r}: must be one of {', '.join(WALLS)}")
     out = Path(out)
     protect: tuple[Path, ...] = ()
     if isinstance(design_file, Design):

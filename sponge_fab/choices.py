@@ -22,3 +22,6 @@ FE_MODELS: tuple[str, ...] = get_args(FEModel)
 
 MeshCheck = Literal["auto", "finer", "both", "off"]
 MESH_CHECKS: tuple[str, ...] = get_args(MeshCheck)
+
+Walls = Literal["clamped", "free"]
+WALLS: tuple[str, ...] = get_args(Walls)

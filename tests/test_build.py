@@ -280,9 +280,12 @@ def test_failed_stage_keeps_previous_output(monkeypatch, templates, good_output)
     assert not list(good_output.parent.glob(".*partial"))
 
 
-def test_bad_fidelity_refused(templates, tmp_path):
-    res = run_cli("build", templates / "gripper4x2.yaml", "-o", tmp_path / "o", "--fidelity", "ultra")
-    assert res.returncode == 2 and "--fidelity = 'ultra'" in res.stderr
+@pytest.mark.parametrize(
+    "option, value", [("--fidelity", "ultra"), ("--mesh-check", "up"), ("--walls", "loose")]
+)
+def test_bad_fe_option_refused(templates, tmp_path, option, value):
+    res = run_cli("build", templates / "gripper4x2.yaml", "-o", tmp_path / "o", option, value)
+    assert res.returncode == 2 and f"{option} = '{value}'" in res.stderr and "Traceback" not in res.stderr
     assert not (tmp_path / "o").exists()
 
 

@@ -338,6 +338,55 @@ def test_validate_rejects_bad_mesh_check(tmp_path):
     assert not (tmp_path / "x").exists()
 
 
+# ---------------------------------------------------------------- free walls (how the body is held)
+def test_free_walls_support_carries_no_force():
+    """The 3-2-1 support of a free body only removes rigid motions: the cavity pressure on the
+    closed mid-surface is self-equilibrated, so the reactions of the pre-buckling state vanish."""
+    import scipy.sparse as sps
+
+    from sponge_fab.solve.model import _pin_3_2_1, build_model
+    from sponge_fab.solve.shell import _csr, pressure_load
+
+    run = build_model(design_from_dict(SMALL), "coarse", walls="free")
+    space = run.forms.space
+    fixed = _pin_3_2_1(space)
+    bend, memb = stiffness(space)
+    n = memb.shape[0]
+    k = _csr(bend.mat)
+    k = k + sps.block_diag([memb, sps.csr_matrix((k.shape[0] - n, k.shape[0] - n))]).tocsr()
+    f = pressure_load(space).vec.FV().NumPy().copy()
+    u0 = run.forms.prebuckling.vec.FV().NumPy()
+    reactions = (k @ u0 - f)[fixed]
+    assert len(set(fixed)) == 6 and np.abs(reactions).max() < 1e-12 * np.abs(f).sum()
+    assert np.abs(u0).max() > 0  # a real deformation, not a singular solve
+
+
+def test_free_walls_buckle_below_clamped_walls():
+    design = design_from_dict(SMALL)
+    clamped, _ = analyse(design, fidelity="coarse", mesh_check="off")
+    free, _ = analyse(design, fidelity="coarse", mesh_check="off", walls="free")
+    assert clamped.supports == "side walls fixed" and free.supports == "side walls free (3-2-1 support)"
+    assert not free.unreached and free.dofs > clamped.dofs  # the walls' dofs are free now
+    assert 0.6 * clamped.pcr_kpa < free.pcr_kpa < clamped.pcr_kpa
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--walls", "loose"], "--walls = 'loose': must be one of clamped, free"),
+        (["--walls", "free", "--periodic"], "the periodic supercell has no walls"),
+        (["--walls", "free", "--model", "solid"], "the solid model clamps them"),
+    ],
+)
+def test_validate_rejects_bad_walls(tmp_path, args, message):
+    design_file = tmp_path / "small.yaml"
+    design_file.write_text(json.dumps(SMALL))
+    res = CliRunner().invoke(app, ["validate", str(design_file), "-o", str(tmp_path / "x"), *args])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    assert message in " ".join(res.output.split()), res.output
+    assert not (tmp_path / "x").exists()
+
+
 # ---------------------------------------------------------------- the mesh check
 def test_convergence_pair_and_change():
     chosen, lo, hi = (

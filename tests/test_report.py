@@ -102,6 +102,11 @@ def test_every_stage_warning_gets_plain_advice(templates):
     fe = FEResult("g", "shell", "side walls fixed", "coarse", 100, modes, cells, {"total": 1.0})
     fe_texts = fe_warnings(fe)
     assert len(fe_texts) == 3  # lobe count, pressure ratio, unreached
+    # one flagged ratio reads as one number, a range of them as a range
+    assert "pressure is -24 % from the analytical one" in fe_texts[1]
+    two = FECell(1, 0, 0.60, 1, 3, 0.5, 0.0, 0.927, 2, 0.647, True, 3, 0.5, True)
+    wide = fe_warnings(FEResult("g", "shell", "side walls fixed", "coarse", 100, modes, (cells[0], two), {}))
+    assert any("pressure is -35 to -24 % from the analytical one" in t for t in wide)
     texts += fe_texts
     assert len(texts) == 15
     for text in texts:

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from sponge_fab.choices import FIDELITIES, MESH_CHECKS
+from sponge_fab.choices import FIDELITIES, MESH_CHECKS, WALLS
 from sponge_fab.cli.app import DesignFile, app, choice, console, example, user_errors
 
 if TYPE_CHECKING:
@@ -34,6 +34,16 @@ MeshCheckOpt = Annotated[
     ),
 ]
 
+WallsOpt = Annotated[
+    str,
+    typer.Option(
+        "--walls",
+        metavar=choice(WALLS),
+        help="How the body is held in the FE model (shell, whole array): clamped side walls, or "
+        "free (a force-free 3-2-1 support; the sample hangs on its inlet or lies loose).",
+    ),
+]
+
 
 @app.command(
     "build",
@@ -57,6 +67,7 @@ def build_cmd(
     no_fe: Annotated[bool, typer.Option("--no-fe", help="Skip the FE stage (quick look).")] = False,
     fidelity: FidelityOpt = "default",
     mesh_check: MeshCheckOpt = "auto",
+    walls: WallsOpt = "clamped",
     nonlinear: Annotated[
         bool,
         typer.Option(
@@ -77,7 +88,9 @@ def build_cmd(
         result = build(
             design_file,
             out,
-            BuildOptions(fe=not no_fe, fidelity=fidelity, nonlinear=nonlinear, mesh_check=mesh_check),
+            BuildOptions(
+                fe=not no_fe, fidelity=fidelity, nonlinear=nonlinear, mesh_check=mesh_check, walls=walls
+            ),
         )
     if _summary(result, out):
         raise typer.Exit(1)

@@ -11,7 +11,7 @@ import typer
 from sponge_fab.choices import FE_MODELS as MODELS
 from sponge_fab.choices import LOADS
 from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, err_console, example, user_errors
-from sponge_fab.cli.build import FidelityOpt, MeshCheckOpt
+from sponge_fab.cli.build import FidelityOpt, MeshCheckOpt, WallsOpt
 
 
 @app.command(
@@ -43,6 +43,7 @@ def validate_cmd(
             "wall; dead: it keeps its direction, as CalculiX *BUCKLE).",
         ),
     ] = "follower",
+    walls: WallsOpt = "clamped",
     mesh_check: MeshCheckOpt = "auto",
     max_pcr_kpa: Annotated[
         float | None,
@@ -71,6 +72,7 @@ def validate_cmd(
             max_pcr_kpa=max_pcr_kpa,
             model=model,
             mesh_check=mesh_check,
+            walls=walls,
         )
         with progress.step("writing the FE files"):
             paths = write_outputs(result, run, output)

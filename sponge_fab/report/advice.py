@@ -84,7 +84,7 @@ def _fe_lobes(m: re.Match, text: str) -> Advice:
 
 def _fe_ratio(m: re.Match, text: str) -> Advice:
     return Advice(
-        f"Cells {m['cells']}: the FE buckling pressure is {m['lo']} to {m['hi']} % from the formula's",
+        f"Cells {m['cells']}: the FE buckling pressure is {m['span']} % from the formula's",
         "The actuation windows above are planned with the formula, so their pressures are off for "
         "these cells by about that much.",
         "Plan the pressures with the FE values (sponge-fab design --check-fe rescales the walls "
@@ -240,9 +240,7 @@ RULES: tuple[Rule, ...] = (
         _fe_lobes,
     ),
     (
-        re.compile(
-            r"^cells (?P<cells>.+?): the FE buckling pressure is (?P<lo>[+-]\d+) to (?P<hi>[+-]\d+) %"
-        ),
+        re.compile(r"^cells (?P<cells>.+?): the FE buckling pressure is (?P<span>[+-]\d+( to [+-]\d+)?) %"),
         _fe_ratio,
     ),
     (re.compile(r"^cell \((?P<cell>\d+,\d+)\): no FE buckling pressure"), _fe_unreached),

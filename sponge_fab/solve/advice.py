@@ -33,10 +33,11 @@ def fe_warnings(result: FEResult) -> list[str]:
         ratios = [c.ratio for c in cells if c.ratio is not None]
         if not ratios:
             continue
-        lo, hi = min(ratios), max(ratios)
+        lo, hi = (f"{100 * (r - 1):+.0f}" for r in (min(ratios), max(ratios)))
+        span = lo if lo == hi else f"{lo} to {hi}"
         out.append(
-            f"cells {_cells_text(cells)}: the FE buckling pressure is {100 * (lo - 1):+.0f} to "
-            f"{100 * (hi - 1):+.0f} % from the analytical one (beyond the ±{100 * RATIO_FLAG:.0f} % "
+            f"cells {_cells_text(cells)}: the FE buckling pressure is {span} % from the analytical "
+            f"one (beyond the ±{100 * RATIO_FLAG:.0f} % "
             f"threshold), e.g. FE {cells[0].pcr_kpa:.3f} kPa vs {cells[0].analytical_kpa:.3f} kPa. "
             "Believe the FE value: it models the whole array with its plates and walls, while the "
             "analytical formula is for one cell and sat up to ~20 % above the measured published "

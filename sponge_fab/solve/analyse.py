@@ -15,11 +15,12 @@ same Cholesky proof).
 from __future__ import annotations
 
 import time
+from functools import partial
 
 from sponge_fab import progress
 from sponge_fab.analytical import predict
 from sponge_fab.analytical.predict import GROUP_REL_TOL, actuation_groups
-from sponge_fab.choices import MESH_CHECKS
+from sponge_fab.choices import MESH_CHECKS, WALLS
 from sponge_fab.design import Design
 from sponge_fab.errors import DesignError, StageError
 from sponge_fab.mesh import FIDELITIES, fidelity_table
@@ -64,6 +65,7 @@ MAX_ABOVE_WINDOWS = 4
 # proves that no buckling pressure lies below it, so the nearest one above is that mesh's mode 1
 # (one of a degenerate pair, with the same pressure).
 ACCEPT_CHANGE = GROUP_REL_TOL
+SUPPORTS = {"clamped": "side walls fixed", "free": "side walls free (3-2-1 support)"}
 CHECK_SHIFTS = (0.97, 0.9, 0.75, 0.5)
 CHECK_MODES = 1
 
@@ -76,6 +78,7 @@ def analyse(
     load: str = "follower",
     max_pcr_kpa: float | None = None,
     model: str = "shell",
+    walls: str = "clamped",
 ) -> tuple[FEResult, ModelRun]:
     """FE buckling of ``design``; returns the result and the solved run (for the output files).
 
@@ -86,6 +89,8 @@ def analyse(
     ``mesh_check``: ``auto`` (mode 1 at the next coarser level; the next finer one as well when
     the change exceeds ACCEPT_CHANGE), ``finer``, ``both``, or ``off`` (then
     ``result.convergence`` is None);
+    ``walls="free"`` holds the body by a force-free 3-2-1 support instead of clamping its side
+    walls (shell model, not periodic): the two limits of how a real sample is held;
     ``load="dead"`` drops the follower-pressure load stiffness; ``max_pcr_kpa`` is the search
     limit: groups whose analytical pcr lies above it get no window (their cells are unreached).
     """
@@ -99,7 +104,16 @@ def analyse(
         raise DesignError(f"--model = {model!r}: must be one of {', '.join(FE_MODELS)}")
     if mesh_check not in MESH_CHECKS:
         raise DesignError(f"--mesh-check = {mesh_check!r}: must be one of {', '.join(MESH_CHECKS)}")
+    if walls not in WALLS:
+        raise DesignError(f"--walls = {walls!r}: must be one of {', '.join(WALLS)}")
+    if walls == "free" and (periodic or model == "solid"):
+        raise DesignError(
+            "--walls = 'free': only for the shell model of the whole array (the periodic supercell "
+            "has no walls; the solid model clamps them)"
+        )
     build, levels = _model(model)
+    if walls == "free":
+        build = partial(build, walls="free")
     t0 = time.perf_counter()
     predictions = {(c.row, c.col): c for c in predict(design)}
     follower = load == "follower"
@@ -134,7 +148,7 @@ def analyse(
     result = FEResult(
         design=design.name,
         model=model,
-        supports="periodic 2x2" if periodic else "side walls fixed",
+        supports="periodic 2x2" if periodic else SUPPORTS[walls],
         fidelity=fidelity,
         dofs=run.ndof,
         modes=modes,

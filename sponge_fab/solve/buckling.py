@@ -9,7 +9,7 @@ inner product) around its own shift ``s``: the operator ``(K0 + s A)^-1 K0`` has
 adding the two assembled matrices (no re-assembly); factorisations are kept per shift.
 
 A window whose shift lies below every buckling pressure (the first window, holding mode 1, and the
-refinement's) is factorised by CHOLMOD's Cholesky (through cvxopt): that factorisation exists only if
+mesh check's) is factorised by CHOLMOD's Cholesky (through cvxopt): that factorisation exists only if
 ``K0 + s A`` is positive definite, i.e. only if no buckling pressure lies at or below ``s``, so it
 is the proof that the window misses no lower mode (:func:`definite_shift` tries shifts downwards
 until one factorises), and its solves are 2-3x faster than NGSolve's. A window above lower modes
@@ -34,7 +34,7 @@ from sponge_fab.errors import StageError
 from sponge_fab.solve.shell import ShellSpace, load_stiffness, pressure_load, stiffness
 
 EIG_TOL = 1e-6  # ARPACK relative tolerance on p / (p - s)
-# Lanczos vectors for a one-mode window (the refinement's mode 1 from a proven shift just below
+# Lanczos vectors for a one-mode window (the mesh check's mode 1 from a proven shift just below
 # it): on the fine periodic L36 cell 10 vectors took 11 solves, the general rule's 20 took 21.
 ONE_MODE_NCV = 10
 # BLAS threads for factorisations, solves and ARPACK (see the module docstring); SPONGE_BLAS_THREADS

@@ -116,17 +116,26 @@ class ModelRun:
 
 
 def build_model(
-    design: Design, fidelity: str = "default", periodic: bool = False, follower: bool = True
+    design: Design,
+    fidelity: str = "default",
+    periodic: bool = False,
+    follower: bool = True,
+    walls: str = "clamped",
 ) -> ModelRun:
-    """Mesh ``design`` at ``fidelity`` and assemble its forms (no eigen-solve yet)."""
+    """Mesh ``design`` at ``fidelity`` and assemble its forms (no eigen-solve yet).
+
+    ``walls``: ``clamped`` (the side walls' displacement and rotation fixed) or ``free`` (the body
+    held by a statically determinate 3-2-1 support on the bottom plate only, which carries no
+    force: the cavity pressure on the closed surface is self-equilibrated)."""
     t0 = time.perf_counter()
     cfg = fidelity_table()[fidelity]
     with progress.step(f"mesh ({fidelity})"):
         surface = cavity_surface(design, periodic)
         shell = mesh_surface(surface, maxh_for(surface, design.R, fidelity), cfg["order"])
     mat = design.material
-    space = shell_space(shell, mat.E_mpa, mat.nu, clamped=None if periodic else "wall_.*", periodic=periodic)
-    fixed = _pin_one_vertex(space) if periodic else None
+    clamped = None if periodic or walls == "free" else "wall_.*"
+    space = shell_space(shell, mat.E_mpa, mat.nu, clamped=clamped, periodic=periodic)
+    fixed = _pin_one_vertex(space) if periodic else (_pin_3_2_1(space) if walls == "free" else None)
     try:
         forms = assemble_forms(space, sign=1.0, follower=follower, extra_fixed=fixed)
     except StageError:
@@ -163,6 +172,26 @@ def _cell_vertices(mesh: ngs.Mesh, design: Design, periodic: bool, points: np.nd
             mask[list(members[f"cyl_{i}_{j}"])] = True
             out.append((i, j, (j + 0.5) * design.d, (i + 0.5) * design.d, mask))
     return out
+
+
+def _pin_3_2_1(space) -> list[int]:
+    """A 3-2-1 support of a free body on three corners of the bottom plate: (x, y, z) at the corner
+    nearest the origin, (y, z) at the +x corner, z at the +y corner. It removes the six rigid-body
+    motions and nothing else."""
+    mesh = space.shell.mesh
+    names = mesh.GetBoundaries()
+    verts = sorted(
+        {v.nr for el in mesh.Elements(ngs.BND) if names[el.index] == "plate_bottom" for v in el.vertices}
+    )
+    if not verts:
+        raise StageError("free walls: the mesh has no bottom plate to support")
+    p = np.array([mesh.vertices[v].point for v in verts])
+    picks = (np.argmin(p[:, 0] + p[:, 1]), np.argmax(p[:, 0] - p[:, 1]), np.argmax(p[:, 1] - p[:, 0]))
+    a, b, c = (space.fes.GetDofNrs(ngs.NodeId(ngs.VERTEX, verts[int(i)]))[:3] for i in picks)
+    dofs = [*a, b[1], b[2], c[2]]
+    if len(set(dofs)) != 6 or not all(space.free[d] for d in dofs):
+        raise StageError("free walls: the 3-2-1 support found no three distinct free corners")
+    return dofs
 
 
 def _pin_one_vertex(space) -> list[int]:

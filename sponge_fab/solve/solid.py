@@ -186,7 +186,7 @@ def assemble_solid_forms(space: SolidSpace, follower: bool = True) -> Forms:
     the condensed K0 (displacements only: the element pressures are eliminated), the pre-buckling
     state under unit cavity pressure (CHOLMOD's Cholesky of K0, then the pressures recovered
     element by element) and ``A = KG - d2V`` on the same free dofs. The spectral windows, the
-    Cholesky proof of the first shift and the refinement are then the shell's
+    Cholesky proof of the first shift and the mesh check are then the shell's
     (:mod:`sponge_fab.solve.buckling`)."""
     from sponge_fab import progress
 

@@ -2,7 +2,7 @@
 assemble once (:func:`sponge_fab.solve.solid.assemble_solid_forms`), and hand the forms to the
 shell's machinery: :class:`SolidModelRun` is a :class:`~sponge_fab.solve.model.ModelRun`, so the
 spectral windows per group, the Cholesky proof of the first shift, the per-cell readings, the
-one-mode refinement, the result, the JSON and the pictures are the shell's, with
+one-mode mesh check, the result, the JSON and the pictures are the shell's, with
 ``model = "solid"``; the VTU holds the tetrahedra.
 """
 

@@ -1,0 +1,70 @@
+"""The shell FE of the three published 4 x 4 samples under the two limiting supports: side walls
+clamped (the default) and the body free on a force-free 3-2-1 support (``--walls free``), default
+mesh, follower load, with the auto mesh check. Writes ``validate/published_supports.yaml`` and
+prints a Markdown table beside the measured pcr and the paper's FE.
+
+    python3 validate/published_supports.py          # 6 runs, about 3 minutes
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import yaml
+
+from sponge_fab.design import load_design
+from sponge_fab.solve.analyse import analyse
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    published = yaml.safe_load((ROOT / "validate" / "published.yaml").read_text())["samples"]
+    rows = []
+    for sample in published:
+        design = load_design(ROOT / "templates" / sample["template"])
+        for walls in ("clamped", "free"):
+            t0 = time.perf_counter()
+            res, _ = analyse(design, "default", walls=walls)
+            conv = res.convergence
+            assert conv is not None
+            inner = [
+                c.pcr_kpa for c in res.cells if 0 < c.row < design.rows - 1 and 0 < c.col < design.cols - 1
+            ]
+            row = {
+                "sample": sample["id"],
+                "walls": walls,
+                "pcr_kpa": round(res.pcr_kpa, 4),
+                "n": res.modes[0].n,
+                "pattern": res.array_pattern,
+                "mode1_cells": len(res.modes[0].cells),
+                "inner_cells_pcr_kpa": [round(min(inner), 4), round(max(inner), 4)] if inner else None,
+                "unreached": len(res.unreached),
+                "mesh_change": round(conv.change, 5),
+                "dofs": res.dofs,
+                "seconds": round(time.perf_counter() - t0, 1),
+                "measured_kpa": sample["pcr_experiment"],
+                "paper_fe_kpa": sample["pcr_fe"],
+            }
+            print(row, flush=True)
+            rows.append(row)
+    out = ROOT / "validate" / "published_supports.yaml"
+    out.write_text(yaml.safe_dump({"rows": rows}, sort_keys=False))
+    print(
+        "\n| sample | walls | pcr (kPa) | vs measured | n | first-group pattern | cells in mode 1 "
+        "| inner cells' pcr (kPa) | mesh check | DOFs | time |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        diff = 100 * (r["pcr_kpa"] / r["measured_kpa"] - 1)
+        inner = r["inner_cells_pcr_kpa"]
+        print(
+            f"| {r['sample']} | {r['walls']} | {r['pcr_kpa']:.3f} | {diff:+.1f} % | {r['n']} | "
+            f"{r['pattern']} | {r['mode1_cells']} | {inner[0]:.3f}-{inner[1]:.3f} | "
+            f"{100 * r['mesh_change']:+.2f} % | {r['dofs']:,} | {r['seconds']:.0f} s |"
+        )
+
+
+if __name__ == "__main__":
+    main()
