@@ -164,11 +164,11 @@ def _fe(data: ReportData) -> str:
         )
         conv_txt += (
             "This result is the finer of the two. Each mesh level at least halves the error of "
-            "these models (measured on every template), so the change bounds this result's error."
+            "these models (measured on every template), so the change bounds this result's error. "
             if conv.evidence == "coarser"
-            else "This result is the coarser of the two; the finer mesh's own error comes on top."
+            else "This result is the coarser of the two; the finer mesh's own error comes on top. "
         )
-        conv_txt += f" ({_e(conv.rule)}.)"
+        conv_txt += _e(conv.rule)
         conv_txt += (
             " Two meshes show the size of the last change but not an observed rate of "
             "convergence; that needs three.</p>"

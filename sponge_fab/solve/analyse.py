@@ -191,21 +191,24 @@ def _mesh_check(design, chosen: MeshLevel, pcr1_mpa: float, levels, build, how, 
         change = (chosen.pcr_kpa - coarser.pcr_kpa) / chosen.pcr_kpa
         if how == "auto" and abs(change) <= ACCEPT_CHANGE:
             rule = (
-                f"the change from the next coarser mesh is within {ACCEPT_CHANGE:.0%}: it bounds "
-                "the chosen mesh's error (each refinement at least halves it); no finer mesh solved"
+                f"The change from the next coarser mesh is within {100 * ACCEPT_CHANGE:g} %, so no "
+                "finer mesh was solved."
             )
             return Convergence(chosen, coarser=coarser, rule=rule)
     finer = solve(cfg["refine"], "next finer")
     if how == "finer":
-        rule = "asked for (--mesh-check finer): the next finer mesh"
+        rule = "The next finer mesh was asked for (--mesh-check finer)."
     elif how == "both":
-        rule = "asked for (--mesh-check both): the next coarser and the next finer mesh"
+        rule = "Both neighbouring meshes were asked for (--mesh-check both)."
     elif coarser is None:
-        rule = f"{chosen.fidelity} has no coarser level in this model: the next finer mesh"
+        rule = (
+            f"The {chosen.fidelity} level of this model has no coarser one, so the next finer mesh "
+            "was solved."
+        )
     else:
         rule = (
-            f"the change from the next coarser mesh exceeds {ACCEPT_CHANGE:.0%}: the next finer "
-            "mesh was solved as well"
+            f"The change from the next coarser mesh exceeds {100 * ACCEPT_CHANGE:g} %, so the next "
+            "finer mesh was solved as well."
         )
     return Convergence(chosen, coarser=coarser, finer=finer, rule=rule)
 
