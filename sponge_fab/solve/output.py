@@ -289,9 +289,12 @@ def observed_rate(levels: Sequence[tuple[int, float]]) -> float | None:
     return 0.5 * (lo + hi)
 
 
-def plot_convergence(levels: Sequence[tuple[int, float]], path: Path, title: str) -> float | None:
+def plot_convergence(
+    levels: Sequence[tuple[int, float]], path: Path, title: str, chosen_dofs: int | None = None
+) -> float | None:
     """Mode-1 pcr against DOFs for each mesh level (at least two); with three or more levels the
-    observed order is fitted and written on the plot. Returns that order (None below three)."""
+    observed order is fitted and written on the plot; the level with ``chosen_dofs`` (the
+    result's own mesh) is labelled as such. Returns that order (None below three)."""
     levels = sorted(levels)
     if len(levels) < 2:
         raise ValueError(f"convergence plot: {len(levels)} mesh levels given, need at least 2")
@@ -301,22 +304,21 @@ def plot_convergence(levels: Sequence[tuple[int, float]], path: Path, title: str
     fig, ax = plt.subplots(figsize=(6.0, 4.0), dpi=150)
     ax.plot(dofs, pcr, "o-", color="#4c78a8")
     for n, p in zip(dofs, pcr, strict=True):
-        ax.annotate(
-            f"{p:.4f} kPa", (n, p), textcoords="offset points", xytext=(0, 9), ha="center", fontsize=8
-        )
+        label = f"{p:.4f} kPa" + (" (this result)" if n == chosen_dofs else "")
+        ax.annotate(label, (n, p), textcoords="offset points", xytext=(0, 9), ha="center", fontsize=8)
     span = pcr.max() - pcr.min() or abs(pcr.max()) * 0.01
     ax.set_ylim(pcr.min() - 0.35 * span, pcr.max() + 0.45 * span)  # room for the point labels
     ax.set_xlim(dofs.min() / 1.35, dofs.max() * 1.35)
     ax.set_xscale("log")
     ax.set_xlabel("degrees of freedom")
     ax.set_ylabel("$p_{cr}$ of mode 1 (kPa)")
-    diff = 100 * (pcr[-2] - pcr[-1]) / pcr[-1]
+    diff = 100 * (pcr[-1] - pcr[-2]) / pcr[-1]  # on refining, relative to the finer (as the JSON)
     if len(levels) < 3:
-        note = f"{len(levels)} meshes: last change {diff:+.2f} %; an observed rate needs 3 meshes"
+        note = f"{len(levels)} meshes: last refinement {diff:+.2f} %; an observed rate needs 3 meshes"
     elif rate is None:
-        note = f"{len(levels)} meshes: last change {diff:+.2f} %; no observed rate (changes not monotone)"
+        note = f"{len(levels)} meshes: last refinement {diff:+.2f} %; no observed rate (changes not monotone)"
     else:
-        note = f"{len(levels)} meshes: last change {diff:+.2f} %, observed order {rate:.2f} in h"
+        note = f"{len(levels)} meshes: last refinement {diff:+.2f} %, observed order {rate:.2f} in h"
     ax.set_title(f"{title}\n{note}", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
@@ -346,5 +348,6 @@ def _write_all(result: FEResult, run: ModelRun, out_dir: Path) -> list[Path]:
         paths += write_mode_series(run, result, out_dir / "fe_modes.pvd")
     if result.convergence is not None:
         paths.append(out_dir / "fe_convergence.png")
-        plot_convergence(convergence_levels(result), paths[-1], f"{result.design}: mesh convergence")
+        title = f"{result.design}: mesh convergence"
+        plot_convergence(convergence_levels(result), paths[-1], title, chosen_dofs=result.dofs)
     return paths
