@@ -21,6 +21,7 @@ from typer.testing import CliRunner
 from sponge_fab.analytical.shell import mode_pressures, ring_limit
 from sponge_fab.cli import app
 from sponge_fab.design import design_from_dict, load_design
+from sponge_fab.errors import StageError
 from sponge_fab.mesh import cavity_surface, maxh_for, mesh_surface, tube_surface
 from sponge_fab.solve import analyse
 from sponge_fab.solve.buckling import NotDefinite, assemble_forms, definite_shift, free_block, window
@@ -431,6 +432,17 @@ def test_mesh_check_rules(monkeypatch):
     assert w.coarser == c.coarser and w.finer == f.finer
     off, _ = analyse(design, fidelity="coarse", mesh_check="off")
     assert off.convergence is None
+    # a coarser mesh whose mode 1 lies below every trial shift: the finer mesh gives the evidence
+    # (a shift just above the chosen mesh's mode 1 lies above draft's and below default's)
+    monkeypatch.setattr(analyse_mod, "CHECK_SHIFTS", (1.002,))
+    fallback, _ = analyse(design, fidelity="coarse")
+    fb = fallback.convergence
+    assert fb is not None and fb.coarser is None and fb.finer is not None and "far from converged" in fb.rule
+    assert fb.finer.dofs == f.finer.dofs and fb.finer.pcr_kpa == pytest.approx(f.finer.pcr_kpa, rel=1e-5)
+    # and a finer one too: the analysis stops with a one-line reason
+    monkeypatch.setattr(analyse_mod, "CHECK_SHIFTS", (5.0,))
+    with pytest.raises(StageError, match="far from converged: choose a finer --fidelity"):
+        analyse(design, fidelity="coarse")
 
 
 @pytest.mark.slow

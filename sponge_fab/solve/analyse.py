@@ -24,6 +24,7 @@ from sponge_fab.choices import MESH_CHECKS, WALLS
 from sponge_fab.design import Design
 from sponge_fab.errors import DesignError, StageError
 from sponge_fab.mesh import FIDELITIES, fidelity_table
+from sponge_fab.solve.buckling import ShiftTooHigh
 from sponge_fab.solve.model import ModelRun, build_model
 from sponge_fab.solve.modes import PATTERN_MAJORITY, CellMode, classify, participating
 from sponge_fab.solve.result import RATIO_FLAG, Convergence, FECell, FEMode, FEResult, MeshLevel, Window
@@ -66,7 +67,7 @@ MAX_ABOVE_WINDOWS = 4
 # (one of a degenerate pair, with the same pressure).
 ACCEPT_CHANGE = GROUP_REL_TOL
 SUPPORTS = {"clamped": "side walls fixed", "free": "side walls free (3-2-1 support)"}
-CHECK_SHIFTS = (0.97, 0.9, 0.75, 0.5)
+CHECK_SHIFTS = (0.97, 0.9, 0.75, 0.5, 0.3, 0.15)
 CHECK_MODES = 1
 
 
@@ -178,25 +179,43 @@ def _mesh_check(design, chosen: MeshLevel, pcr1_mpa: float, levels, build, how, 
     """Mode 1 at the next coarser level and/or the next finer one (module doc, docs/fe.md)."""
     cfg = levels[chosen.fidelity]
 
-    def solve(level: str, label: str) -> MeshLevel:
+    def solve(level: str, label: str) -> MeshLevel | None:
+        """Mode 1 at ``level``; None when it lies below every trial shift."""
         with progress.step(f"mesh check: mode 1 at the {label} mesh ({level})"):
             other = build(design, level, periodic, follower)
-            other.first_window([f * pcr1_mpa for f in CHECK_SHIFTS], CHECK_MODES)
-            other.forms.release()
+            try:
+                other.first_window([f * pcr1_mpa for f in CHECK_SHIFTS], CHECK_MODES)
+            except ShiftTooHigh:
+                return None
+            finally:
+                other.forms.release()
         return MeshLevel(level, float(other.pcr_mpa[0]) * 1000.0, other.ndof)
 
+    far = f"buckles below {CHECK_SHIFTS[-1]:.0%} of this mesh's mode 1 ({chosen.pcr_kpa:.4g} kPa)"
     coarser = None
+    failed = ""
     if how in ("auto", "both") and cfg.get("coarser"):
         coarser = solve(cfg["coarser"], "next coarser")
-        change = (chosen.pcr_kpa - coarser.pcr_kpa) / chosen.pcr_kpa
-        if how == "auto" and abs(change) <= ACCEPT_CHANGE:
+        if coarser is None:
+            failed = (
+                f"The next coarser mesh ({cfg['coarser']}) {far}, far from converged, so the next "
+                "finer mesh was solved."
+            )
+        elif how == "auto" and abs((chosen.pcr_kpa - coarser.pcr_kpa) / chosen.pcr_kpa) <= ACCEPT_CHANGE:
             rule = (
                 f"The change from the next coarser mesh is within {100 * ACCEPT_CHANGE:g} %, so no "
                 "finer mesh was solved."
             )
             return Convergence(chosen, coarser=coarser, rule=rule)
     finer = solve(cfg["refine"], "next finer")
-    if how == "finer":
+    if finer is None:
+        raise StageError(
+            f"FE mesh check on {design.name}: the next finer mesh ({cfg['refine']}) {far}; the "
+            f"{chosen.fidelity} mesh is far from converged: choose a finer --fidelity"
+        )
+    if failed:
+        rule = failed
+    elif how == "finer":
         rule = "The next finer mesh was asked for (--mesh-check finer)."
     elif how == "both":
         rule = "Both neighbouring meshes were asked for (--mesh-check both)."
