@@ -70,11 +70,10 @@ LIBRARIES = (
 
 @dataclass(frozen=True)
 class BuildOptions:
-    """What to run: ``fe`` False skips the FE stage; ``fidelity`` picks the FE mesh and
-    ``mesh_check`` its convergence evidence and ``walls`` how the body is held
-    (:func:`sponge_fab.solve.analyse`); ``nonlinear``
-    adds the nonlinear inflation (``sponge-fab inflate`` of the walled body, coarse solid mesh):
-    minutes, so off by default."""
+    """What to run: ``fe`` False skips the FE stage; ``fidelity`` picks the FE mesh,
+    ``mesh_check`` its convergence evidence, ``walls`` how the body is held (all three as in
+    :func:`sponge_fab.solve.analyse`); ``nonlinear`` adds the nonlinear inflation (``sponge-fab
+    inflate`` of the walled body, coarse solid mesh): minutes, so off by default."""
 
     fe: bool = True
     fidelity: str = "default"
