@@ -149,6 +149,28 @@ def test_small_inflation_follows_the_linear_solid(tiny_cell):
 # ---- pore widths and contact onsets -------------------------------------------------------------
 
 
+def test_imperfection_mode_is_normalised_and_signed(tiny_cell):
+    """Mode 1 for the imperfection (the FE stage's engine): max |u| = 1 at the vertices, the
+    largest vertex component positive (the sign does not depend on the eigen-solver), and its
+    pressure that of the solid's other solver on the same mesh."""
+    from sponge_fab.analytical import predict
+    from sponge_fab.solve.inflate import mode1_imperfection, vertex_dofs
+
+    design, body, space = tiny_cell
+    p_an = min(c.buckling.pcr_mpa for c in predict(design))
+    field_, pcr, shift = mode1_imperfection(space, p_an)
+    vert = field_.vec.FV().NumPy()[vertex_dofs(field_.space, body.mesh.nv)]
+    assert np.linalg.norm(vert, axis=1).max() == pytest.approx(1.0, abs=1e-9)
+    flat = vert.ravel()
+    assert flat[np.argmax(np.abs(flat))] > 0
+    assert 0 < shift < pcr  # the proved shift lies below mode 1
+    # the same pressure as the solid's other solver (NGSolve's factorisation and its own Lanczos,
+    # unshifted), which the imperfection used before
+    from sponge_fab.solve.solid import solve_solid_buckling
+
+    assert solve_solid_buckling(space, 2, True).pcr_mpa[0] == pytest.approx(pcr, rel=1e-6)
+
+
 def _ring(n: int, a: float, b: float, cx: float = 0.0, cy: float = 0.0) -> np.ndarray:
     t = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
     return np.column_stack([cx + a * np.cos(t), cy + b * np.sin(t)])

@@ -50,16 +50,11 @@ from sponge_fab.analytical import predict
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
 from sponge_fab.mesh.solid import CAVITY, SolidMesh, mesh_body
+from sponge_fab.solve.buckling import definite_shift, window
 from sponge_fab.solve.modes import CellMode, cell_modes, classify
 from sponge_fab.solve.pcr_rule import PcrReading, read_pcr
 from sponge_fab.solve.pores import PoreSection, contact_onset, plane_cut, pore_section
-from sponge_fab.solve.solid import (
-    ShiftTooHigh,
-    SolidSpace,
-    condensed_solve,
-    solid_space,
-    solve_solid_buckling,
-)
+from sponge_fab.solve.solid import SolidSpace, assemble_solid_forms, condensed_solve, solid_space
 from sponge_fab.solve.solid_model import cylinder_vertices
 
 # Newton: converged when the free residual is below RES_TOL x (analytical pcr) x |dV/du| and the
@@ -80,8 +75,9 @@ EASY_ITER = 4  # a step converged in at most this many iterations may grow
 COS_TURN = math.cos(math.radians(15))  # the path turned by more than this: halve the next step
 MAX_STEPS = 400
 PATTERN_VOLUME = 1.2  # the pattern is read at this multiple of the volume change at pcr
-# The Lanczos shift for mode 1 of the imperfection, a fraction of the analytical pcr (as run_solid).
-SHIFT_FRACTION = 0.5
+# Trial shifts for mode 1 of the imperfection, fractions of the analytical pcr tried downwards until
+# K0 + sA factorises by Cholesky (the proof that no mode lies below; the FE stage's first window).
+IMPERFECTION_SHIFTS = (0.9, 0.75, 0.6, 0.45, 0.3, 0.15)
 
 
 @dataclass(frozen=True)
@@ -335,27 +331,37 @@ def linear_compliance(problem: InflationProblem) -> float:
     return problem.compliance_mm3_per_mpa
 
 
-def mode1_imperfection(space: SolidSpace, shift_mpa: float) -> tuple[ngs.GridFunction, float, float]:
+def mode1_imperfection(space: SolidSpace, p_an_mpa: float) -> tuple[ngs.GridFunction, float, float]:
     """Linear buckling mode 1 of the solid model on ``space``'s mesh, as a (non-periodic) VectorH1
-    field with max |u| = 1 at the vertices. Returns (field, its pcr in MPa, the Lanczos shift)."""
+    field with max |u| = 1 at the vertices and its largest vertex component positive (so the sign
+    does not depend on the eigen-solver). Solved by the FE stage's engine: the forms assembled
+    once, a shift proved below mode 1 by Cholesky (the first window's trial shifts, fractions of the
+    analytical pcr ``p_an_mpa``), one mode. Returns (field, its pcr in MPa, the shift)."""
     try:
+        forms = assemble_solid_forms(space, follower=True)
         try:
-            sol = solve_solid_buckling(space, 2, True, shift_mpa)
-        except ShiftTooHigh:
-            shift_mpa = 0.0
-            sol = solve_solid_buckling(space, 2, True)
+            shift_mpa = definite_shift(forms, [f * p_an_mpa for f in IMPERFECTION_SHIFTS])
+            lam, vecs = window(forms, shift_mpa, 1)
+        finally:
+            forms.release()
+        if not len(lam) or not lam[0] > 0:
+            raise StageError("inflate: the linear buckling solve for the imperfection found no mode")
+        mode_vec = forms.full(vecs[:, 0])
     except StageError:
         raise
     except Exception as exc:  # NGSolve raises plain exceptions
         raise StageError(f"inflate: the linear buckling mode for the imperfection failed: {exc}") from None
-    mode = ngs.GridFunction(space.fes)
-    mode.vec.FV().NumPy()[:] = sol.modes[0]
-    vert = sol.modes[0][space.vertex_dofs]
+    vert = mode_vec[space.vertex_dofs]
     scale = float(np.linalg.norm(vert, axis=1).max()) or 1.0
+    flat = vert.ravel()
+    if flat[int(np.argmax(np.abs(flat)))] < 0:
+        scale = -scale
+    mode = ngs.GridFunction(space.fes)
+    mode.vec.FV().NumPy()[:] = mode_vec
     body = space.body
     field_ = ngs.GridFunction(ngs.VectorH1(body.mesh, order=body.order))
     field_.Set(mode.components[0] * (1.0 / scale))
-    return field_, float(sol.pcr_mpa[0]), shift_mpa
+    return field_, float(lam[0]), shift_mpa
 
 
 StepCallback = Callable[[int, PathPoint, InflationProblem], None]
@@ -397,7 +403,7 @@ def inflate(
     if imperfection_h > 0:
         t1 = time.perf_counter()
         with progress.step(f"linear buckling mode 1 for the imperfection ({space.fes.ndof} dofs)"):
-            deformation, pcr_lin, _ = mode1_imperfection(space, SHIFT_FRACTION * p_an)
+            deformation, pcr_lin, _ = mode1_imperfection(space, p_an)
         deformation.vec.data *= imperfection_h * h_min
         body.mesh.SetDeformation(deformation)
         imperfection = {
