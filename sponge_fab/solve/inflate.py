@@ -143,6 +143,8 @@ class InflationProblem:
     u_per_volume: float = 1.0  # |du| / dV on the linear branch (coefficient norm, mm / mm^3)
     u_dofs: np.ndarray | None = None  # the displacement coefficients (a boolean mask)
     deformation: ngs.GridFunction | None = None  # the imperfection (reference displacement)
+    # the tangent's factorisation, refactorised in place (numeric phase only: the pattern is fixed)
+    tangent_inverse: object | None = None
 
     @property
     def p_mpa(self) -> float:
@@ -198,10 +200,20 @@ def build_problem(space: SolidSpace, deformation: ngs.GridFunction | None = None
 
 
 class _Factorisation:
+    """The condensed tangent at the current state, factorised. The problem keeps one NGSolve
+    factorisation and refactorises it in place (its ordering and symbolic phase are the mesh's),
+    so only one factorisation is alive: a new one supersedes the last."""
+
     def __init__(self, problem: InflationProblem) -> None:
         with ngs.TaskManager():
             problem.energy.AssembleLinearization(problem.state.vec)
-            self.inv = problem.energy.mat.Inverse(problem.space.free, inverse="sparsecholesky")
+            if problem.tangent_inverse is None:
+                problem.tangent_inverse = problem.energy.mat.Inverse(
+                    problem.space.free, inverse="sparsecholesky"
+                )
+            else:
+                problem.tangent_inverse.Update()  # type: ignore[attr-defined]
+        self.inv = problem.tangent_inverse
         self.form = problem.energy
 
     def solve(self, rhs_in, out) -> None:
