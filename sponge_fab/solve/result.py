@@ -77,7 +77,7 @@ class Convergence:
     its finer mesh, relative to the finer: the pair is (chosen, finer) when the finer level was
     solved, else (coarser, chosen). Checked against the coarser level, ``|change|`` bounds the
     chosen mesh's error when each refinement at least halves the error (measured on the templates:
-    the error was 48-83 % of that change, docs/fe.md); checked against the finer level it is the
+    the error was 48-82 % of that change, docs/fe.md); checked against the finer level it is the
     part of the chosen mesh's error the finer mesh removes, the smaller number.
     """
 
