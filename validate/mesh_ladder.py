@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,13 +30,12 @@ from sponge_fab.solve.output import observed_rate  # noqa: E402
 LEVELS = ("draft", "coarse", "default", "fine", "extra-fine")
 
 
-def mode1(design, level: str, periodic: bool) -> tuple[int, float, float]:
-    """(dofs, mode-1 pcr in kPa, seconds) at ``level``."""
-    t0 = time.perf_counter()
+def mode1(design, level: str, periodic: bool) -> tuple[int, float]:
+    """(dofs, mode-1 pcr in kPa) at ``level``."""
     run = build_model(design, level, periodic, True)
     p0 = min(c.pcr_kpa for c in predict(design)) / 1000.0
     run.first_window([f * p0 for f in FIRST_SHIFTS], 1)
-    return run.ndof, 1000.0 * float(run.pcr_mpa[0]), time.perf_counter() - t0
+    return run.ndof, 1000.0 * float(run.pcr_mpa[0])
 
 
 def extrapolate(levels: list[tuple[int, float]], p: float) -> float:
@@ -77,7 +75,7 @@ def main() -> None:
         design = load_design(ROOT / "templates" / f"{name}.yaml")
         got = {}
         for level in levels:
-            dofs, pcr, _ = mode1(design, level, periodic)
+            dofs, pcr = mode1(design, level, periodic)
             got[level] = (dofs, pcr)
         ladder = [got[level] for level in LEVELS if level in got]
         p = observed_rate(ladder)

@@ -11,44 +11,24 @@ cavity pressure, without the refinement run (its evidence is in docs/fe.md). Wri
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
-import yaml
+from _published import row, samples, write
 
-from sponge_fab.design import load_design
 from sponge_fab.solve.analyse import analyse
 
-ROOT = Path(__file__).resolve().parents[1]
 FIDELITY = {"shell": "default", "solid": "coarse"}
 
 
 def main() -> None:
-    published = yaml.safe_load((ROOT / "validate" / "published.yaml").read_text())["samples"]
     rows = []
-    for sample in published:
-        design = load_design(ROOT / "templates" / sample["template"])
+    for sample, design in samples():
         for model in ("shell", "solid"):
             for load in ("follower", "dead"):
                 t0 = time.perf_counter()
                 res, _ = analyse(design, FIDELITY[model], model=model, load=load, mesh_check="off")
-                row = {
-                    "sample": sample["id"],
-                    "model": model,
-                    "load": load,
-                    "fidelity": FIDELITY[model],
-                    "pcr_kpa": round(res.pcr_kpa, 4),
-                    "n": res.modes[0].n,
-                    "pattern": res.array_pattern,
-                    "unreached": len(res.unreached),
-                    "dofs": res.dofs,
-                    "seconds": round(time.perf_counter() - t0, 1),
-                    "measured_kpa": sample["pcr_experiment"],
-                    "paper_fe_kpa": sample["pcr_fe"],
-                }
-                print(row, flush=True)
-                rows.append(row)
-    out = ROOT / "validate" / "published_models.yaml"
-    out.write_text(yaml.safe_dump({"rows": rows}, sort_keys=False))
+                head = {"model": model, "load": load, "fidelity": FIDELITY[model]}
+                rows.append(row(sample, res, t0, head))
+    write(rows, "published_models.yaml")
     print("\n| sample | model | load | pcr (kPa) | n | pattern | vs measured | DOFs | time |")
     print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:

@@ -9,21 +9,15 @@ prints a Markdown table beside the measured pcr and the paper's FE.
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
-import yaml
+from _published import row, samples, write
 
-from sponge_fab.design import load_design
 from sponge_fab.solve.analyse import analyse
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def main() -> None:
-    published = yaml.safe_load((ROOT / "validate" / "published.yaml").read_text())["samples"]
     rows = []
-    for sample in published:
-        design = load_design(ROOT / "templates" / sample["template"])
+    for sample, design in samples():
         for walls in ("clamped", "free"):
             t0 = time.perf_counter()
             res, _ = analyse(design, "default", walls=walls)
@@ -32,25 +26,13 @@ def main() -> None:
             inner = [
                 c.pcr_kpa for c in res.cells if 0 < c.row < design.rows - 1 and 0 < c.col < design.cols - 1
             ]
-            row = {
-                "sample": sample["id"],
-                "walls": walls,
-                "pcr_kpa": round(res.pcr_kpa, 4),
-                "n": res.modes[0].n,
-                "pattern": res.array_pattern,
+            tail = {
                 "mode1_cells": len(res.modes[0].cells),
                 "inner_cells_pcr_kpa": [round(min(inner), 4), round(max(inner), 4)] if inner else None,
-                "unreached": len(res.unreached),
                 "mesh_change": round(conv.change, 5),
-                "dofs": res.dofs,
-                "seconds": round(time.perf_counter() - t0, 1),
-                "measured_kpa": sample["pcr_experiment"],
-                "paper_fe_kpa": sample["pcr_fe"],
             }
-            print(row, flush=True)
-            rows.append(row)
-    out = ROOT / "validate" / "published_supports.yaml"
-    out.write_text(yaml.safe_dump({"rows": rows}, sort_keys=False))
+            rows.append(row(sample, res, t0, {"walls": walls}, tail))
+    write(rows, "published_supports.yaml")
     print(
         "\n| sample | walls | pcr (kPa) | vs measured | n | first-group pattern | cells in mode 1 "
         "| inner cells' pcr (kPa) | mesh check | DOFs | time |"

@@ -24,7 +24,7 @@ from sponge_fab.choices import MESH_CHECKS, WALLS
 from sponge_fab.design import Design
 from sponge_fab.errors import DesignError, StageError
 from sponge_fab.mesh import FIDELITIES, fidelity_table
-from sponge_fab.solve.buckling import ShiftTooHigh
+from sponge_fab.solve.buckling import FIRST_SHIFTS, ShiftTooHigh
 from sponge_fab.solve.model import ModelRun, build_model
 from sponge_fab.solve.modes import PATTERN_MAJORITY, CellMode, classify, participating
 from sponge_fab.solve.result import RATIO_FLAG, Convergence, FECell, FEMode, FEResult, MeshLevel, Window
@@ -41,12 +41,9 @@ FE_MODELS = ("shell", "solid")
 # modes, lowest mode per lobe count), so it holds more.
 FIRST_WINDOW_MODES = 12
 WINDOW_MODES = 8
-# Shifts as fractions of a group's analytical pcr. The analytical model has stayed within 25 % of
-# FE and the measurements on every published sample. The first window's shift must lie below
-# mode 1: the trial shifts are tried downwards until K0 + sA factorises by Cholesky (the proof);
-# the nearer the shift to mode 1, the fewer Lanczos steps. A group window sits a little below its
-# group so that its lowest modes are inside.
-FIRST_SHIFTS = (0.9, 0.75, 0.6, 0.45, 0.3, 0.15)
+# Shifts as fractions of a group's analytical pcr: the first window's trial shifts are the engine's
+# FIRST_SHIFTS (solve.buckling). A group window sits a little below its group so that its lowest
+# modes are inside.
 GROUP_SHIFT = 0.9
 # A window that reaches no cell of its group is tried once more, lower and wider; while some cells
 # of a group are still unmoved, further windows follow at these fractions of its analytical pcr.
@@ -217,13 +214,13 @@ def _mesh_check(design, chosen: MeshLevel, pcr1_mpa: float, levels, build, how, 
         rule = failed
     elif how == "finer":
         rule = "The next finer mesh was asked for (--mesh-check finer)."
-    elif how == "both":
-        rule = "Both neighbouring meshes were asked for (--mesh-check both)."
     elif coarser is None:
         rule = (
             f"The {chosen.fidelity} level of this model has no coarser one, so the next finer mesh "
             "was solved."
         )
+    elif how == "both":
+        rule = "Both neighbouring meshes were asked for (--mesh-check both)."
     else:
         rule = (
             f"The change from the next coarser mesh exceeds {100 * ACCEPT_CHANGE:g} %, so the next "

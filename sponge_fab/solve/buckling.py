@@ -446,6 +446,13 @@ class NotDefinite(StageError):
         self.shift_mpa = shift_mpa
 
 
+# Trial shifts of a window that must hold mode 1, as fractions of an estimate of mode 1 (the
+# analytical pcr, which has stayed within 25 % of FE and the measurements on every published
+# sample), tried downwards until K0 + sA factorises by Cholesky (the proof, definite_shift); the
+# nearer the shift to mode 1, the fewer Lanczos steps.
+FIRST_SHIFTS = (0.9, 0.75, 0.6, 0.45, 0.3, 0.15)
+
+
 def definite_shift(forms: Forms, shifts: Sequence[float]) -> float:
     """The first of ``shifts`` (MPa, descending) with no buckling pressure at or below it, proved
     by a successful Cholesky factorisation of ``K0 + s A`` (kept for the window there)."""

@@ -50,7 +50,7 @@ from sponge_fab.analytical import predict
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
 from sponge_fab.mesh.solid import CAVITY, SolidMesh, mesh_body
-from sponge_fab.solve.buckling import definite_shift, window
+from sponge_fab.solve.buckling import FIRST_SHIFTS, definite_shift, window
 from sponge_fab.solve.modes import CellMode, cell_modes, classify
 from sponge_fab.solve.pcr_rule import PcrReading, read_pcr
 from sponge_fab.solve.pores import PoreSection, contact_onset, plane_cut, pore_section
@@ -75,9 +75,6 @@ EASY_ITER = 4  # a step converged in at most this many iterations may grow
 COS_TURN = math.cos(math.radians(15))  # the path turned by more than this: halve the next step
 MAX_STEPS = 400
 PATTERN_VOLUME = 1.2  # the pattern is read at this multiple of the volume change at pcr
-# Trial shifts for mode 1 of the imperfection, fractions of the analytical pcr tried downwards until
-# K0 + sA factorises by Cholesky (the proof that no mode lies below; the FE stage's first window).
-IMPERFECTION_SHIFTS = (0.9, 0.75, 0.6, 0.45, 0.3, 0.15)
 
 
 @dataclass(frozen=True)
@@ -352,7 +349,7 @@ def mode1_imperfection(space: SolidSpace, p_an_mpa: float) -> tuple[ngs.GridFunc
     try:
         forms = assemble_solid_forms(space, follower=True)
         try:
-            shift_mpa = definite_shift(forms, [f * p_an_mpa for f in IMPERFECTION_SHIFTS])
+            shift_mpa = definite_shift(forms, [f * p_an_mpa for f in FIRST_SHIFTS])
             lam, vecs = window(forms, shift_mpa, 1)
         finally:
             forms.release()
