@@ -1,9 +1,11 @@
 """Benchmark of the nonlinear inflation (issue 11): the periodic 2 x 2 cells of the published
-samples, each the whole ``sponge-fab inflate --periodic --stop-at-pcr`` command in a fresh
-interpreter (wall time, CPU time and peak memory are that run's own). Not a test: prints a table
+samples, each the whole ``sponge-fab inflate --periodic`` command in a fresh interpreter (wall
+time, CPU time and peak memory are that run's own), to the pressure maximum (``--stop-at-pcr``)
+or with ``--full`` along the whole default path (twice the linear volume change at the analytical
+pcr), where the pattern is read at 1.2 x the volume change at pcr. Not a test: prints a table
 beside the published values.
 
-    python3 validate/bench_inflate.py [--cases L46,L36,L25] [--fidelity coarse] [--imperfection 0.01]
+    python3 validate/bench_inflate.py [--cases L46,L36,L25] [--fidelity coarse] [--imperfection 0.01] [--full]
 """
 
 from __future__ import annotations
@@ -16,12 +18,13 @@ from _bench import ROOT, run_child
 
 # measured / published FE (kPa), Barvenik et al. 2025
 PUBLISHED = {"L46": (0.58, 0.57), "L36": (0.79, 0.79), "L25": (1.13, 1.16)}
+PATTERN = {"L46": "diamond", "L36": "alternating ellipses", "L25": "three-lobe"}
 
 CHILD = r"""
 import contextlib, io, json, resource, runpy, sys, time
-out, design, fidelity, imperfection = sys.argv[1:]
-args = ["inflate", design, "-o", out, "--periodic", "--stop-at-pcr", "--json", "--fidelity", fidelity,
-        "--imperfection", imperfection]
+out, design, fidelity, imperfection, full = sys.argv[1:]
+args = ["inflate", design, "-o", out, "--periodic", "--json", "--fidelity", fidelity,
+        "--imperfection", imperfection] + ([] if full == "1" else ["--stop-at-pcr"])
 buf = io.StringIO()
 t0 = time.perf_counter()
 code = 0
@@ -38,7 +41,10 @@ res = json.loads(text[text.index("{"):]) if "{" in text else {}
 print(json.dumps({"wall_s": wall, "cpu_s": usage.ru_utime + usage.ru_stime, "peak_mb": usage.ru_maxrss / 1024,
                   "exit": code, "pcr_kpa": res.get("pcr_kpa"), "rule": res.get("pcr_rule"),
                   "pattern": res.get("pattern"), "dofs": res.get("dofs"), "steps": len(res.get("steps", [])),
-                  "mode1_kpa": res.get("imperfection", {}).get("mode1_pcr_kpa")}))
+                  "mode1_kpa": res.get("imperfection", {}).get("mode1_pcr_kpa"),
+                  "cells_n": [c.get("n") for c in res.get("cells", [])],
+                  "pattern_at": res.get("pattern_at"),
+                  "end_ml": (res.get("steps") or [{}])[-1].get("dv_ml")}))
 """
 
 
@@ -47,23 +53,30 @@ def main() -> None:
     ap.add_argument("--cases", default="L46,L36,L25", help="comma-separated, of L46, L36, L25")
     ap.add_argument("--fidelity", default="coarse")
     ap.add_argument("--imperfection", default="0.01", help="fraction of h")
+    ap.add_argument("--full", action="store_true", help="the whole default path, not just to pcr")
     args = ap.parse_args()
     print(
         "| sample | pcr from the path (kPa) | rule | linear solid mode 1 (kPa) | measured | paper FE "
-        "| vs measured | steps | dofs | wall (s) | CPU (s) | peak (MB) |"
+        "| vs measured | pattern (cells' n) at dV (ml), p (kPa) | published pattern | end dV (ml) | steps "
+        "| dofs | wall (s) | CPU (s) | peak (MB) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name in args.cases.split(","):
         with tempfile.TemporaryDirectory() as tmp:
             design = ROOT / "templates" / f"paper_{name}.yaml"
-            r = run_child(CHILD, Path(tmp) / "out", design, args.fidelity, args.imperfection)
+            r = run_child(CHILD, Path(tmp) / "out", design, args.fidelity, args.imperfection, int(args.full))
         meas, fe = PUBLISHED[name]
         pcr = r["pcr_kpa"]
         rel = f"{100 * (pcr / meas - 1):+.1f} %" if pcr else "-"
         shown = f"{pcr:.4f}" if pcr else "none"
         mode1 = f"{r['mode1_kpa']:.4f}" if r["mode1_kpa"] else "-"
+        at = r["pattern_at"]
+        ns = ", ".join(str(n) for n in r["cells_n"])
+        pattern = f"{r['pattern']} ({ns}) at {at['dv_ml']:.2f}, {at['p_kpa']:.4f}" if at else "-"
+        end = f"{r['end_ml']:.2f}" if r["end_ml"] is not None else "-"
         print(
-            f"| {name} | {shown} | {r['rule']} | {mode1} | {meas} | {fe} | {rel} | {r['steps']} "
+            f"| {name} | {shown} | {r['rule']} | {mode1} | {meas} | {fe} | {rel} | {pattern} "
+            f"| {PATTERN[name]} | {end} | {r['steps']} "
             f"| {r['dofs']} | {r['wall_s']:.0f} | {r['cpu_s']:.0f} | {r['peak_mb']:.0f} |",
             flush=True,
         )
