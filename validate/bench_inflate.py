@@ -15,10 +15,10 @@ import tempfile
 from pathlib import Path
 
 from _bench import ROOT, run_child
+from _published import samples
 
-# measured / published FE (kPa), Barvenik et al. 2025
-PUBLISHED = {"L46": (0.58, 0.57), "L36": (0.79, 0.79), "L25": (1.13, 1.16)}
-PATTERN = {"L46": "diamond", "L36": "alternating ellipses", "L25": "three-lobe"}
+# the published samples (validate/published.yaml: measured and FE pcr, pattern), by id
+PUBLISHED = {sample["id"]: sample for sample, _ in samples()}
 
 CHILD = r"""
 import contextlib, io, json, resource, runpy, sys, time
@@ -65,7 +65,8 @@ def main() -> None:
         with tempfile.TemporaryDirectory() as tmp:
             design = ROOT / "templates" / f"paper_{name}.yaml"
             r = run_child(CHILD, Path(tmp) / "out", design, args.fidelity, args.imperfection, int(args.full))
-        meas, fe = PUBLISHED[name]
+        published = PUBLISHED[name]
+        meas, fe = published["pcr_experiment"], published["pcr_fe"]
         pcr = r["pcr_kpa"]
         rel = f"{100 * (pcr / meas - 1):+.1f} %" if pcr else "-"
         shown = f"{pcr:.4f}" if pcr else "none"
@@ -76,7 +77,7 @@ def main() -> None:
         end = f"{r['end_ml']:.2f}" if r["end_ml"] is not None else "-"
         print(
             f"| {name} | {shown} | {r['rule']} | {mode1} | {meas} | {fe} | {rel} | {pattern} "
-            f"| {PATTERN[name]} | {end} | {r['steps']} "
+            f"| {published['pattern']} | {end} | {r['steps']} "
             f"| {r['dofs']} | {r['wall_s']:.0f} | {r['cpu_s']:.0f} | {r['peak_mb']:.0f} |",
             flush=True,
         )
