@@ -20,7 +20,19 @@ from sponge_fab.design import load_design
 from sponge_fab.geometry.volumes import cavity_volume_mm3
 from sponge_fab.mesh.solid import mesh_body
 from sponge_fab.solve import pores
-from sponge_fab.solve.inflate import VOL_TOL, build_problem, inflate, linear_compliance, newton
+from sponge_fab.solve.inflate import (
+    VOL_TOL,
+    InflationResult,
+    PathPoint,
+    build_problem,
+    inflate,
+    linear_compliance,
+    newton,
+    read_pores,
+    read_snaps,
+    snaps,
+    volume_controlled,
+)
 from sponge_fab.solve.pcr_rule import read_pcr
 from sponge_fab.solve.solid import condensed_solve, solid_space, stiffness, unit_pressure_load
 from sponge_fab.solve.solid_model import cylinder_vertices
@@ -211,8 +223,6 @@ def test_contact_onset_is_interpolated_between_the_bracketing_states():
 def test_pore_widths_read_from_the_mesh_follow_a_prescribed_ovalisation(tiny_cell):
     """The pore faces' mid-height vertices of the real (periodic) mesh, moved by an exact
     ovalisation u = eps (x', -y') about each pore's axis: widths (1 -/+ eps) 2(R - h/2)."""
-    from sponge_fab.solve.inflate import InflationResult, PathPoint, read_pores
-
     design, body, _ = tiny_cell
     mesh = body.mesh
     rest = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]
@@ -283,6 +293,40 @@ def test_inflate_refuses_a_bad_design(tmp_path):
     assert not out.exists()
 
 
+# ---- the volume-controlled path (snap-backs) ---------------------------------------------------
+
+
+def _path(dv, p):
+    return [PathPoint(v, q, 1, 1, 1.0) for v, q in zip(dv, p, strict=True)]
+
+
+def test_volume_controlled_path_jumps_over_a_snap_back():
+    """The equilibrium path turns back in volume after dV = 3 and passes it again between the
+    states 6 and 7: the states 4-6 are skipped by the experiment, which jumps at dV = 3 to the
+    path's pressure there (linear between states 6 and 7)."""
+    dv = [0.0, 1.0, 2.0, 3.0, 2.5, 2.0, 2.6, 3.2, 4.0]
+    p = [0.0, 1.0, 2.0, 3.0, 2.9, 2.5, 2.2, 2.4, 2.8]
+    points = _path(dv, p)
+    assert volume_controlled(points).tolist() == [True] * 4 + [False] * 3 + [True] * 2
+    (sn,) = snaps(points)
+    assert (sn.start, sn.end, sn.dv_mm3, sn.p_from_mpa) == (3, 7, 3.0, 3.0)
+    assert sn.p_to_mpa == pytest.approx(2.2 + (3.0 - 2.6) / 0.6 * 0.2)
+
+
+def test_a_path_that_ends_inside_a_snap_back_has_no_jump_and_says_so():
+    points = _path([0.0, 1.0, 2.0, 1.5, 1.8], [0.0, 1.0, 1.5, 1.4, 1.3])
+    assert volume_controlled(points).tolist() == [True, True, True, False, False]
+    assert snaps(points) == []
+    result = InflationResult("x", "periodic 2x2 cell", "coarse", 1, 1.0, 1.0, {}, points=points)
+    read_snaps(result)
+    assert result.snaps == [] and "did not return to it" in result.notes[-1]
+
+
+def test_a_path_without_snap_back_is_all_volume_controlled():
+    points = _path([0.0, 1.0, 2.0, 3.0], [0.0, 1.0, 0.9, 1.1])  # a pressure maximum, no snap-back
+    assert volume_controlled(points).all() and snaps(points) == []
+
+
 # ---- path runs (slow) --------------------------------------------------------------------------
 
 
@@ -329,6 +373,26 @@ def test_inflate_command_writes_the_path(tmp_path, templates):
     assert data["design_key"] == load_design(design).inflation_key()  # what --onsets checks
     assert (out / "pores.png").stat().st_size > 0
     assert len(list(csv.DictReader((out / "pores.csv").open()))) == 4 * len(rows)
+
+
+@pytest.mark.slow
+def test_a_snap_back_the_path_cannot_pass_stops_it_with_the_reason(short_cell, monkeypatch):
+    """The short cell's volume turns back after its pressure maximum (a snap-back) and its path
+    does not come back past that volume soon: after SNAP_STEPS states on the unstable branches
+    the run stops, says where and why, and keeps its states; the volume-controlled reading marks
+    the states after the turn."""
+    from sponge_fab.solve import inflate as inflate_module
+
+    monkeypatch.setattr(inflate_module, "SNAP_STEPS", 3)
+    design, body, _ = short_cell
+    r = inflate(design, periodic=True, body=body, to_volume_mm3=60000.0)
+    assert "snap-back" in r.stopped and "did not return past it in 3 steps" in r.stopped, r.stopped
+    keep = volume_controlled(r.points)
+    assert keep[:-3].all() and not keep[-3:].any()  # the last 3 states lie past the turn
+    top = r.points[-4]
+    assert all(pt.dv_mm3 <= top.dv_mm3 for pt in r.points[-3:])
+    assert r.pcr_kpa is not None and r.pcr.rule == "maximum"  # the peak before the turn
+    assert r.snaps == [] and any("did not return to it" in n for n in r.notes)
 
 
 @pytest.mark.slow

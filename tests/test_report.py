@@ -94,6 +94,14 @@ def test_every_stage_warning_gets_plain_advice(templates):
         "nonlinear: pattern read at the last state (dV = 812.0 mm^3): the path ends before 1.2 x "
         "the volume change at pcr",
     ]
+    # the inflation's snap-back notes, as inflate.read_snaps writes them
+    from sponge_fab.solve.inflate import InflationResult, PathPoint, read_snaps
+
+    for dv in ([0.0, 1.0, 2.0, 1.5, 2.5], [0.0, 1.0, 2.0, 1.5]):
+        points = [PathPoint(v, 1e-3 * v, 1, 1, 1.0) for v in dv]
+        result = InflationResult("g", "side walls fixed", "coarse", 1, 1.0, 1.0, {}, points=points)
+        read_snaps(result)
+        texts += [f"nonlinear: {n}" for n in result.notes]
     # the FE stage's own advice (solve.advice), from a result with every kind of disagreement
     cells = (
         FECell(0, 0, 0.70, 1, 3, 0.5, 0.0, 0.927, 2, 0.755, True, 3, 0.5, True),  # lobes and pcr
@@ -108,7 +116,7 @@ def test_every_stage_warning_gets_plain_advice(templates):
     wide = fe_warnings(FEResult("g", "shell", "side walls fixed", "coarse", 100, modes, (cells[0], two), {}))
     assert any("pressure is -35 to -24 % from the analytical one" in t for t in wide)
     texts += fe_texts
-    assert len(texts) == 15
+    assert len(texts) == 17
     for text in texts:
         a = advise(text)
         assert any(p.search(text) for p, _ in RULES), text

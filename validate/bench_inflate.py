@@ -5,7 +5,7 @@ or with ``--full`` along the whole default path (twice the linear volume change 
 pcr), where the pattern is read at 1.2 x the volume change at pcr. Not a test: prints a table
 beside the published values.
 
-    python3 validate/bench_inflate.py [--cases L46,L36,L25] [--fidelity coarse] [--imperfection 0.01] [--full]
+    python3 validate/bench_inflate.py [--cases L46,L36,L25] [--fidelity coarse] [--imperfection F] [--full]
 """
 
 from __future__ import annotations
@@ -16,6 +16,8 @@ from pathlib import Path
 
 from _bench import ROOT, run_child
 from _published import samples
+
+from sponge_fab.choices import IMPERFECTION_H
 
 # the published samples (validate/published.yaml: measured and FE pcr, pattern), by id
 PUBLISHED = {sample["id"]: sample for sample, _ in samples()}
@@ -52,7 +54,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--cases", default="L46,L36,L25", help="comma-separated, of L46, L36, L25")
     ap.add_argument("--fidelity", default="coarse")
-    ap.add_argument("--imperfection", default="0.01", help="fraction of h")
+    ap.add_argument("--imperfection", default=str(IMPERFECTION_H), help="fraction of h")
     ap.add_argument("--full", action="store_true", help="the whole default path, not just to pcr")
     args = ap.parse_args()
     print(

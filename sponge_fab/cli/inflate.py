@@ -9,7 +9,7 @@ from typing import Annotated
 
 import typer
 
-from sponge_fab.choices import FIDELITIES
+from sponge_fab.choices import FIDELITIES, IMPERFECTION_H
 from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, example, user_errors
 from sponge_fab.errors import DesignError, StageError
 
@@ -48,7 +48,7 @@ def inflate_cmd(
             metavar="FRACTION",
             help="Amplitude of the mode-1 imperfection as a fraction of the wall h (0: none).",
         ),
-    ] = 0.01,
+    ] = IMPERFECTION_H,
     stop_at_pcr: Annotated[
         bool,
         typer.Option("--stop-at-pcr", help="End the path once the pressure has passed a maximum (pcr read)."),

@@ -199,6 +199,31 @@ def _nl_predicted_windows(m: re.Match, text: str) -> Advice:
     )
 
 
+def _nl_snap(m: re.Match, text: str) -> Advice:
+    return Advice(
+        f"For information: the body snaps at {float(m['dv']) / 1000:.2f} ml",
+        f"Past the buckling pressure the computed path turns back in volume. A body filled by a "
+        f"syringe or pump, which sets the volume, jumps there: its pressure drops at once from "
+        f"{m['p0']} to {m['p1']} kPa while the pores change shape. The curve draws this jump as a "
+        "vertical line; the grey part of the path is never reached in such an experiment.",
+        "Expect a sudden change of shape, with a click, at this volume. If you inflate by "
+        "pressure instead (a regulator), the body jumps at the buckling pressure to a larger volume.",
+        text,
+        level="note",
+    )
+
+
+def _nl_open_snap(m: re.Match, text: str) -> Advice:
+    return Advice(
+        "The nonlinear inflation ended in the middle of a snap",
+        "The computed path turned back in volume after buckling and ended before it came back, so "
+        "the shape the body jumps to was not computed. The pattern and the pore widths shown are "
+        "those of an unstable state.",
+        "Run sponge-fab inflate on the design with a larger --to-volume to follow the path past the snap.",
+        text,
+    )
+
+
 def _nl_pattern_early(m: re.Match, text: str) -> Advice:
     return Advice(
         "For information: the buckling pattern was read just after buckling",
@@ -222,6 +247,14 @@ RULES: tuple[Rule, ...] = (
     (re.compile(r"^nonlinear: the grasp windows keep their data"), _nl_windows_kept),
     (re.compile(r"^grasp windows use predicted contact onsets"), _nl_predicted_windows),
     (re.compile(r"^nonlinear: pattern read at the last state"), _nl_pattern_early),
+    (
+        re.compile(
+            r"^nonlinear: snap-back at dV = (?P<dv>[\d.]+) mm\^3: the volume turns back after "
+            r"(?P<p0>[\d.]+) kPa and the path returns to that volume at (?P<p1>[\d.]+) kPa"
+        ),
+        _nl_snap,
+    ),
+    (re.compile(r"^nonlinear: the path ends on a branch that is unstable"), _nl_open_snap),
     (re.compile(r"^(?P<k>\d+) modes lie within 2 %"), _near_modes),
     (re.compile(r"^lowest mode per lobe count"), _lobes),
     (re.compile(r"^first collective mode .*?: (?P<p>[\d.]+) kPa"), _collective),

@@ -294,6 +294,16 @@ def _nonlinear(data: ReportData) -> str:
         )
     pattern = f", pattern past it: <b>{_e(r.pattern)}</b>" if r.pattern else ""
     stopped = f"<p><b>The path stopped early:</b> {_e(r.stopped)}.</p>" if r.stopped else ""
+    jumps = "; ".join(
+        f"at {sn.dv_mm3 / 1000:.3f} ml from {1000 * sn.p_from_mpa:.3f} to {1000 * sn.p_to_mpa:.3f} kPa"
+        for sn in r.snaps
+    )
+    if jumps:
+        stopped += (
+            f"<p>Snap-back{'s' if len(r.snaps) > 1 else ''}: the volume turns back after the pressure "
+            f"maximum, and under volume control the body jumps at fixed volume ({_e(jumps)}); the "
+            "states between lie on unstable branches (grey in the curve).</p>"
+        )
     rows = "".join(
         f"<tr><td>({i}, {j})</td><td>{size:g}</td><td>"
         + (f"{onset:.3f}" if onset is not None else "not reached on the path")

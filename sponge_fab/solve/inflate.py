@@ -47,6 +47,7 @@ from ngsolve import Cof, Det, Grad, Id, Trace, log, specialcf
 
 from sponge_fab import progress
 from sponge_fab.analytical import predict
+from sponge_fab.choices import IMPERFECTION_H
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
 from sponge_fab.mesh.solid import CAVITY, SolidMesh, mesh_body
@@ -74,6 +75,9 @@ GROW = 1.5
 EASY_ITER = 4  # a step converged in at most this many iterations may grow
 COS_TURN = math.cos(math.radians(15))  # the path turned by more than this: halve the next step
 MAX_STEPS = 400
+# after a snap-back (the volume turns back), the path may run this many states on branches that
+# are unstable under volume control before it must be past its largest volume again
+SNAP_STEPS = 30
 PATTERN_VOLUME = 1.2  # the pattern is read at this multiple of the volume change at pcr
 
 
@@ -91,6 +95,55 @@ class PathPoint:
     @property
     def p_kpa(self) -> float:
         return 1000.0 * self.p_mpa
+
+
+@dataclass(frozen=True)
+class Snap:
+    """Where the equilibrium path turns back in volume (a snap-back) and comes back: the state
+    ``start`` is the largest volume so far, the path then runs on branches that are unstable under
+    volume control until the state ``end``, the first whose volume exceeds it again. The
+    experiment, which prescribes the volume, jumps at ``dv_mm3`` from ``p_from_mpa`` to
+    ``p_to_mpa``, the pressure of the path where it returns to that volume (linear between the
+    states ``end - 1`` and ``end``)."""
+
+    start: int
+    end: int
+    dv_mm3: float
+    p_from_mpa: float
+    p_to_mpa: float
+
+
+def volume_controlled(points: list[PathPoint]) -> np.ndarray:
+    """Which states lie on the path the experiment follows when it prescribes the volume: the
+    reference, and every state whose volume exceeds every earlier state's. Where the equilibrium
+    path turns back in volume, the states until it passes its largest volume again lie on branches
+    that are unstable under volume control: the body jumps over them (:func:`snaps`)."""
+    dv = np.array([pt.dv_mm3 for pt in points])
+    keep = np.ones(len(dv), dtype=bool)
+    if len(dv) > 1:
+        keep[1:] = dv[1:] > np.maximum.accumulate(dv)[:-1]
+    return keep
+
+
+def snaps(points: list[PathPoint]) -> list[Snap]:
+    """The jumps of the volume-controlled path (:class:`Snap`), in order; a path that ends before
+    it returns to its largest volume ends in an open snap, which is not listed."""
+    keep = volume_controlled(points)
+    out = []
+    k = 1
+    while k < len(points):
+        if keep[k]:
+            k += 1
+            continue
+        start = k - 1
+        end = next((j for j in range(k, len(points)) if keep[j]), None)
+        if end is None:
+            break
+        top, a, b = points[start], points[end - 1], points[end]
+        f = (top.dv_mm3 - a.dv_mm3) / (b.dv_mm3 - a.dv_mm3)
+        out.append(Snap(start, end, top.dv_mm3, top.p_mpa, a.p_mpa + f * (b.p_mpa - a.p_mpa)))
+        k = end + 1
+    return out
 
 
 @dataclass
@@ -118,6 +171,7 @@ class InflationResult:
     pores: dict[tuple[int, int], list[PoreSection]] = field(default_factory=dict)
     # the object diameter (mm) and the contact onset (kPa, None: not reached) of cells with an object
     objects: dict[tuple[int, int], tuple[float, float | None]] = field(default_factory=dict)
+    snaps: list[Snap] = field(default_factory=list)  # the jumps of the volume-controlled path
 
     @property
     def pcr_kpa(self) -> float | None:
@@ -382,7 +436,7 @@ def inflate(
     periodic: bool = False,
     to_volume_mm3: float | None = None,
     to_pressure_mpa: float | None = None,
-    imperfection_h: float = 0.01,
+    imperfection_h: float = IMPERFECTION_H,
     step_scale: float = 1.0,
     on_step: StepCallback | None = None,
     body: SolidMesh | None = None,
@@ -457,6 +511,7 @@ def inflate(
     finally:
         if deformation is not None:
             body.mesh.UnsetDeformation()
+    read_snaps(result)
     read_pores(result, body, design, imperfect)
     p = np.array([pt.p_mpa for pt in result.points])
     dv = np.array([pt.dv_mm3 for pt in result.points])
@@ -472,12 +527,15 @@ def inflate(
 
 def read_pattern(result: InflationResult, body: SolidMesh, d: float) -> None:
     """The post-buckling pattern and each cell's lobe count (:mod:`sponge_fab.solve.modes`, from
-    the displacement at mid-height) at the first state past pcr whose volume change is at least
-    PATTERN_VOLUME x that at pcr (the last state if the path ends before)."""
+    the displacement at mid-height) at the first state of the volume-controlled path
+    (:func:`volume_controlled`: not on a branch the experiment jumps over) whose volume change is
+    at least PATTERN_VOLUME x that at pcr (the last state if the path ends before)."""
     pcr = result.pcr
     if pcr is None or pcr.dv_mm3 is None:
         return
-    after = [k for k, pt in enumerate(result.points) if pt.dv_mm3 >= PATTERN_VOLUME * pcr.dv_mm3]
+    keep = volume_controlled(result.points)
+    target = PATTERN_VOLUME * pcr.dv_mm3
+    after = [k for k, pt in enumerate(result.points) if keep[k] and pt.dv_mm3 >= target]
     k = after[0] if after else len(result.points) - 1
     mesh = body.mesh
     points = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]
@@ -493,6 +551,27 @@ def read_pattern(result: InflationResult, body: SolidMesh, d: float) -> None:
         )
 
 
+def read_snaps(result: InflationResult) -> None:
+    """The jumps of the volume-controlled path (:func:`snaps`) into ``result.snaps``, each with a
+    note; and a note if the path ends on a branch the experiment would have jumped over."""
+    result.snaps = snaps(result.points)
+    for sn in result.snaps:
+        result.notes.append(
+            f"snap-back at dV = {sn.dv_mm3:.1f} mm^3: the volume turns back after "
+            f"{1000 * sn.p_from_mpa:.4f} kPa and the path returns to that volume at "
+            f"{1000 * sn.p_to_mpa:.4f} kPa, {sn.end - sn.start - 1} states later; under volume control "
+            "(the experiment) the body jumps between the two at fixed volume, and those states lie on "
+            "unstable branches (pv.csv: volume_controlled = 0)"
+        )
+    keep = volume_controlled(result.points)
+    if not keep[-1]:
+        top = max(range(len(result.points)), key=lambda k: result.points[k].dv_mm3)
+        result.notes.append(
+            f"the path ends on a branch that is unstable under volume control: the volume turned back "
+            f"after dV = {result.points[top].dv_mm3:.1f} mm^3 and did not return to it"
+        )
+
+
 def vertex_dofs(fes: ngs.FESpace, nv: int) -> np.ndarray:
     """(nv, 3) dof numbers of a vector H1 space's values at the mesh vertices."""
     return np.array([fes.GetDofNrs(ngs.NodeId(ngs.VERTEX, v))[:3] for v in range(nv)], dtype=int)
@@ -500,7 +579,9 @@ def vertex_dofs(fes: ngs.FESpace, nv: int) -> np.ndarray:
 
 def read_pores(result: InflationResult, body: SolidMesh, design: Design, imperfect: np.ndarray) -> None:
     """Each pore's mid-height section at every state (:mod:`sponge_fab.solve.pores`) and, for the
-    cells whose ``actuation.object_diameter`` is given, the contact onset. The periodic cell's
+    cells whose ``actuation.object_diameter`` is given, the contact onset along the
+    volume-controlled path (:func:`volume_controlled`; across a jump it is interpolated between
+    the state before and the one after it). The periodic cell's
     four pores all take the object of the design's cell (0, 0), as they take its wall."""
     mesh = body.mesh
     geo = body.geometry
@@ -512,6 +593,7 @@ def read_pores(result: InflationResult, body: SolidMesh, design: Design, imperfe
         if names[el.index].startswith("pore_"):
             faces.setdefault(names[el.index], []).append([v.nr for v in el.vertices])
     p_kpa = np.array([pt.p_kpa for pt in result.points])
+    keep = volume_controlled(result.points)  # the onset is read along the experiment's path
     act = design.actuation
     periodic = result.supports.startswith("periodic")
     for i, j, cx, cy, _ in cylinder_vertices(body, design.d, face="pore"):
@@ -526,7 +608,7 @@ def read_pores(result: InflationResult, body: SolidMesh, design: Design, imperfe
         size = None if act is None else act.object_mm(*((0, 0) if periodic else (i, j)))
         if size is not None:
             inscribed = np.array([s.inscribed_mm for s in result.pores[(i, j)]])
-            result.objects[(i, j)] = (size, contact_onset(p_kpa, inscribed, size))
+            result.objects[(i, j)] = (size, contact_onset(p_kpa[keep], inscribed[keep], size))
 
 
 def _has_maximum(points: list[PathPoint]) -> bool:
@@ -549,8 +631,10 @@ def trace_path(
     compliance, u1 the linear displacement per unit volume: the three parts are equal on the
     linear branch); it follows the path also where the volume turns back (a snap-back). Step sizes
     are the module's fractions of ``dv_unit`` (mm^3). Stops early when the pressure reaches
-    ``to_pressure_mpa``, after the pressure maximum with ``stop_at_pcr``, or when a step fails at
-    the smallest size (``result.stopped`` says where)."""
+    ``to_pressure_mpa``, after the pressure maximum with ``stop_at_pcr``, when a step fails at
+    the smallest size, or when after a snap-back (the volume turns back) SNAP_STEPS states have
+    passed without the path getting past its largest volume again (:func:`volume_controlled`;
+    ``result.stopped`` says where)."""
     start = PathPoint(0.0, 0.0, 0, 0, 0.0)
     result.points.append(start)
     result.states.append(problem.vertex_displacement())
@@ -625,6 +709,17 @@ def trace_path(
             on_step(len(result.points) - 1, point, problem)
         if to_pressure_mpa is not None and point.p_mpa >= to_pressure_mpa:
             return
+        keep = volume_controlled(result.points)
+        last_on = int(np.flatnonzero(keep)[-1])
+        if len(result.points) - 1 - last_on >= SNAP_STEPS:
+            top = result.points[last_on]
+            result.stopped = (
+                f"the volume turns back after dV = {top.dv_mm3:.1f} mm^3 ({top.dv_mm3 / 1000:.4f} ml, "
+                f"p = {top.p_kpa:.4f} kPa), a snap-back, and the path did not return past it in "
+                f"{SNAP_STEPS} steps on the unstable branches (it wanders among them: this solver has no "
+                "jump at fixed volume); a larger imperfection (--imperfection 0.05) smooths the snap"
+            )
+            return
         if stop_at_pcr and _has_maximum(result.points):
             result.notes.append(
                 f"the path was stopped after the pressure maximum (--stop-at-pcr), at {point.dv_mm3:.1f} mm^3"
@@ -650,11 +745,14 @@ __all__ = [
     "InflationProblem",
     "InflationResult",
     "PathPoint",
+    "Snap",
     "build_problem",
     "inflate",
     "linear_compliance",
     "mode1_imperfection",
     "Constraint",
     "newton",
+    "snaps",
     "trace_path",
+    "volume_controlled",
 ]

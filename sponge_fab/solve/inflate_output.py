@@ -1,7 +1,8 @@
 """Files of a nonlinear inflation, written while the path runs (so a failed step keeps them):
 
 * ``pv.csv``: one row per converged state (step, dV in mm^3 and ml, dV/V0, p in kPa, Newton
-  iterations, factorisations), rewritten after every step;
+  iterations, factorisations, and ``volume_controlled``: 1 if the state lies on the path the
+  experiment follows, 0 on a branch it jumps over after a snap-back), rewritten after every step;
 * ``pv_states.pvd`` with ``pv_states/step_NNNN.vtu``: the tetrahedra (corner vertices, reference
   geometry with the imperfection) with the displacement ``u`` (mm) and ``|u|`` as point data and
   the step's ``dv_mm3`` / ``p_kpa`` as field data; the time value of each step is dV in ml;
@@ -30,10 +31,16 @@ import ngsolve as ngs  # noqa: E402
 import numpy as np  # noqa: E402
 
 from sponge_fab.errors import StageError  # noqa: E402
-from sponge_fab.solve.inflate import InflationProblem, InflationResult, PathPoint, vertex_dofs  # noqa: E402
+from sponge_fab.solve.inflate import (  # noqa: E402
+    InflationProblem,
+    InflationResult,
+    PathPoint,
+    vertex_dofs,
+    volume_controlled,
+)
 from sponge_fab.solve.output import _atomic, write_vtu  # noqa: E402
 
-CSV_HEADER = "step,dv_mm3,dv_ml,dv_over_v0,p_kpa,newton_iterations,factorisations"
+CSV_HEADER = "step,dv_mm3,dv_ml,dv_over_v0,p_kpa,newton_iterations,factorisations,volume_controlled"
 CONTACT_RULE = (
     "onset: the pressure at which the pore's inscribed width at mid-height (twice the distance from "
     "the pore's axis at rest to the deformed pore face) falls to the object's diameter, linear "
@@ -53,6 +60,7 @@ class PathWriter:
         self._cells: np.ndarray | None = None
         self._points: np.ndarray | None = None
         self.paths: list[Path] = []
+        self._top = -np.inf  # the largest volume change so far (mm^3)
 
     def __call__(self, k: int, point: PathPoint, problem: InflationProblem) -> None:
         try:
@@ -70,9 +78,11 @@ class PathWriter:
                 pts = pts + problem.deformation.vec.FV().NumPy()[vd]
             self._points = pts
         v0 = problem.v0_mm3
+        on_path = point.dv_mm3 > self._top  # as inflate.volume_controlled, state by state
+        self._top = max(self._top, point.dv_mm3)
         self.rows.append(
             f"{k},{point.dv_mm3:.6f},{point.dv_mm3 / 1000:.9f},{point.dv_mm3 / v0:.9f},"
-            f"{point.p_kpa:.9f},{point.iterations},{point.factorisations}"
+            f"{point.p_kpa:.9f},{point.iterations},{point.factorisations},{int(on_path)}"
         )
         csv = self.out / "pv.csv"
         text = "\n".join([CSV_HEADER, *self.rows]) + "\n"
@@ -157,7 +167,19 @@ def result_dict(result: InflationResult, analytical_kpa: float) -> dict:
         "pcr_dv_ml": None if result.pcr is None or result.pcr.dv_mm3 is None else result.pcr.dv_mm3 / 1000,
         "pattern": result.pattern,
         "pattern_at": None if at is None else {"dv_ml": at.dv_mm3 / 1000, "p_kpa": at.p_kpa},
-        "steps": [{"dv_ml": pt.dv_mm3 / 1000, "p_kpa": pt.p_kpa} for pt in result.points],
+        "steps": [
+            {"dv_ml": pt.dv_mm3 / 1000, "p_kpa": pt.p_kpa, "volume_controlled": bool(on)}
+            for pt, on in zip(result.points, volume_controlled(result.points), strict=True)
+        ],
+        "snaps": [
+            {
+                "dv_ml": sn.dv_mm3 / 1000,
+                "p_from_kpa": 1000 * sn.p_from_mpa,
+                "p_to_kpa": 1000 * sn.p_to_mpa,
+                "unstable_steps": sn.end - sn.start - 1,
+            }
+            for sn in result.snaps
+        ],
         "cells": _cells(result),
         "contact_rule": CONTACT_RULE,
         "imperfection": result.imperfection,
@@ -171,8 +193,27 @@ def plot_pv(result: InflationResult, analytical_kpa: float, path: Path) -> None:
     """Pressure (kPa) against dV/V0, markers at the computed states (the paper's Fig. 2 style)."""
     x = np.array([pt.dv_mm3 for pt in result.points]) / result.v0_mm3
     y = np.array([pt.p_kpa for pt in result.points])
+    keep = volume_controlled(result.points)
     fig, ax = plt.subplots(figsize=(5.0, 3.6))
-    ax.plot(x, y, "o-", ms=3.5, lw=1.2, color="tab:blue", label="nonlinear FE (solid)")
+    if not keep.all():  # the whole equilibrium path, the unstable branches included
+        ax.plot(x, y, "-", lw=0.7, color="0.6", zorder=1, label="equilibrium path (unstable parts)")
+    # the volume-controlled path: the stable states, joined across each jump at fixed volume
+    xs, ys = list(x[keep]), list(y[keep])
+    for sn in reversed(result.snaps):
+        at = int(np.searchsorted(xs, sn.dv_mm3 / result.v0_mm3, side="right"))
+        xs.insert(at, sn.dv_mm3 / result.v0_mm3)
+        ys.insert(at, 1000 * sn.p_to_mpa)
+    ax.plot(xs, ys, "-", lw=1.2, color="tab:blue", zorder=2, label="nonlinear FE (solid), volume controlled")
+    ax.plot(x[keep], y[keep], "o", ms=3.5, color="tab:blue", zorder=3)
+    for sn in result.snaps:
+        ax.annotate(
+            "jump",
+            (sn.dv_mm3 / result.v0_mm3, 1000 * sn.p_to_mpa),
+            xytext=(4, -10),
+            textcoords="offset points",
+            fontsize=7,
+            color="tab:blue",
+        )
     ax.axhline(analytical_kpa, ls="--", lw=1.0, color="0.4", label=f"analytical {analytical_kpa:.2f} kPa")
     if result.pcr_kpa is not None and result.pcr is not None and result.pcr.dv_mm3 is not None:
         ax.plot(

@@ -16,6 +16,7 @@ import numpy as np
 
 from sponge_fab.analytical import predict
 from sponge_fab.analytical.shell import critical_pressures
+from sponge_fab.choices import IMPERFECTION_H
 from sponge_fab.design import Design
 from sponge_fab.sweep.sampling import Point, validate_point
 
@@ -229,7 +230,7 @@ def _nonlinear(p: Point, cells: dict[tuple[int, int], dict[str, Any]], ctx: dict
         p.design,
         fidelity=opts.get("fidelity", "coarse"),
         periodic=periodic,
-        imperfection_h=float(opts.get("imperfection", 0.01)),
+        imperfection_h=float(opts.get("imperfection", IMPERFECTION_H)),
         stop_at_pcr=True,
     )
     if result.stopped:

@@ -21,6 +21,7 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from sponge_fab.choices import IMPERFECTION_H
 from sponge_fab.design.load import format_validation_error
 from sponge_fab.errors import DesignError
 from sponge_fab.mesh.meshing import FIDELITIES
@@ -102,7 +103,7 @@ class NonlinearStage(FEStage):
     imperfection amplitude as a fraction of h."""
 
     periodic: bool = False
-    imperfection: float = Field(default=0.01, ge=0.0, le=0.5)
+    imperfection: float = Field(default=IMPERFECTION_H, ge=0.0, le=0.5)
 
 
 class SweepSpec(_Frozen):
