@@ -28,4 +28,4 @@ WALLS: tuple[str, ...] = get_args(Walls)
 
 # The nonlinear inflation's default imperfection: the amplitude of the linear buckling mode 1 laid
 # onto the reference geometry, as a fraction of the thinnest wall h (docs/inflate.md says why).
-IMPERFECTION_H = 0.01
+IMPERFECTION_H = 0.05

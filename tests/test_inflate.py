@@ -383,22 +383,30 @@ def test_a_snap_back_the_path_cannot_pass_stops_it_with_the_reason(short_cell, m
     the states after the turn."""
     from sponge_fab.solve import inflate as inflate_module
 
-    monkeypatch.setattr(inflate_module, "SNAP_STEPS", 3)
+    monkeypatch.setattr(inflate_module, "SNAP_STEPS", 8)
     design, body, _ = short_cell
-    r = inflate(design, periodic=True, body=body, to_volume_mm3=60000.0)
-    assert "snap-back" in r.stopped and "did not return past it in 3 steps" in r.stopped, r.stopped
+    # 0.01 h: the amplitude at which this cell's volume turns back (docs/inflate.md)
+    r = inflate(design, periodic=True, body=body, to_volume_mm3=60000.0, imperfection_h=0.01)
+    assert "snap-back" in r.stopped and "did not return past it in 8 steps" in r.stopped, r.stopped
     keep = volume_controlled(r.points)
-    assert keep[:-3].all() and not keep[-3:].any()  # the last 3 states lie past the turn
-    top = r.points[-4]
-    assert all(pt.dv_mm3 <= top.dv_mm3 for pt in r.points[-3:])
-    assert r.pcr_kpa is not None and r.pcr.rule == "maximum"  # the peak before the turn
+    assert keep[:-8].all() and not keep[-8:].any()  # the last 8 states lie past the turn
+    top = r.points[-9]
+    assert all(pt.dv_mm3 <= top.dv_mm3 for pt in r.points[-8:])
+    # the peak before the turn (by then the pressure has fallen by more than the rule's 0.5 %)
+    assert r.pcr_kpa is not None and r.pcr.rule == "maximum"
     assert r.snaps == [] and any("did not return to it" in n for n in r.notes)
 
 
 @pytest.mark.slow
 def test_halving_the_step_changes_pcr_by_under_one_percent(short_cell):
     design, body, _ = short_cell
-    kw = {"periodic": True, "body": body, "to_volume_mm3": 60000.0, "stop_at_pcr": True}
+    kw = {
+        "periodic": True,
+        "body": body,
+        "to_volume_mm3": 60000.0,
+        "stop_at_pcr": True,
+        "imperfection_h": 0.01,
+    }
     full = inflate(design, **kw)
     half = inflate(design, step_scale=0.5, **kw)
     assert full.pcr_kpa is not None and half.pcr_kpa is not None, (full.notes, half.notes)

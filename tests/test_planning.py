@@ -537,7 +537,7 @@ def test_predicted_onsets_fill_the_grasp_windows_with_their_margin(tmp_path, tem
     onsets = load_onsets(_onsets_file(tmp_path, design, {(0, 0): 3.4, (0, 1): 1.1}), design)
     plan = pressure_windows(design, onsets=onsets)
     m = onset_margin().rel
-    assert 0.3 < m < 0.4  # the nonlinear path's largest pcr error on the published samples (L25)
+    assert 0.2 < m < 0.3  # the nonlinear path's largest pcr error on the published samples (L25)
     assert plan.grasp_source == PREDICTED
     hold = plan.grasp[(0, 1)]
     assert hold.kpa == 1.1 and hold.band.lo_kpa == pytest.approx(1.1 * (1 - m))

@@ -3,9 +3,9 @@
 # contact onsets with the largest error here as their margin (sponge_fab/planning/onsets.py).
 # Measured pcr: Barvenik et al., Nat Commun 16, 7922 (2025), Fig. 2 (also in published.yaml).
 run: >-
-  periodic 2x2 cell, coarse solid mesh, mode-1 imperfection 0.01 h, maximum/knee rule;
-  round 2 (docs/inflate.md, Measured)
+  periodic 2x2 cell, coarse solid mesh, mode-1 imperfection 0.05 h (the default), maximum/knee
+  rule, whole default paths; round 2 session 7 (docs/inflate.md, "The default imperfection")
 samples:
-  - {id: L46, pcr_measured_kpa: 0.58, pcr_path_kpa: 0.592}
-  - {id: L36, pcr_measured_kpa: 0.79, pcr_path_kpa: 0.973}
-  - {id: L25, pcr_measured_kpa: 1.13, pcr_path_kpa: 1.513}
+  - {id: L46, pcr_measured_kpa: 0.58, pcr_path_kpa: 0.564}
+  - {id: L36, pcr_measured_kpa: 0.79, pcr_path_kpa: 0.916}
+  - {id: L25, pcr_measured_kpa: 1.13, pcr_path_kpa: 1.398}
