@@ -712,12 +712,13 @@ def trace_path(
         keep = volume_controlled(result.points)
         last_on = int(np.flatnonzero(keep)[-1])
         if len(result.points) - 1 - last_on >= SNAP_STEPS:
-            top = result.points[last_on]
+            top, amp = result.points[last_on], result.imperfection["amplitude_h"]
             result.stopped = (
                 f"the volume turns back after dV = {top.dv_mm3:.1f} mm^3 ({top.dv_mm3 / 1000:.4f} ml, "
                 f"p = {top.p_kpa:.4f} kPa), a snap-back, and the path did not return past it in "
                 f"{SNAP_STEPS} steps on the unstable branches (it wanders among them: this solver has no "
-                "jump at fixed volume); a larger imperfection (--imperfection 0.05) smooths the snap"
+                f"jump at fixed volume); an imperfection larger than {amp:g} h "
+                "(--imperfection) may smooth the snap"
             )
             return
         if stop_at_pcr and _has_maximum(result.points):
