@@ -322,6 +322,26 @@ def test_a_path_that_ends_inside_a_snap_back_has_no_jump_and_says_so():
     assert result.snaps == [] and "did not return to it" in result.notes[-1]
 
 
+def test_the_json_and_the_curve_carry_the_jump(tmp_path):
+    from sponge_fab.solve.inflate_output import plot_pv, result_dict
+
+    dv = [0.0, 1000.0, 2000.0, 3000.0, 2500.0, 2000.0, 2600.0, 3200.0, 4000.0]
+    p = [0.0, 0.2, 0.4, 0.6, 0.58, 0.5, 0.44, 0.48, 0.56]
+    points = [PathPoint(v, q / 1000, 1, 1, 1.0) for v, q in zip(dv, p, strict=True)]
+    result = InflationResult("x", "periodic 2x2 cell", "coarse", 1, 50000.0, 1.0, {}, points=points)
+    read_snaps(result)
+    record = result_dict(result, 0.9)
+    assert [s["volume_controlled"] for s in record["steps"]] == [True] * 4 + [False] * 3 + [True] * 2
+    (jump,) = record["snaps"]
+    assert jump["dv_ml"] == 3.0 and jump["p_from_kpa"] == pytest.approx(0.6)
+    assert (
+        jump["p_to_kpa"] == pytest.approx(0.44 + (3000 - 2600) / 600 * 0.04) and jump["unstable_steps"] == 3
+    )
+    assert any(n.startswith("snap-back at dV = 3000.0 mm^3") for n in record["notes"])
+    plot_pv(result, 0.9, tmp_path / "pv.png")
+    assert (tmp_path / "pv.png").stat().st_size > 0
+
+
 def test_a_path_without_snap_back_is_all_volume_controlled():
     points = _path([0.0, 1.0, 2.0, 3.0], [0.0, 1.0, 0.9, 1.1])  # a pressure maximum, no snap-back
     assert volume_controlled(points).all() and snaps(points) == []
