@@ -202,10 +202,11 @@ def _nl_predicted_windows(m: re.Match, text: str) -> Advice:
 def _nl_snap(m: re.Match, text: str) -> Advice:
     return Advice(
         f"For information: the body snaps at {float(m['dv']) / 1000:.2f} ml",
-        f"Past the buckling pressure the computed path turns back in volume. A body filled by a "
-        f"syringe or pump, which sets the volume, jumps there: its pressure drops at once from "
-        f"{m['p0']} to {m['p1']} kPa while the pores change shape. The curve draws this jump as a "
-        "vertical line; the grey part of the path is never reached in such an experiment.",
+        "Past the buckling pressure the computed path turns back in volume. A body filled by a "
+        "syringe or pump, which sets the volume, jumps there: its pressure drops at once from "
+        f"{float(m['p0']):.3f} to {float(m['p1']):.3f} kPa while the pores change shape. The curve "
+        "draws this jump as a vertical line; the grey part of the path is never reached in such an "
+        "experiment.",
         "Expect a sudden change of shape, with a click, at this volume. If you inflate by "
         "pressure instead (a regulator), the body jumps at the buckling pressure to a larger volume.",
         text,

@@ -298,12 +298,13 @@ def _nonlinear(data: ReportData) -> str:
         f"at {sn.dv_mm3 / 1000:.3f} ml from {1000 * sn.p_from_mpa:.3f} to {1000 * sn.p_to_mpa:.3f} kPa"
         for sn in r.snaps
     )
-    if jumps:
-        stopped += (
-            f"<p>Snap-back{'s' if len(r.snaps) > 1 else ''}: the volume turns back after the pressure "
-            f"maximum, and under volume control the body jumps at fixed volume ({_e(jumps)}); the "
-            "states between lie on unstable branches (grey in the curve).</p>"
-        )
+    snapped = (
+        f"<p>Snap-back{'s' if len(r.snaps) > 1 else ''}: the volume turns back after the pressure "
+        f"maximum, and under volume control the body jumps at fixed volume ({_e(jumps)}); the "
+        "states between lie on unstable branches (grey in the curve).</p>"
+        if jumps
+        else ""
+    )
     rows = "".join(
         f"<tr><td>({i}, {j})</td><td>{size:g}</td><td>"
         + (f"{onset:.3f}" if onset is not None else "not reached on the path")
@@ -325,7 +326,7 @@ def _nonlinear(data: ReportData) -> str:
         f"<p>Model: neo-Hookean solid, {_e(r.supports)}, {_e(r.fidelity)} mesh, {r.dofs} degrees of "
         f"freedom; the cavity volume prescribed step by step ({len(r.points) - 1} steps), the "
         f"pressure its Lagrange multiplier; mode-1 imperfection {imp.get('amplitude_h', 0):g} h.</p>"
-        f"<p>{pcr}{pattern}.</p>{stopped}"
+        f"<p>{pcr}{pattern}.</p>{stopped}{snapped}"
         f"<div class='figrow'>{_img(data.images.get('pv'), 'pressure against volume')}"
         f"{_img(data.images.get('pores'), 'pore widths against pressure')}</div>{onsets}"
     )

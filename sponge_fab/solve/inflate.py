@@ -112,6 +112,11 @@ class Snap:
     p_from_mpa: float
     p_to_mpa: float
 
+    @property
+    def skipped(self) -> int:
+        """The states between the two ends, on branches unstable under volume control."""
+        return self.end - self.start - 1
+
 
 def volume_controlled(points: list[PathPoint]) -> np.ndarray:
     """Which states lie on the path the experiment follows when it prescribes the volume: the
@@ -559,7 +564,7 @@ def read_snaps(result: InflationResult) -> None:
         result.notes.append(
             f"snap-back at dV = {sn.dv_mm3:.1f} mm^3: the volume turns back after "
             f"{1000 * sn.p_from_mpa:.4f} kPa and the path returns to that volume at "
-            f"{1000 * sn.p_to_mpa:.4f} kPa, {sn.end - sn.start - 1} states later; under volume control "
+            f"{1000 * sn.p_to_mpa:.4f} kPa, {sn.skipped} states later; under volume control "
             "(the experiment) the body jumps between the two at fixed volume, and those states lie on "
             "unstable branches (pv.csv: volume_controlled = 0)"
         )

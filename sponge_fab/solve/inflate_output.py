@@ -176,7 +176,7 @@ def result_dict(result: InflationResult, analytical_kpa: float) -> dict:
                 "dv_ml": sn.dv_mm3 / 1000,
                 "p_from_kpa": 1000 * sn.p_from_mpa,
                 "p_to_kpa": 1000 * sn.p_to_mpa,
-                "unstable_steps": sn.end - sn.start - 1,
+                "unstable_steps": sn.skipped,
             }
             for sn in result.snaps
         ],
