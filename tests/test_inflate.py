@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import runpy
 from pathlib import Path
 
 import ngsolve as ngs
@@ -31,6 +32,7 @@ from sponge_fab.solve.inflate import (
     read_pores,
     read_snaps,
     snaps,
+    step_units,
     volume_controlled,
 )
 from sponge_fab.solve.pcr_rule import read_pcr
@@ -116,11 +118,45 @@ def test_pcr_rule_maximum_on_a_snap_back():
     assert r.rule == "maximum" and r.p_mpa == pytest.approx(3.04) and r.dv_mm3 == pytest.approx(3.05)
 
 
+def test_pcr_rule_snap_back_before_the_pressure_has_dropped():
+    """The walled L36 sample's shape (docs/inflate.md): the volume turns back at the highest
+    pressure, which then falls by less than DROP in the states computed: the experiment jumps at
+    the largest volume, so pcr is the pressure there, by the snap-back rule."""
+    dv = np.array([0.0, 18.17, 20.83, 22.60, 22.835, 22.825, 22.815, 22.809])
+    p = np.array([0.0, 0.708, 0.803, 0.8525, 0.8562, 0.8554, 0.8550, 0.8549])
+    r = read_pcr(dv, p)
+    assert r.rule == "snap-back" and r.p_mpa == pytest.approx(0.8562) and r.dv_mm3 == pytest.approx(22.835)
+    # once the pressure has fallen DROP below that peak the maximum rule reads the same state
+    r = read_pcr(np.append(dv, 22.5), np.append(p, 0.84))
+    assert r.rule == "maximum" and r.p_mpa == pytest.approx(0.8562)
+
+
+def test_pcr_rule_a_snap_back_after_a_maximum_is_read_as_the_maximum():
+    """The pressure peaks and falls DROP below it before the volume turns back: the maximum
+    comes first along the path (the snap-back rule would read a lower pressure)."""
+    dv = np.array([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 4.9])
+    p = np.array([0.0, 1.0, 2.0, 2.2, 2.1, 2.05, 2.0])
+    r = read_pcr(dv, p)
+    assert r.rule == "maximum" and 2.2 <= r.p_mpa < 2.25
+
+
 def test_pcr_rule_ignores_a_wobble_below_the_drop_tolerance():
     dv = np.linspace(0.0, 2.0, 21)
     p = np.minimum(dv, 1.0) + np.where(np.isclose(dv, 1.1), -0.001, 0.0)  # a 0.1 % dip on a plateau
     r = read_pcr(dv, p)
     assert r.rule == "knee"
+
+
+def test_step_units_follow_the_next_buckling_to_come():
+    """The fluidic switch's cells (analytical pcr 0.63 and 3.17 kPa): steps sized to the thin
+    cell's buckling until the pressure is 1.25 x past it, then to the thick cell's; one wall, one
+    unit all along."""
+    unit = step_units([3.17e-3, 0.63e-3], 2.0e4)  # compliance in mm^3/MPa
+    assert unit(0.0) == unit(0.78e-3) == pytest.approx(2.0e4 * 0.63e-3)
+    assert unit(0.8e-3) == unit(3.9e-3) == pytest.approx(2.0e4 * 3.17e-3)
+    assert unit(10e-3) == pytest.approx(2.0e4 * 3.17e-3)  # all past: the highest
+    one = step_units([1.0e-3], 5.0)
+    assert one(0.0) == one(5e-3) == pytest.approx(5.0e-3)
 
 
 # ---- the FE problem ----------------------------------------------------------------------------
@@ -393,6 +429,12 @@ def test_inflate_command_writes_the_path(tmp_path, templates):
     assert data["design_key"] == load_design(design).inflation_key()  # what --onsets checks
     assert (out / "pores.png").stat().st_size > 0
     assert len(list(csv.DictReader((out / "pores.csv").open()))) == 4 * len(rows)
+    # validate/onset_diameters.py reads the same onsets back from the CSV files
+    script = runpy.run_path(str(Path(__file__).resolve().parents[1] / "validate" / "onset_diameters.py"))
+    p_kpa, inscribed, keep = script["read_run"](out)
+    for c in data["cells"]:
+        again = pores.contact_onset(p_kpa[keep], inscribed[(c["row"], c["col"])][keep], 17.5)
+        assert again == (None if c["contact_kpa"] is None else pytest.approx(c["contact_kpa"], abs=1e-4))
 
 
 @pytest.mark.slow

@@ -1,11 +1,13 @@
 """Benchmark of the nonlinear inflation (issue 11): the periodic 2 x 2 cells of the published
-samples, each the whole ``sponge-fab inflate --periodic`` command in a fresh interpreter (wall
-time, CPU time and peak memory are that run's own), to the pressure maximum (``--stop-at-pcr``)
+samples (or with ``--walled`` the whole 4 x 4 samples, side walls fixed, as measured), each the
+whole ``sponge-fab inflate [--periodic]`` command in a fresh interpreter (wall time, CPU time and
+peak memory are that run's own), to the pressure maximum (``--stop-at-pcr``)
 or with ``--full`` along the whole default path (twice the linear volume change at the analytical
 pcr), where the pattern is read at 1.2 x the volume change at pcr. Not a test: prints a table
 beside the published values.
 
-    python3 validate/bench_inflate.py [--cases L46,L36,L25] [--fidelity coarse] [--imperfection F] [--full]
+    python3 validate/bench_inflate.py [--cases L46,L36,L25] [--fidelity coarse] [--imperfection F]
+        [--full] [--walled]
 """
 
 from __future__ import annotations
@@ -24,9 +26,9 @@ PUBLISHED = {sample["id"]: sample for sample, _ in samples()}
 
 CHILD = r"""
 import contextlib, io, json, resource, runpy, sys, time
-out, design, fidelity, imperfection, full = sys.argv[1:]
-args = ["inflate", design, "-o", out, "--periodic", "--json", "--fidelity", fidelity,
-        "--imperfection", imperfection] + ([] if full == "1" else ["--stop-at-pcr"])
+out, design, fidelity, imperfection, full, walled = sys.argv[1:]
+args = ["inflate", design, "-o", out, "--json", "--fidelity", fidelity, "--imperfection", imperfection]
+args += ([] if walled == "1" else ["--periodic"]) + ([] if full == "1" else ["--stop-at-pcr"])
 buf = io.StringIO()
 t0 = time.perf_counter()
 code = 0
@@ -56,7 +58,13 @@ def main() -> None:
     ap.add_argument("--fidelity", default="coarse")
     ap.add_argument("--imperfection", default=str(IMPERFECTION_H), help="fraction of h")
     ap.add_argument("--full", action="store_true", help="the whole default path, not just to pcr")
+    ap.add_argument(
+        "--walled", action="store_true", help="the 4 x 4 sample, side walls fixed (not the periodic cell)"
+    )
     args = ap.parse_args()
+    model = "4 x 4 sample, side walls fixed" if args.walled else "periodic 2 x 2 cell"
+    path = "whole default path" if args.full else "to the pressure maximum (--stop-at-pcr)"
+    print(f"{model}, {args.fidelity}, imperfection {args.imperfection} h, {path}\n")
     print(
         "| sample | pcr from the path (kPa) | rule | linear solid mode 1 (kPa) | measured | paper FE "
         "| vs measured | pattern (cells' n) at dV (ml), p (kPa) | published pattern | end dV (ml) | steps "
@@ -66,7 +74,10 @@ def main() -> None:
     for name in args.cases.split(","):
         with tempfile.TemporaryDirectory() as tmp:
             design = ROOT / "templates" / f"paper_{name}.yaml"
-            r = run_child(CHILD, Path(tmp) / "out", design, args.fidelity, args.imperfection, int(args.full))
+            out = Path(tmp) / "out"
+            r = run_child(
+                CHILD, out, design, args.fidelity, args.imperfection, int(args.full), int(args.walled)
+            )
         published = PUBLISHED[name]
         meas, fe = published["pcr_experiment"], published["pcr_fe"]
         pcr = r["pcr_kpa"]

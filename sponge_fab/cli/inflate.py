@@ -51,7 +51,10 @@ def inflate_cmd(
     ] = IMPERFECTION_H,
     stop_at_pcr: Annotated[
         bool,
-        typer.Option("--stop-at-pcr", help="End the path once the pressure has passed a maximum (pcr read)."),
+        typer.Option(
+            "--stop-at-pcr",
+            help="End the path once pcr is read (a pressure maximum or the volume turning back).",
+        ),
     ] = False,
     as_json: JsonFlag = False,
 ) -> None:

@@ -79,6 +79,9 @@ MAX_STEPS = 400
 # are unstable under volume control before it must be past its largest volume again
 SNAP_STEPS = 30
 PATTERN_VOLUME = 1.2  # the pattern is read at this multiple of the volume change at pcr
+# a cell is well past its buckling once the pressure exceeds its analytical pcr by this factor
+# (the analytical pcr has stayed within 25 % of FE and the measurements on every published sample)
+LATER_BUCKLE = 1.25
 
 
 @dataclass(frozen=True)
@@ -452,8 +455,9 @@ def inflate(
     ``to_pressure_mpa``. ``imperfection_h``: amplitude of the mode-1 imperfection as a fraction
     of the thinnest wall h (0: none); ``step_scale`` multiplies every step size (0.5 halves them);
     ``on_step(k, point, problem)`` is called after every converged state, the reference first;
-    ``stop_at_pcr``: end the path as soon as the pressure has a maximum it fell DROP below (the
-    ``maximum`` rule reads pcr), wherever ``to_volume_mm3`` lies.
+    ``stop_at_pcr``: end the path as soon as the pcr rule reads a buckle, the pressure fallen DROP
+    below a maximum or the volume turned back (the ``maximum`` or ``snap-back`` rule), wherever
+    ``to_volume_mm3`` lies.
 
     A step that fails at the smallest step size ends the path: ``stopped`` says where, the
     points so far are kept (the caller decides whether that is an error)."""
@@ -508,7 +512,10 @@ def inflate(
         )
         result.design_key = design.inflation_key()
         t_path = time.perf_counter()
-        trace_path(problem, result, dv_ref * step_scale, dv_end, to_pressure_mpa, on_step, stop_at_pcr)
+        # the periodic cell has one wall (its design's cell (0, 0)): one buckling pressure
+        pcrs = [p_an] if periodic else sorted({c.buckling.pcr_mpa for c in predict(design)})
+        unit = step_units(pcrs, compliance * step_scale)
+        trace_path(problem, result, unit, dv_end, to_pressure_mpa, on_step, stop_at_pcr)
         times["path"] = time.perf_counter() - t_path
         imperfect = np.zeros((body.mesh.nv, 3))  # the imperfection at the vertices (mm)
         if deformation is not None:
@@ -616,15 +623,33 @@ def read_pores(result: InflationResult, body: SolidMesh, design: Design, imperfe
             result.objects[(i, j)] = (size, contact_onset(p_kpa[keep], inscribed[keep], size))
 
 
-def _has_maximum(points: list[PathPoint]) -> bool:
+def _buckled(points: list[PathPoint]) -> str | None:
+    """The pcr rule that has read a buckle on the path so far: ``maximum`` (the pressure has fallen
+    DROP below a peak) or ``snap-back`` (the volume has turned back); None before either."""
     p = np.array([pt.p_mpa for pt in points])
-    return read_pcr(np.array([pt.dv_mm3 for pt in points]), p).rule == "maximum"
+    rule = read_pcr(np.array([pt.dv_mm3 for pt in points]), p).rule
+    return rule if rule in ("maximum", "snap-back") else None
+
+
+def step_units(pcrs_mpa: list[float], compliance_mm3_per_mpa: float) -> Callable[[float], float]:
+    """The volume unit of the path's step sizes at a pressure (MPa -> mm^3): the linear volume
+    change at the next buckling pressure to come, the lowest of ``pcrs_mpa`` (the cells' analytical
+    pcr) above ``p / LATER_BUCKLE`` (the highest once all lie below). A design with one wall gets
+    one unit; one whose thick cells buckle far above its thin ones takes steps sized to the thick
+    cells' buckling once the thin ones are well past theirs, not 100s of steps sized to the thin."""
+    ordered = sorted(pcrs_mpa)
+
+    def unit(p_mpa: float) -> float:
+        nxt = next((q for q in ordered if q > p_mpa / LATER_BUCKLE), ordered[-1])
+        return compliance_mm3_per_mpa * nxt
+
+    return unit
 
 
 def trace_path(
     problem: InflationProblem,
     result: InflationResult,
-    dv_unit: float,
+    step_unit: Callable[[float], float],
     dv_end: float,
     to_pressure_mpa: float | None,
     on_step: StepCallback | None,
@@ -634,18 +659,19 @@ def trace_path(
     ``result.points``. The first step is volume controlled, every later one a pseudo-arc-length
     step (:class:`Constraint`) in the norm ``|du|^2 / |u1|^2 + dV^2 + (dp C)^2`` (C the linear
     compliance, u1 the linear displacement per unit volume: the three parts are equal on the
-    linear branch); it follows the path also where the volume turns back (a snap-back). Step sizes
-    are the module's fractions of ``dv_unit`` (mm^3). Stops early when the pressure reaches
-    ``to_pressure_mpa``, after the pressure maximum with ``stop_at_pcr``, when a step fails at
-    the smallest size, or when after a snap-back (the volume turns back) SNAP_STEPS states have
-    passed without the path getting past its largest volume again (:func:`volume_controlled`;
-    ``result.stopped`` says where)."""
+    linear branch); it follows the path also where the volume turns back (a snap-back). Step
+    sizes are the module's fractions of ``step_unit(p)`` (mm^3, :func:`step_units`; p the
+    pressure of the last state; the smallest step is that of the reference state's unit). Stops
+    early when the pressure reaches ``to_pressure_mpa``, after a pressure maximum or a snap-back
+    with ``stop_at_pcr``, when a step fails at the smallest size, or when after a snap-back (the
+    volume turns back) SNAP_STEPS states have passed without the path getting past its largest
+    volume again (:func:`volume_controlled`; ``result.stopped`` says where)."""
     start = PathPoint(0.0, 0.0, 0, 0, 0.0)
     result.points.append(start)
     result.states.append(problem.vertex_displacement())
     if on_step:
         on_step(0, start, problem)
-    ds, min_ds, max_ds = FIRST_STEP * dv_unit, MIN_STEP * dv_unit, MAX_STEP * dv_unit
+    ds, min_ds = FIRST_STEP * step_unit(0.0), MIN_STEP * step_unit(0.0)
     k = 1.0 / result.compliance_mm3_per_mpa
     prev_vec = None
     cur_vec = problem.state.vec.CreateVector()
@@ -726,9 +752,11 @@ def trace_path(
                 "(--imperfection) may smooth the snap"
             )
             return
-        if stop_at_pcr and _has_maximum(result.points):
+        buckled = _buckled(result.points) if stop_at_pcr else None
+        if buckled:
+            after = "pressure maximum" if buckled == "maximum" else "volume turned back (a snap-back)"
             result.notes.append(
-                f"the path was stopped after the pressure maximum (--stop-at-pcr), at {point.dv_mm3:.1f} mm^3"
+                f"the path was stopped after the {after} (--stop-at-pcr), at {point.dv_mm3:.1f} mm^3"
             )
             return
         sv, sp = point.dv_mm3 - last.dv_mm3, (point.p_mpa - last.p_mpa) / k
@@ -739,7 +767,7 @@ def trace_path(
         if turn:
             ds = max(ds / 2, min_ds)
         elif iters <= EASY_ITER:
-            ds = min(ds * GROW, max_ds)
+            ds = min(ds * GROW, MAX_STEP * step_unit(point.p_mpa))
     if to_pressure_mpa is not None:
         result.notes.append(
             f"the pressure did not reach {1000 * to_pressure_mpa:.4g} kPa before the volume cap "
@@ -759,6 +787,7 @@ __all__ = [
     "Constraint",
     "newton",
     "snaps",
+    "step_units",
     "trace_path",
     "volume_controlled",
 ]

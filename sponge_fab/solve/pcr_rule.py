@@ -1,11 +1,16 @@
 """The buckling pressure read from a pressure-volume path (volume-controlled inflation).
 
-Two rules, tried in this order (docs/inflate.md, "the pcr rule"):
+Three rules (docs/inflate.md, "the pcr rule"); the first two, whichever comes first along the
+path, then the third:
 
 * ``maximum``: the path has a limit point, the pressure's first local maximum after which it
   falls by more than ``DROP`` of the peak (a snap, as the experiments show). pcr is the peak of the
   parabola through the highest point and its two neighbours (the highest point itself when the
   parabola's vertex falls outside that bracket, or when the volume turns back there);
+* ``snap-back``: the volume turns back (the path's next state has less volume than the last):
+  under volume control, as in the experiment, the body cannot follow the path there and jumps at
+  that volume (a snap-back, :func:`sponge_fab.solve.inflate.snaps`); pcr is the pressure of the
+  state at that largest volume, whether or not the pressure has yet fallen ``DROP`` below it;
 * ``knee``: no such drop (the pressure keeps rising after buckling). pcr is the pressure at the
   state where the slope dp/dV of the path drops the most from one segment to the next (relative to
   the slope before), counted as buckling only if the slope later falls below ``KNEE_FRACTION`` of
@@ -35,15 +40,17 @@ class PcrReading:
 
 
 def read_pcr(dv_mm3: np.ndarray, p_mpa: np.ndarray) -> PcrReading:
-    """pcr of the path (``dv_mm3`` increasing, ``p_mpa`` the pressures; the first point is the
-    reference state dV = 0, p = 0) by the module's rules."""
+    """pcr of the path (``dv_mm3`` the volume changes in path order, ``p_mpa`` the pressures;
+    the first point is the reference state dV = 0, p = 0) by the module's rules."""
     dv, p = np.asarray(dv_mm3, dtype=float), np.asarray(p_mpa, dtype=float)
     if len(dv) < 3:
         return PcrReading(None, "none", None, f"the path has {len(dv)} points; at least 3 are needed")
-    peak = _first_peak(p)
-    if peak is not None:
+    peak, turn = _first_peak(p), _first_turn(dv, p)
+    if peak is not None and (turn is None or peak <= turn):
         pk, dvk = _parabola_peak(dv[peak - 1 : peak + 2], p[peak - 1 : peak + 2])
         return PcrReading(pk, "maximum", dvk)
+    if turn is not None:
+        return PcrReading(float(p[turn]), "snap-back", float(dv[turn]))
     with np.errstate(divide="ignore", invalid="ignore"):
         slopes = np.diff(p) / np.diff(dv)
         if not slopes[0] > 0:
@@ -71,6 +78,12 @@ def _first_peak(p: np.ndarray) -> int | None:
         if p[k] >= p[k - 1] and p[k] > p[k + 1] and p[k] > 0 and np.min(p[k + 1 :]) < (1 - DROP) * p[k]:
             return k
     return None
+
+
+def _first_turn(dv: np.ndarray, p: np.ndarray) -> int | None:
+    """Index of the first state after which the volume falls (the path turns back in volume)."""
+    back = np.flatnonzero((dv[2:] < dv[1:-1]) & (p[1:-1] > 0))
+    return int(back[0]) + 1 if len(back) else None
 
 
 def _parabola_peak(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
