@@ -110,12 +110,13 @@ def test_pcr_rule_no_buckling_on_a_straight_path():
     assert r.p_mpa is None and "before buckling" in r.why
 
 
-def test_pcr_rule_maximum_on_a_snap_back():
-    """The volume turns back after the peak (pseudo-arc-length follows it): pcr is the highest point."""
+def test_pcr_rule_snap_back_at_the_peak_reads_the_highest_point():
+    """The volume turns back at the peak (pseudo-arc-length follows it) and the pressure falls
+    only after the turn: pcr is the highest point, by the snap-back rule."""
     dv = np.array([0.0, 1.0, 2.0, 3.0, 3.05, 3.02, 2.9, 2.8])
     p = np.array([0.0, 1.0, 2.0, 3.0, 3.04, 3.0, 2.9, 2.85])
     r = read_pcr(dv, p)
-    assert r.rule == "maximum" and r.p_mpa == pytest.approx(3.04) and r.dv_mm3 == pytest.approx(3.05)
+    assert r.rule == "snap-back" and r.p_mpa == pytest.approx(3.04) and r.dv_mm3 == pytest.approx(3.05)
 
 
 def test_pcr_rule_snap_back_before_the_pressure_has_dropped():
@@ -126,9 +127,9 @@ def test_pcr_rule_snap_back_before_the_pressure_has_dropped():
     p = np.array([0.0, 0.708, 0.803, 0.8525, 0.8562, 0.8554, 0.8550, 0.8549])
     r = read_pcr(dv, p)
     assert r.rule == "snap-back" and r.p_mpa == pytest.approx(0.8562) and r.dv_mm3 == pytest.approx(22.835)
-    # once the pressure has fallen DROP below that peak the maximum rule reads the same state
+    # a fall below the peak after the turn (on branches the experiment jumps over) changes nothing
     r = read_pcr(np.append(dv, 22.5), np.append(p, 0.84))
-    assert r.rule == "maximum" and r.p_mpa == pytest.approx(0.8562)
+    assert r.rule == "snap-back" and r.p_mpa == pytest.approx(0.8562)
 
 
 def test_pcr_rule_a_snap_back_after_a_maximum_is_read_as_the_maximum():
@@ -138,6 +139,19 @@ def test_pcr_rule_a_snap_back_after_a_maximum_is_read_as_the_maximum():
     p = np.array([0.0, 1.0, 2.0, 2.2, 2.1, 2.05, 2.0])
     r = read_pcr(dv, p)
     assert r.rule == "maximum" and 2.2 <= r.p_mpa < 2.25
+
+
+def test_pcr_rule_a_peak_that_falls_only_after_the_turn_is_no_maximum():
+    """The gripper's thin-row plateau (docs/inflate.md): a small peak (0.9017 kPa), a fall of
+    0.07 %, a higher volume maximum (0.9091 kPa) where the volume turns back, then the pressure falls
+    1.4 % on the unstable branches. Only the states before the turn can make a maximum: pcr is the
+    pressure at the largest volume, where the experiment jumps."""
+    dv = np.array([0.0, 8.06, 9.12, 9.27, 9.33, 9.35, 9.69, 10.02, 10.087, 10.07, 9.9, 9.55])
+    p = np.array(
+        [0.0, 0.863, 0.8974, 0.90167, 0.90127, 0.90100, 0.9038, 0.9087, 0.9091, 0.9087, 0.905, 0.889]
+    )
+    r = read_pcr(dv, p)
+    assert r.rule == "snap-back" and r.p_mpa == pytest.approx(0.9091) and r.dv_mm3 == pytest.approx(10.087)
 
 
 def test_pcr_rule_ignores_a_wobble_below_the_drop_tolerance():
@@ -454,8 +468,9 @@ def test_a_snap_back_the_path_cannot_pass_stops_it_with_the_reason(short_cell, m
     assert keep[:-8].all() and not keep[-8:].any()  # the last 8 states lie past the turn
     top = r.points[-9]
     assert all(pt.dv_mm3 <= top.dv_mm3 for pt in r.points[-8:])
-    # the peak before the turn (by then the pressure has fallen by more than the rule's 0.5 %)
-    assert r.pcr_kpa is not None and r.pcr.rule == "maximum"
+    # pcr: the pressure at the largest volume, where the experiment jumps (the pressure falls by
+    # the rule's 0.5 % only on the branches after the turn, so it is no maximum)
+    assert r.pcr is not None and r.pcr.rule == "snap-back" and r.pcr.p_mpa == pytest.approx(top.p_mpa)
     assert r.snaps == [] and any("did not return to it" in n for n in r.notes)
 
 

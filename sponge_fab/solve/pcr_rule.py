@@ -1,16 +1,17 @@
 """The buckling pressure read from a pressure-volume path (volume-controlled inflation).
 
-Three rules (docs/inflate.md, "the pcr rule"); the first two, whichever comes first along the
-path, then the third:
+Three rules (docs/inflate.md, "the pcr rule"), tried in this order:
 
 * ``maximum``: the path has a limit point, the pressure's first local maximum after which it
   falls by more than ``DROP`` of the peak (a snap, as the experiments show). pcr is the peak of the
   parabola through the highest point and its two neighbours (the highest point itself when the
   parabola's vertex falls outside that bracket, or when the volume turns back there);
-* ``snap-back``: the volume turns back (the path's next state has less volume than the last):
-  under volume control, as in the experiment, the body cannot follow the path there and jumps at
-  that volume (a snap-back, :func:`sponge_fab.solve.inflate.snaps`); pcr is the pressure of the
-  state at that largest volume, whether or not the pressure has yet fallen ``DROP`` below it;
+* ``snap-back``: the volume turns back (the path's next state has less volume than the last)
+  before the pressure has fallen ``DROP`` below a maximum: under volume control, as in the
+  experiment, the body cannot follow the path there and jumps at that volume (a snap-back,
+  :func:`sponge_fab.solve.inflate.snaps`); pcr is the pressure of the state at that largest
+  volume. A fall of the pressure after the turn does not make a maximum: those states lie on
+  branches the experiment jumps over;
 * ``knee``: no such drop (the pressure keeps rising after buckling). pcr is the pressure at the
   state where the slope dp/dV of the path drops the most from one segment to the next (relative to
   the slope before), counted as buckling only if the slope later falls below ``KNEE_FRACTION`` of
@@ -45,8 +46,11 @@ def read_pcr(dv_mm3: np.ndarray, p_mpa: np.ndarray) -> PcrReading:
     dv, p = np.asarray(dv_mm3, dtype=float), np.asarray(p_mpa, dtype=float)
     if len(dv) < 3:
         return PcrReading(None, "none", None, f"the path has {len(dv)} points; at least 3 are needed")
-    peak, turn = _first_peak(p), _first_turn(dv, p)
-    if peak is not None and (turn is None or peak <= turn):
+    # a maximum counts only if the pressure falls DROP below it before the volume turns back: the
+    # states after the turn lie on branches the experiment jumps over
+    turn = _first_turn(dv, p)
+    peak = _first_peak(p if turn is None else p[: turn + 1])
+    if peak is not None:
         pk, dvk = _parabola_peak(dv[peak - 1 : peak + 2], p[peak - 1 : peak + 2])
         return PcrReading(pk, "maximum", dvk)
     if turn is not None:
