@@ -463,7 +463,8 @@ def inflate(
     points so far are kept (the caller decides whether that is an error)."""
     t0 = time.perf_counter()
     times: dict[str, float] = {}
-    p_an = min(c.buckling.pcr_mpa for c in predict(design))
+    cell_pcrs = [c.buckling.pcr_mpa for c in predict(design)]  # analytical, MPa
+    p_an = min(cell_pcrs)
     with progress.step(f"mesh the body ({fidelity}{', periodic 2x2 cell' if periodic else ''})"):
         body = body or mesh_body(design, fidelity, periodic)
     mat = design.material
@@ -513,8 +514,7 @@ def inflate(
         result.design_key = design.inflation_key()
         t_path = time.perf_counter()
         # the periodic cell has one wall (its design's cell (0, 0)): one buckling pressure
-        pcrs = [p_an] if periodic else sorted({c.buckling.pcr_mpa for c in predict(design)})
-        unit = step_units(pcrs, compliance * step_scale)
+        unit = step_units([p_an] if periodic else cell_pcrs, compliance * step_scale)
         trace_path(problem, result, unit, dv_end, to_pressure_mpa, on_step, stop_at_pcr)
         times["path"] = time.perf_counter() - t_path
         imperfect = np.zeros((body.mesh.nv, 3))  # the imperfection at the vertices (mm)
@@ -671,7 +671,8 @@ def trace_path(
     result.states.append(problem.vertex_displacement())
     if on_step:
         on_step(0, start, problem)
-    ds, min_ds = FIRST_STEP * step_unit(0.0), MIN_STEP * step_unit(0.0)
+    unit0 = step_unit(0.0)
+    ds, min_ds = FIRST_STEP * unit0, MIN_STEP * unit0
     k = 1.0 / result.compliance_mm3_per_mpa
     prev_vec = None
     cur_vec = problem.state.vec.CreateVector()
