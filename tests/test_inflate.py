@@ -29,6 +29,7 @@ from sponge_fab.solve.inflate import (
     inflate,
     linear_compliance,
     newton,
+    read_pattern,
     read_pores,
     read_snaps,
     snaps,
@@ -89,13 +90,37 @@ def test_pcr_rule_knee_of_a_plateau():
 
 
 def test_pcr_rule_knee_of_a_gradual_turn():
-    """A softening then stiffening path without a maximum (the periodic L25 cell's shape): the knee
-    is the state where the slope drops the most."""
+    """A softening then stiffening path without a maximum (the periodic L25 cell's shape): the
+    largest slope drop is at the state dV = 3.5; the knee is where the steepest segment before it
+    (2 -> 3, slope 1.1) meets the flattest after it (4 -> 4.5, slope 0.5): 2.05 + 1.1 (V - 2) =
+    3.875 + 0.5 (V - 4) at V = 3.375, where the path's pressure is 3.15 + 0.9 x 0.375."""
     dv = np.array([0.0, 1.0, 2.0, 3.0, 3.5, 4.0, 4.5, 5.0, 6.0])
     slopes = [1.0, 1.05, 1.1, 0.9, 0.55, 0.5, 0.55, 0.6]
     p = np.concatenate([[0.0], np.cumsum(np.diff(dv) * slopes)])
     r = read_pcr(dv, p)
-    assert r.rule == "knee" and r.dv_mm3 == pytest.approx(3.5)
+    assert r.rule == "knee" and r.dv_mm3 == pytest.approx(3.375)
+    assert r.p_mpa == pytest.approx(3.15 + 0.9 * 0.375)
+
+
+def _smooth_knee(dv: np.ndarray, v0: float = 5.0, width: float = 0.6) -> np.ndarray:
+    """Slope 1 turning smoothly to 0.3 around v0: p = V - 0.7 w softplus((V - v0) / w), whose two
+    asymptotes (p = V and p = 0.3 V + 0.7 v0) meet at V = v0."""
+    return dv - 0.7 * width * np.logaddexp(0.0, (dv - v0) / width)
+
+
+@pytest.mark.parametrize("steps", [(0.5, 0.25), (0.4, 0.1)])
+def test_pcr_rule_knee_does_not_move_with_the_step_size(steps):
+    """The same smooth knee sampled at two step sizes (starting at different places): the knee
+    volume is near the asymptotes' meeting point and the two readings agree within 0.5 %. (Reading
+    the state of the largest slope drop itself gave readings 2.1 % apart for the first pair.)"""
+    readings = []
+    for h in steps:
+        dv = np.concatenate([[0.0], np.arange(0.3 * h, 12.0, h)])
+        readings.append(read_pcr(dv, _smooth_knee(dv)))
+    assert all(r.rule == "knee" for r in readings)
+    for r in readings:
+        assert r.dv_mm3 == pytest.approx(5.0, rel=0.01)
+    assert readings[0].p_mpa == pytest.approx(readings[1].p_mpa, rel=5e-3)
 
 
 def test_pcr_rule_a_mild_softening_is_no_buckling():
@@ -300,6 +325,60 @@ def test_pore_widths_read_from_the_mesh_follow_a_prescribed_ovalisation(tiny_cel
     at_rest, oval = result.pores[(0, 0)]
     expected = (at_rest.inscribed_mm - 17.0) / (at_rest.inscribed_mm - oval.inscribed_mm)
     assert size == 17.0 and onset == pytest.approx(expected)
+
+
+def _lobes(body, design, n: int, eps: float, flip: bool) -> np.ndarray:
+    """Vertex displacements moving every cylinder radially by ``eps r cos(n theta)`` about its
+    axis (``flip``: with the sign alternating between neighbouring cells, as in alternating
+    ellipses for n = 2)."""
+    mesh = body.mesh
+    rest = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]
+    u = np.zeros_like(rest)
+    for i, j, cx, cy, mask in cylinder_vertices(body, design.d):
+        dx, dy = rest[mask, 0] - cx, rest[mask, 1] - cy
+        sign = -1.0 if flip and (i + j) % 2 else 1.0
+        w = sign * eps * np.cos(n * np.arctan2(dy, dx))
+        u[mask, 0], u[mask, 1] = w * dx, w * dy
+    return u
+
+
+def test_pattern_of_a_path_that_ends_early_is_read_on_the_volume_controlled_path(templates):
+    """A path that ends before 1.2 x dV(pcr) inside a snap-back: the pattern is read at the last
+    state the experiment reaches (alternating ellipses there), not at the path's last state,
+    which lies on an unstable branch (three lobes there), and the note says which state. (The
+    short cell: the tiny one has no vertices in the mid-height band the lobes are read in.)"""
+    design = load_design(templates / "paper_L36.yaml").replace(L=12.0)
+    body = mesh_body(design, "coarse", periodic=True)
+    ellipses = _lobes(body, design, 2, 0.05, flip=True)
+    lobes3 = _lobes(body, design, 3, 0.05, flip=False)
+    zero = np.zeros_like(ellipses)
+
+    def run(dv, p):
+        result = InflationResult(design.name, "periodic 2x2 cell", "coarse", 0, 1.0, 1.0, {})
+        result.points = _path(dv, p)
+        result.states = [zero, 0.5 * ellipses, ellipses, lobes3, lobes3]
+        result.pcr = read_pcr(np.array(dv), np.array([pt.p_mpa for pt in result.points]))
+        read_pattern(result, body, design.d)
+        return result
+
+    # the volume turns back after state 2 (a snap-back read at dV = 2): states 3 and 4 are unstable
+    inside = run([0.0, 1.0, 2.0, 1.9, 1.7], [0.0, 1.0, 2.0, 1.9, 1.8])
+    assert inside.pcr.rule == "snap-back" and inside.pcr.dv_mm3 == 2.0
+    assert inside.pattern_at is inside.points[2]
+    assert inside.pattern == "alternating-ellipses" and {c.n for c in inside.cells} == {2}
+    assert inside.notes == [
+        "pattern read at the last state of the volume-controlled path (state 2, dV = 2.0 mm^3; "
+        "the 2 states after it lie on branches the experiment jumps over): the path ends before "
+        "1.2 x the volume change at pcr"
+    ]
+    # the same states at growing volumes (a pressure maximum): the last state is on the path
+    rising = run([0.0, 1.0, 2.0, 2.05, 2.1], [0.0, 1.0, 2.0, 1.99, 1.9])
+    assert rising.pcr.rule == "maximum" and rising.pattern_at is rising.points[4]
+    assert rising.pattern == "three-lobe"
+    assert rising.notes == [
+        "pattern read at the last state of the volume-controlled path (dV = 2.1 mm^3): the path "
+        "ends before 1.2 x the volume change at pcr"
+    ]
 
 
 def test_object_diameter_must_fit_the_pore(tmp_path):

@@ -91,8 +91,11 @@ def test_every_stage_warning_gets_plain_advice(templates):
         "nonlinear: the grasp windows keep their data: actuation: cell (1,0) has no grasp",
         "grasp windows use predicted contact onsets (nonlinear FE) where no measured grasp is "
         "given: an onset is where the pore reaches the object, not a holding force",
-        "nonlinear: pattern read at the last state (dV = 812.0 mm^3): the path ends before 1.2 x "
-        "the volume change at pcr",
+        "nonlinear: pattern read at the last state of the volume-controlled path (dV = 812.0 "
+        "mm^3): the path ends before 1.2 x the volume change at pcr",
+        "nonlinear: pattern read at the last state of the volume-controlled path (state 9, dV = "
+        "812.0 mm^3; the 4 states after it lie on branches the experiment jumps over): the path "
+        "ends before 1.2 x the volume change at pcr",
     ]
     # the inflation's snap-back notes, as inflate.read_snaps writes them
     from sponge_fab.solve.inflate import InflationResult, PathPoint, read_snaps
@@ -116,7 +119,7 @@ def test_every_stage_warning_gets_plain_advice(templates):
     wide = fe_warnings(FEResult("g", "shell", "side walls fixed", "coarse", 100, modes, (cells[0], two), {}))
     assert any("pressure is -35 to -24 % from the analytical one" in t for t in wide)
     texts += fe_texts
-    assert len(texts) == 17
+    assert len(texts) == 18
     for text in texts:
         a = advise(text)
         assert any(p.search(text) for p, _ in RULES), text

@@ -229,7 +229,8 @@ def _nl_pattern_early(m: re.Match, text: str) -> Advice:
     return Advice(
         "For information: the buckling pattern was read just after buckling",
         "The inflation ended before 1.2 x the volume at buckling, where the pattern is normally "
-        "read, so the pattern shown is the one at the path's last state.",
+        "read, so the pattern shown is the one at the last state the experiment reaches (the "
+        "path's last state on the volume-controlled path).",
         "Follow the path further with sponge-fab inflate --to-volume if the pattern matters.",
         text,
         level="note",

@@ -53,17 +53,22 @@ from sponge_fab.errors import StageError
 from sponge_fab.mesh.solid import CAVITY, SolidMesh, mesh_body
 from sponge_fab.solve.buckling import FIRST_SHIFTS, definite_shift, window
 from sponge_fab.solve.modes import CellMode, cell_modes, classify
-from sponge_fab.solve.pcr_rule import PcrReading, read_pcr
+from sponge_fab.solve.pcr_rule import PcrReading, on_volume_path, read_pcr
 from sponge_fab.solve.pores import PoreSection, contact_onset, plane_cut, pore_section
 from sponge_fab.solve.solid import SolidSpace, assemble_solid_forms, condensed_solve, solid_space
 from sponge_fab.solve.solid_model import cylinder_vertices
 
 # Newton: converged when the free residual is below RES_TOL x (analytical pcr) x |dV/du| and the
-# volume is met to VOL_TOL x V0; a chord step (old factorisation) is kept while the residual falls
-# by at least CHORD_RATE per iteration.
+# volume is met to VOL_TOL x V0; a chord step (old factorisation, also the last step's) is kept
+# while the residual falls by at least CHORD_RATE per iteration. An attempt is given up after
+# MAX_ITER iterations, when it would need more than MAX_FACT factorisations, or when its merit has
+# not halved over the last STALL_ITER iterations (chord iterations are cheap: two solves and a
+# residual, against a factorisation's 10-100 of them).
 RES_TOL = 1e-7
 VOL_TOL = 1e-9
-MAX_ITER = 10
+MAX_ITER = 20
+MAX_FACT = 8
+STALL_ITER = 5
 CHORD_RATE = 0.25
 LINE_SEARCH = 5  # halvings of a Newton update before the step is given up
 DIVERGED = 1e3  # the merit grew this much over the predictor's: give the step up
@@ -122,15 +127,12 @@ class Snap:
 
 
 def volume_controlled(points: list[PathPoint]) -> np.ndarray:
-    """Which states lie on the path the experiment follows when it prescribes the volume: the
+    """Which states lie on the path the experiment follows when it prescribes the volume
+    (:func:`~sponge_fab.solve.pcr_rule.on_volume_path`, the rule the pcr reading uses): the
     reference, and every state whose volume exceeds every earlier state's. Where the equilibrium
     path turns back in volume, the states until it passes its largest volume again lie on branches
     that are unstable under volume control: the body jumps over them (:func:`snaps`)."""
-    dv = np.array([pt.dv_mm3 for pt in points])
-    keep = np.ones(len(dv), dtype=bool)
-    if len(dv) > 1:
-        keep[1:] = dv[1:] > np.maximum.accumulate(dv)[:-1]
-    return keep
+    return on_volume_path(np.array([pt.dv_mm3 for pt in points]))
 
 
 def snaps(points: list[PathPoint]) -> list[Snap]:
@@ -204,6 +206,7 @@ class InflationProblem:
     deformation: ngs.GridFunction | None = None  # the imperfection (reference displacement)
     # the tangent's factorisation, refactorised in place (numeric phase only: the pattern is fixed)
     tangent_inverse: object | None = None
+    factorisation: _Factorisation | None = None  # the last one (of tangent_inverse), for chords
 
     @property
     def p_mpa(self) -> float:
@@ -274,10 +277,12 @@ class _Factorisation:
                 problem.tangent_inverse.Update()  # type: ignore[attr-defined]
         self.inv = problem.tangent_inverse
         self.form = problem.energy
+        problem.factorisation = self
 
     def solve(self, rhs_in, out) -> None:
         """``out = K^-1 rhs_in`` through the condensation (``rhs_in`` is not changed)."""
-        condensed_solve(self.form, self.inv, rhs_in, out)
+        with ngs.TaskManager():
+            condensed_solve(self.form, self.inv, rhs_in, out)
 
 
 @dataclass(frozen=True)
@@ -319,49 +324,69 @@ class Constraint:
 
 def newton(problem: InflationProblem, constraint: Constraint | float):
     """Solve the bordered system closed by ``constraint`` (a float: volume control at that
-    dV, mm^3); the state and pressure are updated in place. Each update is damped (halved up to
-    LINE_SEARCH times) until the merit ``|r| + |c| |b| / C`` falls (C = the linear compliance: a
-    volume error read as a pressure error). Returns (converged, iterations, factorisations)."""
+    dV, mm^3); the state and pressure are updated in place. The first iteration is a chord step
+    with the last factorisation (of the last state, or of the reference), kept if its full update
+    cuts the merit ``|r| + |c| |b| / C`` CHORD_RATE-fold (C = the linear compliance: a volume
+    error read as a pressure error). Every other update is damped (halved up to LINE_SEARCH times)
+    until the merit falls; a chord update that fails either test is redone with a fresh
+    factorisation. Returns (converged, iterations, factorisations)."""
     if not isinstance(constraint, Constraint):
         constraint = Constraint.volume(float(constraint))
     st = problem.state
     res, b = st.vec.CreateVector(), st.vec.CreateVector()
     y1, y2 = st.vec.CreateVector(), st.vec.CreateVector()
     base = st.vec.CreateVector()
-    n_fact, last_norm, fact = 0, math.inf, None
+    n_fact, last_norm = 0, math.inf
+    fact, fresh = problem.factorisation, False  # fresh: factorised at the current iterate
     merit, r_norm, c, b_norm = _residual(problem, constraint, res, b)
-    first = merit
+    merits = [merit]
     for it in range(1, MAX_ITER + 1):
-        if not math.isfinite(merit) or merit > DIVERGED * first:
+        if not math.isfinite(merit) or merit > DIVERGED * merits[0]:
             return False, it, n_fact
         if r_norm <= RES_TOL * problem.p_scale_mpa * b_norm and abs(c) <= VOL_TOL * problem.v0_mm3:
             return True, it - 1, n_fact
-        if fact is None or r_norm > CHORD_RATE * last_norm:
-            fact = _Factorisation(problem)
-            n_fact += 1
+        if len(merits) > STALL_ITER and merit > 0.5 * merits[-1 - STALL_ITER]:
+            return False, it - 1, n_fact
+        for _ in range(2):  # a chord update, then (if no damping makes it fall) a fresh one
+            if fact is None or r_norm > CHORD_RATE * last_norm:
+                if n_fact == MAX_FACT:
+                    return False, it, n_fact
+                fact, fresh = _Factorisation(problem), True
+                n_fact += 1
+            res.data *= -1.0
+            fact.solve(res, y1)
+            fact.solve(b, y2)
+            y1.FV().NumPy()[~problem.mask] = 0.0
+            y2.FV().NumPy()[~problem.mask] = 0.0
+            denom = constraint.dot(b, y2) + constraint.tp / constraint.k
+            if not math.isfinite(denom) or denom == 0.0:
+                return False, it, n_fact
+            dp = (-c - constraint.dot(b, y1)) / denom
+            y1.data += dp * y2  # the full update of u (and the element pressures)
+            base.data = st.vec
+            p_base, alpha = problem.p_mpa, 1.0
+            # the last state's factorisation must cut the merit CHORD_RATE-fold in one full step
+            inherited = it == 1 and not fresh
+            for _ in range(1 if inherited else LINE_SEARCH + 1):
+                st.vec.data = base + alpha * y1
+                problem.pressure.Set(p_base + alpha * dp)
+                trial = _residual(problem, constraint, res, b)
+                if trial[0] < (CHORD_RATE if inherited else 1.0) * merit:
+                    break
+                alpha /= 2
+            else:
+                st.vec.data = base
+                problem.pressure.Set(p_base)
+                if fresh:
+                    return False, it, n_fact
+                fact = None  # the chord's direction does not descend: refactorise here
+                _residual(problem, constraint, res, b)  # res and b of the iterate again
+                continue
+            break
         last_norm = r_norm
-        res.data *= -1.0
-        fact.solve(res, y1)
-        fact.solve(b, y2)
-        y1.FV().NumPy()[~problem.mask] = 0.0
-        y2.FV().NumPy()[~problem.mask] = 0.0
-        denom = constraint.dot(b, y2) + constraint.tp / constraint.k
-        if not math.isfinite(denom) or denom == 0.0:
-            return False, it, n_fact
-        dp = (-c - constraint.dot(b, y1)) / denom
-        y1.data += dp * y2  # the full update of u (and the element pressures)
-        base.data = st.vec
-        p_base, alpha = problem.p_mpa, 1.0
-        for _ in range(LINE_SEARCH + 1):
-            st.vec.data = base + alpha * y1
-            problem.pressure.Set(p_base + alpha * dp)
-            trial = _residual(problem, constraint, res, b)
-            if trial[0] < merit:
-                break
-            alpha /= 2
-        else:
-            return False, it, n_fact
         merit, r_norm, c, b_norm = trial
+        merits.append(merit)
+        fresh = False
         if alpha < 1:
             fact = None  # a damped step: the tangent has changed, refresh it
     return False, MAX_ITER, n_fact
@@ -541,14 +566,16 @@ def read_pattern(result: InflationResult, body: SolidMesh, d: float) -> None:
     """The post-buckling pattern and each cell's lobe count (:mod:`sponge_fab.solve.modes`, from
     the displacement at mid-height) at the first state of the volume-controlled path
     (:func:`volume_controlled`: not on a branch the experiment jumps over) whose volume change is
-    at least PATTERN_VOLUME x that at pcr (the last state if the path ends before)."""
+    at least PATTERN_VOLUME x that at pcr. If the path ends before, the pattern is read at the last
+    state of the volume-controlled path, which is the path's last state unless the path ends on
+    branches unstable under volume control (after a snap-back it did not pass); a note says so."""
     pcr = result.pcr
     if pcr is None or pcr.dv_mm3 is None:
         return
     keep = volume_controlled(result.points)
     target = PATTERN_VOLUME * pcr.dv_mm3
     after = [k for k, pt in enumerate(result.points) if keep[k] and pt.dv_mm3 >= target]
-    k = after[0] if after else len(result.points) - 1
+    k = after[0] if after else int(np.flatnonzero(keep)[-1])
     mesh = body.mesh
     points = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]
     geo = body.geometry
@@ -557,8 +584,15 @@ def read_pattern(result: InflationResult, body: SolidMesh, d: float) -> None:
     result.pattern = classify(result.cells)
     result.pattern_at = result.points[k]
     if not after:
+        where = f"dV = {result.points[k].dv_mm3:.1f} mm^3"
+        unstable = len(result.points) - 1 - k
+        if unstable:
+            where = (
+                f"state {k}, {where}; the {unstable} states after it lie on branches the experiment "
+                "jumps over"
+            )
         result.notes.append(
-            f"pattern read at the last state (dV = {result.points[k].dv_mm3:.1f} mm^3): the path ends "
+            f"pattern read at the last state of the volume-controlled path ({where}): the path ends "
             f"before {PATTERN_VOLUME} x the volume change at pcr"
         )
 

@@ -12,10 +12,15 @@ Three rules (docs/inflate.md, "the pcr rule"), tried in this order:
   :func:`sponge_fab.solve.inflate.snaps`); pcr is the pressure of the state at that largest
   volume. A fall of the pressure after the turn does not make a maximum: those states lie on
   branches the experiment jumps over;
-* ``knee``: no such drop (the pressure keeps rising after buckling). pcr is the pressure at the
-  state where the slope dp/dV of the path drops the most from one segment to the next (relative to
-  the slope before), counted as buckling only if the slope later falls below ``KNEE_FRACTION`` of
-  the largest slope before that state: the paper's "sudden change in slope" of its Fig. 2.
+* ``knee``: no such drop (the pressure keeps rising after buckling): the paper's "sudden change in
+  slope" of its Fig. 2. The knee is found at the state where the slope dp/dV of the path drops the
+  most from one segment to the next (relative to the slope before), counted as buckling only if
+  the slope later falls below ``KNEE_FRACTION`` of the largest slope before that state. Its place
+  is where the two tangents meet: the line of the steepest segment before that state and the line
+  of the flattest segment after it (the first local minimum of the slope). pcr is the path's
+  pressure at that volume (linear between the two states around it). Reading the state itself
+  would tie pcr to where the states happen to lie on a gradual turn: on the periodic L25 cell it
+  moved 3 % when the steps were halved, the tangents' volume 0.06 %.
 
 If neither happens on the computed path there is no pcr (``p_mpa`` None, ``why`` says so).
 """
@@ -61,12 +66,11 @@ def read_pcr(dv_mm3: np.ndarray, p_mpa: np.ndarray) -> PcrReading:
             return PcrReading(None, "none", None, "the first step's pressure did not rise")
         # the relative drop of the slope at the states 1 .. n-2 (none after a non-rising segment)
         drops = np.where(slopes[:-1] > 0, (slopes[:-1] - slopes[1:]) / slopes[:-1], -np.inf)
-    for k in np.argsort(-drops):
-        state = int(k) + 1
-        before = float(np.max(slopes[:state]))
-        if drops[k] > 0 and float(np.min(slopes[state:])) < KNEE_FRACTION * before:
-            return PcrReading(float(p[state]), "knee", float(dv[state]))
-        break  # only the largest drop is a candidate
+    k = int(np.argmax(drops))  # only the largest drop is a candidate
+    state = k + 1
+    if drops[k] > 0 and float(np.min(slopes[state:])) < KNEE_FRACTION * float(np.max(slopes[:state])):
+        v_knee, n = _tangents_meet(dv, p, slopes, state), _rising(dv)
+        return PcrReading(float(np.interp(v_knee, dv[:n], p[:n])), "knee", v_knee)
     return PcrReading(
         None,
         "none",
@@ -84,10 +88,45 @@ def _first_peak(p: np.ndarray) -> int | None:
     return None
 
 
+def on_volume_path(dv_mm3: np.ndarray) -> np.ndarray:
+    """Which states of a path (volume changes in path order, the reference first) the experiment
+    reaches when it prescribes the volume: the reference, and every state whose volume exceeds
+    every earlier state's. Where the path turns back in volume (a snap-back), the states until it
+    passes its largest volume again lie on branches unstable under volume control; the body jumps
+    over them (:func:`sponge_fab.solve.inflate.snaps`)."""
+    dv = np.asarray(dv_mm3, dtype=float)
+    keep = np.ones(len(dv), dtype=bool)
+    if len(dv) > 1:
+        keep[1:] = dv[1:] > np.maximum.accumulate(dv)[:-1]
+    return keep
+
+
 def _first_turn(dv: np.ndarray, p: np.ndarray) -> int | None:
-    """Index of the first state after which the volume falls (the path turns back in volume)."""
-    back = np.flatnonzero((dv[2:] < dv[1:-1]) & (p[1:-1] > 0))
-    return int(back[0]) + 1 if len(back) else None
+    """Index of the first state (at a positive pressure) after which the path leaves the
+    volume-controlled path (:func:`on_volume_path`): the volume turns back there."""
+    keep = on_volume_path(dv)
+    leave = np.flatnonzero(keep[:-1] & ~keep[1:] & (p[:-1] > 0))
+    return int(leave[0]) if len(leave) else None
+
+
+def _tangents_meet(dv: np.ndarray, p: np.ndarray, slopes: np.ndarray, state: int) -> float:
+    """The volume where the line of the steepest segment before ``state`` meets the line of the
+    flattest segment from ``state`` on (the first local minimum of the slope); ``dv[state]`` if
+    the lines meet outside the segments between them (not a knee's shape)."""
+    a = int(np.argmax(slopes[:state]))
+    b = state
+    while b + 1 < len(slopes) and slopes[b + 1] <= slopes[b]:
+        b += 1
+    if not slopes[a] > slopes[b]:
+        return float(dv[state])
+    v = (p[b] - p[a] + slopes[a] * dv[a] - slopes[b] * dv[b]) / (slopes[a] - slopes[b])
+    return float(v) if dv[a] <= v <= dv[b + 1] else float(dv[state])
+
+
+def _rising(dv: np.ndarray) -> int:
+    """How many states from the first on have strictly growing volumes (for interpolation)."""
+    back = np.flatnonzero(np.diff(dv) <= 0)
+    return int(back[0]) + 1 if len(back) else len(dv)
 
 
 def _parabola_peak(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
@@ -103,4 +142,4 @@ def _parabola_peak(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     return float(y[1]), float(x[1])
 
 
-__all__ = ["DROP", "KNEE_FRACTION", "PcrReading", "read_pcr"]
+__all__ = ["DROP", "KNEE_FRACTION", "PcrReading", "on_volume_path", "read_pcr"]
