@@ -4,8 +4,9 @@
 # Measured pcr: Barvenik et al., Nat Commun 16, 7922 (2025), Fig. 2 (also in published.yaml).
 run: >-
   periodic 2x2 cell, coarse solid mesh, mode-1 imperfection 0.05 h (the default), maximum/knee
-  rule, whole default paths; round 2 session 7 (docs/inflate.md, "The default imperfection")
+  rule (the knee where the tangents meet), whole default paths; round 2 session 9
+  (docs/inflate.md, "Newton and the knee, round 2, session 9")
 samples:
   - {id: L46, pcr_measured_kpa: 0.58, pcr_path_kpa: 0.564}
-  - {id: L36, pcr_measured_kpa: 0.79, pcr_path_kpa: 0.916}
-  - {id: L25, pcr_measured_kpa: 1.13, pcr_path_kpa: 1.398}
+  - {id: L36, pcr_measured_kpa: 0.79, pcr_path_kpa: 0.915}
+  - {id: L25, pcr_measured_kpa: 1.13, pcr_path_kpa: 1.409}

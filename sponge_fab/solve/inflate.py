@@ -77,7 +77,10 @@ FIRST_STEP = 1 / 8
 MIN_STEP = 1 / 512
 MAX_STEP = 1 / 4
 GROW = 1.5
-EASY_ITER = 4  # a step converged in at most this many iterations may grow
+# a step may grow after one that converged in at most EASY_ITER iterations or with at most
+# EASY_FACT factorisations (chord iterations from the last state's factorisation are cheap)
+EASY_ITER = 4
+EASY_FACT = 1
 COS_TURN = math.cos(math.radians(15))  # the path turned by more than this: halve the next step
 MAX_STEPS = 400
 # after a snap-back (the volume turns back), the path may run this many states on branches that
@@ -801,7 +804,7 @@ def trace_path(
         last_dir = new_dir
         if turn:
             ds = max(ds / 2, min_ds)
-        elif iters <= EASY_ITER:
+        elif iters <= EASY_ITER or nfact <= EASY_FACT:
             ds = min(ds * GROW, MAX_STEP * step_unit(point.p_mpa))
     if to_pressure_mpa is not None:
         result.notes.append(

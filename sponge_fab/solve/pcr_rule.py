@@ -19,8 +19,9 @@ Three rules (docs/inflate.md, "the pcr rule"), tried in this order:
   is where the two tangents meet: the line of the steepest segment before that state and the line
   of the flattest segment after it (the first local minimum of the slope). pcr is the path's
   pressure at that volume (linear between the two states around it). Reading the state itself
-  would tie pcr to where the states happen to lie on a gradual turn: on the periodic L25 cell it
-  moved 3 % when the steps were halved, the tangents' volume 0.06 %.
+  would tie pcr to where the states happen to lie on a gradual turn: on the periodic L25 cell at
+  step scales 1, 1/2 and 1/4 the state's pressure spread over 3 %, the tangents' reading over
+  0.26 % (docs/inflate.md).
 
 If neither happens on the computed path there is no pcr (``p_mpa`` None, ``why`` says so).
 """
