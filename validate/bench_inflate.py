@@ -3,11 +3,13 @@ samples (or with ``--walled`` the whole 4 x 4 samples, side walls fixed, as meas
 whole ``sponge-fab inflate [--periodic]`` command in a fresh interpreter (wall time, CPU time and
 peak memory are that run's own), to the pressure maximum (``--stop-at-pcr``)
 or with ``--full`` along the whole default path (twice the linear volume change at the analytical
-pcr), where the pattern is read at 1.2 x the volume change at pcr. Not a test: prints a table
-beside the published values.
+pcr), where the pattern is read at 1.2 x the volume change at pcr. With ``--baseline DIR`` (a
+checkout of another version, e.g. ``git worktree add /tmp/nl-before <commit>``) each case runs
+with that version first, then with this one, in the same run. Not a test: prints a table beside
+the published values.
 
     python3 validate/bench_inflate.py [--cases L46,L36,L25] [--fidelity coarse] [--imperfection F]
-        [--full] [--walled]
+        [--full] [--walled] [--baseline DIR]
 """
 
 from __future__ import annotations
@@ -61,22 +63,31 @@ def main() -> None:
     ap.add_argument(
         "--walled", action="store_true", help="the 4 x 4 sample, side walls fixed (not the periodic cell)"
     )
+    ap.add_argument("--baseline", type=Path, help="a checkout of the version to compare with")
     args = ap.parse_args()
+    versions = [("baseline", args.baseline), ("this", ROOT)] if args.baseline else [("this", ROOT)]
     model = "4 x 4 sample, side walls fixed" if args.walled else "periodic 2 x 2 cell"
     path = "whole default path" if args.full else "to the pressure maximum (--stop-at-pcr)"
     print(f"{model}, {args.fidelity}, imperfection {args.imperfection} h, {path}\n")
     print(
-        "| sample | pcr from the path (kPa) | rule | linear solid mode 1 (kPa) | measured | paper FE "
-        "| vs measured | pattern (cells' n) at dV (ml), p (kPa) | published pattern | end dV (ml) | steps "
-        "| dofs | wall (s) | CPU (s) | peak (MB) |"
+        "| sample | version | pcr from the path (kPa) | rule | linear solid mode 1 (kPa) | measured "
+        "| paper FE | vs measured | pattern (cells' n) at dV (ml), p (kPa) | published pattern "
+        "| end dV (ml) | steps | dofs | wall (s) | CPU (s) | peak (MB) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for name in args.cases.split(","):
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, (version, root) in ((n, v) for n in args.cases.split(",") for v in versions):
         with tempfile.TemporaryDirectory() as tmp:
             design = ROOT / "templates" / f"paper_{name}.yaml"
             out = Path(tmp) / "out"
             r = run_child(
-                CHILD, out, design, args.fidelity, args.imperfection, int(args.full), int(args.walled)
+                CHILD,
+                out,
+                design,
+                args.fidelity,
+                args.imperfection,
+                int(args.full),
+                int(args.walled),
+                root=root,
             )
         published = PUBLISHED[name]
         meas, fe = published["pcr_experiment"], published["pcr_fe"]
@@ -89,7 +100,7 @@ def main() -> None:
         pattern = f"{r['pattern']} ({ns}) at {at['dv_ml']:.2f}, {at['p_kpa']:.4f}" if at else "-"
         end = f"{r['end_ml']:.2f}" if r["end_ml"] is not None else "-"
         print(
-            f"| {name} | {shown} | {r['rule']} | {mode1} | {meas} | {fe} | {rel} | {pattern} "
+            f"| {name} | {version} | {shown} | {r['rule']} | {mode1} | {meas} | {fe} | {rel} | {pattern} "
             f"| {published['pattern']} | {end} | {r['steps']} "
             f"| {r['dofs']} | {r['wall_s']:.0f} | {r['cpu_s']:.0f} | {r['peak_mb']:.0f} |",
             flush=True,

@@ -71,7 +71,6 @@ MAX_FACT = 8
 STALL_ITER = 5
 CHORD_RATE = 0.25
 LINE_SEARCH = 5  # halvings of a Newton update before the step is given up
-DIVERGED = 1e3  # the merit grew this much over the predictor's: give the step up
 # Step control in dV, as fractions of the linear volume change at the analytical pcr.
 FIRST_STEP = 1 / 8
 MIN_STEP = 1 / 512
@@ -209,7 +208,6 @@ class InflationProblem:
     deformation: ngs.GridFunction | None = None  # the imperfection (reference displacement)
     # the tangent's factorisation, refactorised in place (numeric phase only: the pattern is fixed)
     tangent_inverse: object | None = None
-    factorisation: _Factorisation | None = None  # the last one (of tangent_inverse), for chords
 
     @property
     def p_mpa(self) -> float:
@@ -265,11 +263,21 @@ def build_problem(space: SolidSpace, deformation: ngs.GridFunction | None = None
 
 
 class _Factorisation:
-    """The condensed tangent at the current state, factorised. The problem keeps one NGSolve
-    factorisation and refactorises it in place (its ordering and symbolic phase are the mesh's),
-    so only one factorisation is alive: a new one supersedes the last."""
+    """The condensed tangent's factorisation. The problem keeps one NGSolve factorisation and
+    refactorises it in place (its ordering and symbolic phase are the mesh's), so there is only
+    one: :meth:`refresh` factorises the tangent at the current state, and until then
+    :meth:`solve` uses the state last factorised (a chord)."""
 
     def __init__(self, problem: InflationProblem) -> None:
+        self.problem = problem
+
+    @property
+    def ready(self) -> bool:
+        """Whether any state has been factorised yet."""
+        return self.problem.tangent_inverse is not None
+
+    def refresh(self) -> None:
+        problem = self.problem
         with ngs.TaskManager():
             problem.energy.AssembleLinearization(problem.state.vec)
             if problem.tangent_inverse is None:
@@ -278,14 +286,11 @@ class _Factorisation:
                 )
             else:
                 problem.tangent_inverse.Update()  # type: ignore[attr-defined]
-        self.inv = problem.tangent_inverse
-        self.form = problem.energy
-        problem.factorisation = self
 
     def solve(self, rhs_in, out) -> None:
         """``out = K^-1 rhs_in`` through the condensation (``rhs_in`` is not changed)."""
         with ngs.TaskManager():
-            condensed_solve(self.form, self.inv, rhs_in, out)
+            condensed_solve(self.problem.energy, self.problem.tangent_inverse, rhs_in, out)
 
 
 @dataclass(frozen=True)
@@ -328,71 +333,94 @@ class Constraint:
 def newton(problem: InflationProblem, constraint: Constraint | float):
     """Solve the bordered system closed by ``constraint`` (a float: volume control at that
     dV, mm^3); the state and pressure are updated in place. The first iteration is a chord step
-    with the last factorisation (of the last state, or of the reference), kept if its full update
-    cuts the merit ``|r| + |c| |b| / C`` CHORD_RATE-fold (C = the linear compliance: a volume
-    error read as a pressure error). Every other update is damped (halved up to LINE_SEARCH times)
-    until the merit falls; a chord update that fails either test is redone with a fresh
-    factorisation. Returns (converged, iterations, factorisations)."""
+    with the factorisation of the state last factorised (the last state, or the reference), kept
+    if its full update cuts the merit ``|r| + |c| |b| / C`` CHORD_RATE-fold (C = the linear
+    compliance: a volume error read as a pressure error). Every other update is damped (halved up
+    to LINE_SEARCH times) until the merit falls; a chord update that fails either test is redone
+    with a fresh factorisation. Returns (converged, iterations, factorisations)."""
     if not isinstance(constraint, Constraint):
         constraint = Constraint.volume(float(constraint))
-    st = problem.state
-    res, b = st.vec.CreateVector(), st.vec.CreateVector()
-    y1, y2 = st.vec.CreateVector(), st.vec.CreateVector()
-    base = st.vec.CreateVector()
-    n_fact, last_norm = 0, math.inf
-    fact, fresh = problem.factorisation, False  # fresh: factorised at the current iterate
-    merit, r_norm, c, b_norm = _residual(problem, constraint, res, b)
+    vecs = _NewtonVectors(problem)
+    fact = _Factorisation(problem)
+    n_fact, last_norm, refresh = 0, math.inf, not fact.ready
+    merit, r_norm, c, b_norm = _residual(problem, constraint, vecs.res, vecs.b)
+    if not math.isfinite(merit):  # the predictor's state (an update is accepted only if it falls)
+        return False, 1, 0
     merits = [merit]
     for it in range(1, MAX_ITER + 1):
-        if not math.isfinite(merit) or merit > DIVERGED * merits[0]:
-            return False, it, n_fact
         if r_norm <= RES_TOL * problem.p_scale_mpa * b_norm and abs(c) <= VOL_TOL * problem.v0_mm3:
             return True, it - 1, n_fact
         if len(merits) > STALL_ITER and merit > 0.5 * merits[-1 - STALL_ITER]:
             return False, it - 1, n_fact
-        for _ in range(2):  # a chord update, then (if no damping makes it fall) a fresh one
-            if fact is None or r_norm > CHORD_RATE * last_norm:
-                if n_fact == MAX_FACT:
-                    return False, it, n_fact
-                fact, fresh = _Factorisation(problem), True
-                n_fact += 1
-            res.data *= -1.0
-            fact.solve(res, y1)
-            fact.solve(b, y2)
-            y1.FV().NumPy()[~problem.mask] = 0.0
-            y2.FV().NumPy()[~problem.mask] = 0.0
-            denom = constraint.dot(b, y2) + constraint.tp / constraint.k
-            if not math.isfinite(denom) or denom == 0.0:
+        update = None
+        if not (refresh or r_norm > CHORD_RATE * last_norm):  # a chord
+            first = it == 1  # the last state's factorisation: one full update, cut CHORD_RATE-fold
+            bar, halvings = (CHORD_RATE, 0) if first else (1.0, LINE_SEARCH)
+            update = _damped_update(problem, constraint, fact, vecs, merit, c, bar, halvings)
+            if update is None:
+                _residual(problem, constraint, vecs.res, vecs.b)  # res and b of the iterate again
+        if update is None:
+            if n_fact == MAX_FACT:
                 return False, it, n_fact
-            dp = (-c - constraint.dot(b, y1)) / denom
-            y1.data += dp * y2  # the full update of u (and the element pressures)
-            base.data = st.vec
-            p_base, alpha = problem.p_mpa, 1.0
-            # the last state's factorisation must cut the merit CHORD_RATE-fold in one full step
-            inherited = it == 1 and not fresh
-            for _ in range(1 if inherited else LINE_SEARCH + 1):
-                st.vec.data = base + alpha * y1
-                problem.pressure.Set(p_base + alpha * dp)
-                trial = _residual(problem, constraint, res, b)
-                if trial[0] < (CHORD_RATE if inherited else 1.0) * merit:
-                    break
-                alpha /= 2
-            else:
-                st.vec.data = base
-                problem.pressure.Set(p_base)
-                if fresh:
-                    return False, it, n_fact
-                fact = None  # the chord's direction does not descend: refactorise here
-                _residual(problem, constraint, res, b)  # res and b of the iterate again
-                continue
-            break
+            fact.refresh()
+            n_fact += 1
+            update = _damped_update(problem, constraint, fact, vecs, merit, c, 1.0, LINE_SEARCH)
+            if update is None:
+                return False, it, n_fact
+        trial, alpha = update
         last_norm = r_norm
         merit, r_norm, c, b_norm = trial
         merits.append(merit)
-        fresh = False
-        if alpha < 1:
-            fact = None  # a damped step: the tangent has changed, refresh it
+        refresh = alpha < 1  # a damped step: the tangent has changed, refresh it
     return False, MAX_ITER, n_fact
+
+
+class _NewtonVectors:
+    """Newton's work vectors: the residual and dV/du of the current iterate (``res``, ``b``), the
+    two solutions and the iterate an update starts from."""
+
+    def __init__(self, problem: InflationProblem) -> None:
+        vec = problem.state.vec
+        self.res, self.b, self.y1, self.y2, self.base = (vec.CreateVector() for _ in range(5))
+
+
+def _damped_update(
+    problem: InflationProblem,
+    constraint: Constraint,
+    fact: _Factorisation,
+    v: _NewtonVectors,
+    merit: float,
+    c: float,
+    bar: float,
+    halvings: int,
+):
+    """One bordered Newton update with ``fact``, damped (halved up to ``halvings`` times) until
+    the merit falls below ``bar`` x ``merit``: returns (the accepted state's ``_residual``, the
+    damping), the new state in place; or None, the iterate restored (``v.res`` and ``v.b`` then
+    hold the last trial's)."""
+    st = problem.state
+    fact.solve(v.res, v.y1)
+    v.y1.data *= -1.0  # K^-1 (-r)
+    fact.solve(v.b, v.y2)
+    v.y1.FV().NumPy()[~problem.mask] = 0.0
+    v.y2.FV().NumPy()[~problem.mask] = 0.0
+    denom = constraint.dot(v.b, v.y2) + constraint.tp / constraint.k
+    if not math.isfinite(denom) or denom == 0.0:
+        return None
+    dp = (-c - constraint.dot(v.b, v.y1)) / denom
+    v.y1.data += dp * v.y2  # the full update of u (and the element pressures)
+    v.base.data = st.vec
+    p_base, alpha = problem.p_mpa, 1.0
+    for _ in range(halvings + 1):
+        st.vec.data = v.base + alpha * v.y1
+        problem.pressure.Set(p_base + alpha * dp)
+        trial = _residual(problem, constraint, v.res, v.b)
+        if trial[0] < bar * merit:
+            return trial, alpha
+        alpha /= 2
+    st.vec.data = v.base
+    problem.pressure.Set(p_base)
+    return None
 
 
 def _residual(problem: InflationProblem, constraint: Constraint, res, b) -> tuple[float, float, float, float]:
@@ -417,6 +445,7 @@ def linear_compliance(problem: InflationProblem) -> float:
     problem.state.vec[:] = 0.0
     problem.pressure.Set(0.0)
     fact = _Factorisation(problem)
+    fact.refresh()
     b, y = problem.state.vec.CreateVector(), problem.state.vec.CreateVector()
     problem.volume_form.Apply(problem.state.vec, b)
     b.FV().NumPy()[~problem.mask] = 0.0

@@ -70,8 +70,8 @@ def read_pcr(dv_mm3: np.ndarray, p_mpa: np.ndarray) -> PcrReading:
     k = int(np.argmax(drops))  # only the largest drop is a candidate
     state = k + 1
     if drops[k] > 0 and float(np.min(slopes[state:])) < KNEE_FRACTION * float(np.max(slopes[:state])):
-        v_knee, n = _tangents_meet(dv, p, slopes, state), _rising(dv)
-        return PcrReading(float(np.interp(v_knee, dv[:n], p[:n])), "knee", v_knee)
+        v_knee, on = _tangents_meet(dv, p, slopes, state), on_volume_path(dv)  # on: rising volumes
+        return PcrReading(float(np.interp(v_knee, dv[on], p[on])), "knee", v_knee)
     return PcrReading(
         None,
         "none",
@@ -122,12 +122,6 @@ def _tangents_meet(dv: np.ndarray, p: np.ndarray, slopes: np.ndarray, state: int
         return float(dv[state])
     v = (p[b] - p[a] + slopes[a] * dv[a] - slopes[b] * dv[b]) / (slopes[a] - slopes[b])
     return float(v) if dv[a] <= v <= dv[b + 1] else float(dv[state])
-
-
-def _rising(dv: np.ndarray) -> int:
-    """How many states from the first on have strictly growing volumes (for interpolation)."""
-    back = np.flatnonzero(np.diff(dv) <= 0)
-    return int(back[0]) + 1 if len(back) else len(dv)
 
 
 def _parabola_peak(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
