@@ -256,6 +256,14 @@ def test_imperfection_mode_is_normalised_and_signed(tiny_cell):
     from sponge_fab.solve.solid import solve_solid_buckling
 
     assert solve_solid_buckling(space, 2, True).pcr_mpa[0] == pytest.approx(pcr, rel=1e-6)
+    # the seed's lobes, read as the states' are (inflate.cells_of): one reading per cell of the
+    # periodic cell, its dominant n that of the mode's largest Fourier amplitude
+    from sponge_fab.solve.inflate import cells_of
+
+    seed = cells_of(body, design.d, vert)
+    assert sorted((c.row, c.col) for c in seed) == [(0, 0), (0, 1), (1, 0), (1, 1)]
+    for c in seed:
+        assert c.n >= 2 and c.spectrum[c.n] == pytest.approx(max(c.spectrum[2:]))
 
 
 def _ring(n: int, a: float, b: float, cx: float = 0.0, cy: float = 0.0) -> np.ndarray:
@@ -507,6 +515,7 @@ def test_inflate_command_writes_the_path(tmp_path, templates):
     assert pvd.count("<DataSet") == len(rows)
     assert data["pcr_kpa"] is not None and data["pattern"] is not None
     assert len(data["cells"]) == 4
+    assert isinstance(data["imperfection"]["pattern"], str) and len(data["imperfection"]["cells_n"]) == 4
     bore = 2 * 10.0 - 1.5
     for c in data["cells"]:
         assert len(c["min_width_mm"]) == len(c["max_width_mm"]) == len(data["steps"])

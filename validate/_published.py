@@ -4,7 +4,7 @@ per FE result (with the measured and the paper's FE pcr beside it) and the YAML 
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 import yaml
@@ -44,3 +44,16 @@ def row(sample: dict, res, t0: float, head: dict, tail: dict | None = None) -> d
 def write(rows: list[dict], name: str) -> None:
     """``validate/<name>`` as ``{"rows": rows}``."""
     (ROOT / "validate" / name).write_text(yaml.safe_dump({"rows": rows}, sort_keys=False))
+
+
+def table(header: list[str], lines: Iterable[list[str]]) -> None:
+    """Print a Markdown table: ``header``, then one row per item of ``lines`` (its cells as text)."""
+    print("\n| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for cells in lines:
+        print("| " + " | ".join(cells) + " |")
+
+
+def relative(r: dict, key: str = "measured_kpa") -> str:
+    """A row's pcr against ``r[key]`` as a signed percentage."""
+    return f"{100 * (r['pcr_kpa'] / r[key] - 1):+.1f} %"

@@ -9,7 +9,7 @@ with that version first, then with this one, in the same run. Not a test: prints
 the published values.
 
     python3 validate/bench_inflate.py [--cases L46,L36,L25] [--fidelity coarse] [--imperfection F]
-        [--full] [--walled] [--baseline DIR]
+        [--full] [--walled] [--baseline DIR] [--add-length MM]
 """
 
 from __future__ import annotations
@@ -18,10 +18,12 @@ import argparse
 import tempfile
 from pathlib import Path
 
+import yaml
 from _bench import ROOT, run_child
 from _published import samples
 
 from sponge_fab.choices import IMPERFECTION_H
+from sponge_fab.design import Design, load_design
 
 # the published samples (validate/published.yaml: measured and FE pcr, pattern), by id
 PUBLISHED = {sample["id"]: sample for sample, _ in samples()}
@@ -64,11 +66,20 @@ def main() -> None:
         "--walled", action="store_true", help="the 4 x 4 sample, side walls fixed (not the periodic cell)"
     )
     ap.add_argument("--baseline", type=Path, help="a checkout of the version to compare with")
+    ap.add_argument(
+        "--add-length",
+        type=float,
+        default=0.0,
+        metavar="MM",
+        help="lengthen the cylinders by MM (e.g. t: the paper's shell FE runs them between the plates' "
+        "mid-planes)",
+    )
     args = ap.parse_args()
     versions = [("baseline", args.baseline), ("this", ROOT)] if args.baseline else [("this", ROOT)]
     model = "4 x 4 sample, side walls fixed" if args.walled else "periodic 2 x 2 cell"
     path = "whole default path" if args.full else "to the pressure maximum (--stop-at-pcr)"
-    print(f"{model}, {args.fidelity}, imperfection {args.imperfection} h, {path}\n")
+    longer = f", cylinders {args.add_length:g} mm longer than the templates'" if args.add_length else ""
+    print(f"{model}, {args.fidelity}, imperfection {args.imperfection} h, {path}{longer}\n")
     print(
         "| sample | version | pcr from the path (kPa) | rule | linear solid mode 1 (kPa) | measured "
         "| paper FE | vs measured | pattern (cells' n) at dV (ml), p (kPa) | published pattern "
@@ -78,6 +89,8 @@ def main() -> None:
     for name, (version, root) in ((n, v) for n in args.cases.split(",") for v in versions):
         with tempfile.TemporaryDirectory() as tmp:
             design = ROOT / "templates" / f"paper_{name}.yaml"
+            if args.add_length:
+                design = _lengthened(design, args.add_length, Path(tmp))
             out = Path(tmp) / "out"
             r = run_child(
                 CHILD,
@@ -105,6 +118,15 @@ def main() -> None:
             f"| {r['dofs']} | {r['wall_s']:.0f} | {r['cpu_s']:.0f} | {r['peak_mb']:.0f} |",
             flush=True,
         )
+
+
+def _lengthened(template: Path, added_mm: float, folder: Path) -> Path:
+    """A copy of ``template`` in ``folder`` with its cylinders ``added_mm`` longer (validated)."""
+    design = load_design(template)
+    longer = Design.model_validate({**design.model_dump(), "L": design.L + added_mm})
+    path = folder / template.name
+    path.write_text(yaml.safe_dump(longer.model_dump(mode="json"), sort_keys=False))
+    return path
 
 
 if __name__ == "__main__":

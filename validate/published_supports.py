@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 
-from _published import row, samples, write
+from _published import relative, row, samples, table, write
 
 from sponge_fab.solve.analyse import analyse
 
@@ -33,19 +33,27 @@ def main() -> None:
             }
             rows.append(row(sample, res, t0, {"walls": walls}, tail))
     write(rows, "published_supports.yaml")
-    print(
-        "\n| sample | walls | pcr (kPa) | vs measured | n | first-group pattern | cells in mode 1 "
-        "| inner cells' pcr (kPa) | mesh check | DOFs | time |"
+    header = ["sample", "walls", "pcr (kPa)", "vs measured", "n", "first-group pattern", "cells in mode 1"]
+    header += ["inner cells' pcr (kPa)", "mesh check", "DOFs", "time"]
+    table(
+        header,
+        (
+            [
+                r["sample"],
+                r["walls"],
+                f"{r['pcr_kpa']:.3f}",
+                relative(r),
+                str(r["n"]),
+                r["pattern"],
+                str(r["mode1_cells"]),
+                f"{r['inner_cells_pcr_kpa'][0]:.3f}-{r['inner_cells_pcr_kpa'][1]:.3f}",
+                f"{100 * r['mesh_change']:+.2f} %",
+                f"{r['dofs']:,}",
+                f"{r['seconds']:.0f} s",
+            ]
+            for r in rows
+        ),
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for r in rows:
-        diff = 100 * (r["pcr_kpa"] / r["measured_kpa"] - 1)
-        inner = r["inner_cells_pcr_kpa"]
-        print(
-            f"| {r['sample']} | {r['walls']} | {r['pcr_kpa']:.3f} | {diff:+.1f} % | {r['n']} | "
-            f"{r['pattern']} | {r['mode1_cells']} | {inner[0]:.3f}-{inner[1]:.3f} | "
-            f"{100 * r['mesh_change']:+.2f} % | {r['dofs']:,} | {r['seconds']:.0f} s |"
-        )
 
 
 if __name__ == "__main__":

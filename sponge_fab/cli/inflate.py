@@ -127,12 +127,20 @@ def _print(result, analytical_kpa: float, paths) -> None:
             f"analytical {analytical_kpa:.4f} kPa",
             highlight=False,
         )
+    if result.pattern is not None and result.pattern_at is not None:
+        at = result.pattern_at
+        console.print(
+            f"pattern {result.pattern} (cells' n {[c.n for c in result.cells]}) at dV = "
+            f"{at.dv_mm3 / 1000:.4f} ml, p = {at.p_kpa:.4f} kPa",
+            highlight=False,
+        )
     for (i, j), (size, onset) in sorted(result.objects.items()):
         reach = f"at {onset:.3f} kPa" if onset is not None else "not on this path"
         console.print(f"contact onset, pore ({i}, {j}), {size:g} mm object: {reach}", highlight=False)
     imp = result.imperfection
+    seed = f", {imp['pattern']} (cells' n {imp['cells_n']})" if "pattern" in imp else ""
     console.print(
-        f"imperfection: {imp['shape']}, {imp['amplitude_h']:g} h = {imp['amplitude_mm']:.4g} mm",
+        f"imperfection: {imp['shape']}{seed}, {imp['amplitude_h']:g} h = {imp['amplitude_mm']:.4g} mm",
         highlight=False,
     )
     for note in result.notes:

@@ -580,6 +580,10 @@ def inflate(
     finally:
         if deformation is not None:
             body.mesh.UnsetDeformation()
+    if deformation is not None:  # which mode seeded the path: its cells' lobes at mid-height
+        seed = cells_of(body, design.d, imperfect)
+        result.imperfection["pattern"] = classify(seed)
+        result.imperfection["cells_n"] = [c.n for c in seed]
     read_snaps(result)
     read_pores(result, body, design, imperfect)
     p = np.array([pt.p_mpa for pt in result.points])
@@ -608,11 +612,7 @@ def read_pattern(result: InflationResult, body: SolidMesh, d: float) -> None:
     target = PATTERN_VOLUME * pcr.dv_mm3
     after = [k for k, pt in enumerate(result.points) if keep[k] and pt.dv_mm3 >= target]
     k = after[0] if after else int(np.flatnonzero(keep)[-1])
-    mesh = body.mesh
-    points = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]
-    geo = body.geometry
-    z_mid = 0.5 * (geo.z_bottom + geo.z_top)
-    result.cells = cell_modes(points, result.states[k], cylinder_vertices(body, d), z_mid, geo.L)
+    result.cells = cells_of(body, d, result.states[k])
     result.pattern = classify(result.cells)
     result.pattern_at = result.points[k]
     if not after:
@@ -620,13 +620,23 @@ def read_pattern(result: InflationResult, body: SolidMesh, d: float) -> None:
         unstable = len(result.points) - 1 - k
         if unstable:
             where = (
-                f"state {k}, {where}; the {unstable} states after it lie on branches the experiment "
-                "jumps over"
+                f"state {k}, {where}; the {unstable} state{'s' if unstable > 1 else ''} after it "
+                f"lie{'' if unstable > 1 else 's'} on branches the experiment jumps over"
             )
         result.notes.append(
             f"pattern read at the last state of the volume-controlled path ({where}): the path ends "
             f"before {PATTERN_VOLUME} x the volume change at pcr"
         )
+
+
+def cells_of(body: SolidMesh, d: float, u: np.ndarray) -> list[CellMode]:
+    """Each cell's lobes (:func:`sponge_fab.solve.modes.cell_modes`) of the vertex displacement
+    ``u`` (nv, 3) of the reference mesh, read at mid-height."""
+    mesh = body.mesh
+    points = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]
+    geo = body.geometry
+    z_mid = 0.5 * (geo.z_bottom + geo.z_top)
+    return cell_modes(points, u, cylinder_vertices(body, d), z_mid, geo.L)
 
 
 def read_snaps(result: InflationResult) -> None:
