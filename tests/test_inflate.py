@@ -257,13 +257,11 @@ def test_imperfection_mode_is_normalised_and_signed(tiny_cell):
 
     assert solve_solid_buckling(space, 2, True).pcr_mpa[0] == pytest.approx(pcr, rel=1e-6)
     # the seed's lobes, read as the states' are (inflate.cells_of): one reading per cell of the
-    # periodic cell, its dominant n that of the mode's largest Fourier amplitude
+    # periodic cell (the lobe counts themselves: the made-up lobes of the pattern test below)
     from sponge_fab.solve.inflate import cells_of
 
     seed = cells_of(body, design.d, vert)
     assert sorted((c.row, c.col) for c in seed) == [(0, 0), (0, 1), (1, 0), (1, 1)]
-    for c in seed:
-        assert c.n >= 2 and c.spectrum[c.n] == pytest.approx(max(c.spectrum[2:]))
 
 
 def _ring(n: int, a: float, b: float, cx: float = 0.0, cy: float = 0.0) -> np.ndarray:
@@ -360,6 +358,10 @@ def test_pattern_of_a_path_that_ends_early_is_read_on_the_volume_controlled_path
     ellipses = _lobes(body, design, 2, 0.05, flip=True)
     lobes3 = _lobes(body, design, 3, 0.05, flip=False)
     zero = np.zeros_like(ellipses)
+    from sponge_fab.solve.inflate import cells_of  # what reads the seed's lobes too
+
+    assert [c.n for c in cells_of(body, design.d, lobes3)] == [3, 3, 3, 3]
+    assert [c.n for c in cells_of(body, design.d, ellipses)] == [2, 2, 2, 2]
 
     def run(dv, p):
         result = InflationResult(design.name, "periodic 2x2 cell", "coarse", 0, 1.0, 1.0, {})

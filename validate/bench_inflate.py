@@ -23,7 +23,7 @@ from _bench import ROOT, run_child
 from _published import samples
 
 from sponge_fab.choices import IMPERFECTION_H
-from sponge_fab.design import Design, load_design
+from sponge_fab.design import load_design
 
 # the published samples (validate/published.yaml: measured and FE pcr, pattern), by id
 PUBLISHED = {sample["id"]: sample for sample, _ in samples()}
@@ -123,7 +123,7 @@ def main() -> None:
 def _lengthened(template: Path, added_mm: float, folder: Path) -> Path:
     """A copy of ``template`` in ``folder`` with its cylinders ``added_mm`` longer (validated)."""
     design = load_design(template)
-    longer = Design.model_validate({**design.model_dump(), "L": design.L + added_mm})
+    longer = design.replace(L=design.L + added_mm)
     path = folder / template.name
     path.write_text(yaml.safe_dump(longer.model_dump(mode="json"), sort_keys=False))
     return path

@@ -15,7 +15,6 @@ import time
 
 from _published import relative, row, samples, table, write
 
-from sponge_fab.design import Design
 from sponge_fab.solve.analyse import analyse
 
 
@@ -23,7 +22,7 @@ def main() -> None:
     rows = []
     for sample, design in samples():
         for added in (0.0, design.t / 2, design.t):
-            longer = Design.model_validate({**design.model_dump(), "L": design.L + added})
+            longer = design.replace(L=design.L + added)
             t0 = time.perf_counter()
             res, _ = analyse(longer, "coarse", periodic=True, model="solid", mesh_check="off")
             second = next((m for m in res.modes if m.n != res.modes[0].n), None)

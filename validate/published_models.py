@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 
-from _published import row, samples, write
+from _published import relative, row, samples, table, write
 
 from sponge_fab.solve.analyse import analyse
 
@@ -29,14 +29,23 @@ def main() -> None:
                 head = {"model": model, "load": load, "fidelity": FIDELITY[model]}
                 rows.append(row(sample, res, t0, head))
     write(rows, "published_models.yaml")
-    print("\n| sample | model | load | pcr (kPa) | n | pattern | vs measured | DOFs | time |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for r in rows:
-        diff = 100 * (r["pcr_kpa"] / r["measured_kpa"] - 1)
-        print(
-            f"| {r['sample']} | {r['model']} | {r['load']} | {r['pcr_kpa']:.3f} | {r['n']} | "
-            f"{r['pattern']} | {diff:+.1f} % | {r['dofs']:,} | {r['seconds']:.0f} s |"
-        )
+    table(
+        ["sample", "model", "load", "pcr (kPa)", "n", "pattern", "vs measured", "DOFs", "time"],
+        (
+            [
+                r["sample"],
+                r["model"],
+                r["load"],
+                f"{r['pcr_kpa']:.3f}",
+                str(r["n"]),
+                r["pattern"],
+                relative(r),
+                f"{r['dofs']:,}",
+                f"{r['seconds']:.0f} s",
+            ]
+            for r in rows
+        ),
+    )
 
 
 if __name__ == "__main__":
