@@ -29,3 +29,7 @@ WALLS: tuple[str, ...] = get_args(Walls)
 # The nonlinear inflation's default imperfection: the amplitude of the linear buckling mode 1 laid
 # onto the reference geometry, as a fraction of the thinnest wall h (docs/inflate.md says why).
 IMPERFECTION_H = 0.05
+# Its shape: mode 1 and the lowest mode of each other lobe count whose pcr lies within this fraction
+# of mode 1's (0: mode 1 alone). Where two lobe counts compete (the L36 cell: three-lobe modes
+# lowest, the two-lobe 2.9 % above) the path then chooses between them, not the seed.
+SEED_WINDOW = 0.05

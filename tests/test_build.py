@@ -372,4 +372,4 @@ def test_build_nonlinear_adds_the_inflation_and_the_onsets(tmp_path, templates):
     html = (out / "report.html").read_text()
     assert "<h2>Nonlinear inflation</h2>" in html and "pore widths against pressure" in html
     assert f"{onset:.3f}" in html
-    assert f"(the mode's own pattern: {data['imperfection']['pattern']})" in html  # the seed's lobes
+    assert f", whose own pattern is {data['imperfection']['pattern']}." in html  # the seed's lobes

@@ -264,6 +264,78 @@ def test_imperfection_mode_is_normalised_and_signed(tiny_cell):
     assert sorted((c.row, c.col) for c in seed) == [(0, 0), (0, 1), (1, 0), (1, 1)]
 
 
+def test_the_quadratic_predictor_is_exact_on_a_parabola_and_on_a_line():
+    from sponge_fab.solve.inflate import _extrapolation
+
+    def f(x: float) -> float:
+        return 2.0 + 3.0 * x - 0.5 * x * x
+
+    for a, b, t in ((1.0, 1.0, 1.0), (0.4, 1.3, 0.9), (2.0, 0.5, 3.0)):
+        w = _extrapolation(a, b, t)
+        assert sum(w) == pytest.approx(1.0)
+        assert w[0] * f(0.0) + w[1] * f(-a) + w[2] * f(-a - b) == pytest.approx(f(t))
+        assert w[0] * 0.0 + w[1] * -a + w[2] * (-a - b) == pytest.approx(t)  # a line stays one
+
+
+def test_seed_modes_are_mode1_and_the_lowest_of_each_other_lobe_count_in_the_window():
+    from sponge_fab.solve.inflate import seed_modes
+
+    # the L36 cell's spectrum (coarse, clear length): four three-lobe modes, the two-lobe 2.9 % up
+    pcrs = [0.9177, 0.9190, 0.9210, 0.9229, 0.9447, 0.9460, 1.10]
+    lobes = [3, 3, 3, 3, 2, 2, 4]
+    assert seed_modes(pcrs, lobes, 0.05) == [0, 4]  # not the second two-lobe, not beyond 5 %
+    assert seed_modes(pcrs, lobes, 0.02) == [0]  # the two-lobe lies outside
+    assert seed_modes(pcrs, lobes, 0.0) == [0]
+    assert seed_modes(pcrs, lobes, 0.5) == [0, 4, 6]
+    assert seed_modes([1.0], [2], 0.05) == [0]
+
+
+def test_a_modes_lobe_count_is_the_n_with_the_largest_share():
+    from sponge_fab.solve.inflate import lobes_of
+    from sponge_fab.solve.modes import CellMode
+
+    def cell(k: int, n: int, amplitude: float, share: float) -> CellMode:
+        return CellMode(k // 2, k % 2, n, amplitude, share, 0.0, (), (0.0, 0.0))
+
+    # two cells of three lobes carry 0.7 of the mode, two of two lobes 0.3: three lobes
+    mixed = [cell(0, 3, 1.0, 0.4), cell(1, 2, 0.8, 0.2), cell(2, 3, 0.9, 0.3), cell(3, 2, 0.5, 0.1)]
+    assert lobes_of(mixed) == 3
+    # a three-lobe cell that barely moves (below PARTICIPATION of the largest) does not count
+    assert lobes_of([cell(0, 2, 1.0, 0.55), cell(1, 3, 0.1, 0.45)]) == 2
+
+
+def test_seed_imperfection_sums_one_mode_of_each_lobe_count(short_cell):
+    """The seed's field: window 0 is mode 1 itself; a wide window sums the chosen modes (one per
+    lobe count, mode 1 first, pressures ascending) and scales the sum to max |u| = 1. (The short
+    cell: its eight lowest modes have six and seven lobes; the tiny cell's mid-height band, where
+    lobes are read, has no vertices.)"""
+    from sponge_fab.analytical import predict
+    from sponge_fab.solve.inflate import buckling_modes, mode1_imperfection, seed_imperfection, vertex_dofs
+
+    design, body, space = short_cell
+    p_an = min(c.buckling.pcr_mpa for c in predict(design))
+    nv = body.mesh.nv
+    mode1, pcr1, _ = mode1_imperfection(space, p_an)
+    vdofs = vertex_dofs(mode1.space, nv)
+    alone, info = seed_imperfection(space, p_an, design.d, 0.0)
+    assert [m["mode"] for m in info["modes"]] == [1] and len(info["spectrum"]) == 1
+    assert np.allclose(alone.vec.FV().NumPy(), mode1.vec.FV().NumPy(), atol=1e-9)
+    wide, info = seed_imperfection(space, p_an, design.d, 10.0)
+    chosen = [m["mode"] for m in info["modes"]]
+    spectrum = info["spectrum"]
+    assert chosen[0] == 1 and info["modes"][0]["pcr_kpa"] == pytest.approx(1000 * pcr1, rel=1e-6)
+    assert [q["pcr_kpa"] for q in spectrum] == sorted(q["pcr_kpa"] for q in spectrum)
+    ns = [m["n"] for m in info["modes"]]
+    assert len(set(ns)) == len(ns) == len({q["n"] for q in spectrum}) >= 2  # one mode per n
+    for m in info["modes"]:  # each the lowest of its n
+        assert m["pcr_kpa"] == min(q["pcr_kpa"] for q in spectrum if q["n"] == m["n"])
+    fields, _, _ = buckling_modes(space, p_an, len(spectrum))
+    total = sum(fields[k - 1].vec.FV().NumPy()[vdofs] for k in chosen)
+    vert = wide.vec.FV().NumPy()[vdofs]
+    assert np.linalg.norm(vert, axis=1).max() == pytest.approx(1.0, abs=1e-9)
+    assert np.allclose(vert, total / np.linalg.norm(total, axis=1).max(), atol=1e-6)
+
+
 def _ring(n: int, a: float, b: float, cx: float = 0.0, cy: float = 0.0) -> np.ndarray:
     t = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
     return np.column_stack([cx + a * np.cos(t), cy + b * np.sin(t)])
@@ -305,8 +377,7 @@ def test_pore_widths_read_from_the_mesh_follow_a_prescribed_ovalisation(tiny_cel
     """The pore faces' mid-height vertices of the real (periodic) mesh, moved by an exact
     ovalisation u = eps (x', -y') about each pore's axis: widths (1 -/+ eps) 2(R - h/2)."""
     design, body, _ = tiny_cell
-    mesh = body.mesh
-    rest = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]
+    rest = body.rest_points()
     eps = 0.1
     u = np.zeros_like(rest)
     for _, _, cx, cy, mask in cylinder_vertices(body, design.d, face="pore"):
@@ -337,8 +408,7 @@ def _lobes(body, design, n: int, eps: float, flip: bool) -> np.ndarray:
     """Vertex displacements moving every cylinder radially by ``eps r cos(n theta)`` about its
     axis (``flip``: with the sign alternating between neighbouring cells, as in alternating
     ellipses for n = 2)."""
-    mesh = body.mesh
-    rest = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]
+    rest = body.rest_points()
     u = np.zeros_like(rest)
     for i, j, cx, cy, mask in cylinder_vertices(body, design.d):
         dx, dy = rest[mask, 0] - cx, rest[mask, 1] - cy
@@ -412,6 +482,8 @@ def test_object_diameter_must_fit_the_pore(tmp_path):
         (["--to-pressure", "0"], "--to-pressure 0.0: must be a positive number"),
         (["--fidelity", "ultra"], "must be one of coarse, default, fine"),
         (["--imperfection", "1.5"], "--imperfection 1.5"),
+        (["--seed-window", "-0.1"], "--seed-window -0.1: must be a fraction of mode 1's pcr in [0, 1)"),
+        (["--seed-window", "1"], "--seed-window 1.0: must be a fraction"),
     ],
 )
 def test_inflate_refuses_bad_options(tmp_path, templates, args, words):

@@ -9,7 +9,7 @@ with that version first, then with this one, in the same run. Not a test: prints
 the published values.
 
     python3 validate/bench_inflate.py [--cases L46,L36,L25] [--fidelity coarse] [--imperfection F]
-        [--full] [--walled] [--baseline DIR] [--add-length MM]
+        [--full] [--walled] [--baseline DIR] [--add-length MM] [--seed-window FRACTION]
 """
 
 from __future__ import annotations
@@ -30,8 +30,9 @@ PUBLISHED = {sample["id"]: sample for sample, _ in samples()}
 
 CHILD = r"""
 import contextlib, io, json, resource, runpy, sys, time
-out, design, fidelity, imperfection, full, walled = sys.argv[1:]
+out, design, fidelity, imperfection, full, walled, extra = sys.argv[1:]
 args = ["inflate", design, "-o", out, "--json", "--fidelity", fidelity, "--imperfection", imperfection]
+args += extra.split()
 args += ([] if walled == "1" else ["--periodic"]) + ([] if full == "1" else ["--stop-at-pcr"])
 buf = io.StringIO()
 t0 = time.perf_counter()
@@ -46,13 +47,19 @@ wall = time.perf_counter() - t0
 usage = resource.getrusage(resource.RUSAGE_SELF)
 text = buf.getvalue()
 res = json.loads(text[text.index("{"):]) if "{" in text else {}
+import csv, pathlib
+pv = pathlib.Path(out) / "pv.csv"
+rows = list(csv.DictReader(pv.open())) if pv.exists() else []
+newton = [sum(int(r[k]) for r in rows) for k in ("newton_iterations", "factorisations")]
 print(json.dumps({"wall_s": wall, "cpu_s": usage.ru_utime + usage.ru_stime, "peak_mb": usage.ru_maxrss / 1024,
                   "exit": code, "pcr_kpa": res.get("pcr_kpa"), "rule": res.get("pcr_rule"),
                   "pattern": res.get("pattern"), "dofs": res.get("dofs"), "steps": len(res.get("steps", [])),
                   "mode1_kpa": res.get("imperfection", {}).get("mode1_pcr_kpa"),
+                  "seed": [(m["mode"], m["n"])
+                           for m in res.get("imperfection", {}).get("seed", {}).get("modes", [])],
                   "cells_n": [c.get("n") for c in res.get("cells", [])],
                   "pattern_at": res.get("pattern_at"),
-                  "end_ml": (res.get("steps") or [{}])[-1].get("dv_ml")}))
+                  "end_ml": (res.get("steps") or [{}])[-1].get("dv_ml"), "newton": newton}))
 """
 
 
@@ -67,6 +74,11 @@ def main() -> None:
     )
     ap.add_argument("--baseline", type=Path, help="a checkout of the version to compare with")
     ap.add_argument(
+        "--seed-window",
+        metavar="FRACTION",
+        help="inflate --seed-window (default: the tool's; 0: mode 1 alone); not passed when not given",
+    )
+    ap.add_argument(
         "--add-length",
         type=float,
         default=0.0,
@@ -79,13 +91,16 @@ def main() -> None:
     model = "4 x 4 sample, side walls fixed" if args.walled else "periodic 2 x 2 cell"
     path = "whole default path" if args.full else "to the pressure maximum (--stop-at-pcr)"
     longer = f", cylinders {args.add_length:g} mm longer than the templates'" if args.add_length else ""
-    print(f"{model}, {args.fidelity}, imperfection {args.imperfection} h, {path}{longer}\n")
+    extra = "" if args.seed_window is None else f"--seed-window {args.seed_window}"
+    window = "" if args.seed_window is None else f", seed window {args.seed_window}"
+    print(f"{model}, {args.fidelity}, imperfection {args.imperfection} h{window}, {path}{longer}\n")
     print(
-        "| sample | version | pcr from the path (kPa) | rule | linear solid mode 1 (kPa) | measured "
+        "| sample | version | pcr from the path (kPa) | rule | linear solid mode 1 (kPa) | seed modes (n) "
+        "| measured "
         "| paper FE | vs measured | pattern (cells' n) at dV (ml), p (kPa) | published pattern "
-        "| end dV (ml) | steps | dofs | wall (s) | CPU (s) | peak (MB) |"
+        "| end dV (ml) | steps | iterations / factorisations | dofs | wall (s) | CPU (s) | peak (MB) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name, (version, root) in ((n, v) for n in args.cases.split(",") for v in versions):
         with tempfile.TemporaryDirectory() as tmp:
             design = ROOT / "templates" / f"paper_{name}.yaml"
@@ -100,6 +115,7 @@ def main() -> None:
                 args.imperfection,
                 int(args.full),
                 int(args.walled),
+                extra,
                 root=root,
             )
         published = PUBLISHED[name]
@@ -108,13 +124,15 @@ def main() -> None:
         rel = f"{100 * (pcr / meas - 1):+.1f} %" if pcr else "-"
         shown = f"{pcr:.4f}" if pcr else "none"
         mode1 = f"{r['mode1_kpa']:.4f}" if r["mode1_kpa"] else "-"
+        seed = ", ".join(f"{m} ({n})" for m, n in r["seed"]) or "1"
         at = r["pattern_at"]
         ns = ", ".join(str(n) for n in r["cells_n"])
         pattern = f"{r['pattern']} ({ns}) at {at['dv_ml']:.2f}, {at['p_kpa']:.4f}" if at else "-"
         end = f"{r['end_ml']:.2f}" if r["end_ml"] is not None else "-"
         print(
-            f"| {name} | {version} | {shown} | {r['rule']} | {mode1} | {meas} | {fe} | {rel} | {pattern} "
-            f"| {published['pattern']} | {end} | {r['steps']} "
+            f"| {name} | {version} | {shown} | {r['rule']} | {mode1} | {seed} | {meas} | {fe} | {rel} "
+            f"| {pattern} | {published['pattern']} | {end} | {r['steps']} "
+            f"| {r['newton'][0]} / {r['newton'][1]} "
             f"| {r['dofs']} | {r['wall_s']:.0f} | {r['cpu_s']:.0f} | {r['peak_mb']:.0f} |",
             flush=True,
         )

@@ -9,7 +9,7 @@ from typing import Annotated
 
 import typer
 
-from sponge_fab.choices import FIDELITIES, IMPERFECTION_H
+from sponge_fab.choices import FIDELITIES, IMPERFECTION_H, SEED_WINDOW
 from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, example, user_errors
 from sponge_fab.errors import DesignError, StageError
 
@@ -46,9 +46,18 @@ def inflate_cmd(
         typer.Option(
             "--imperfection",
             metavar="FRACTION",
-            help="Amplitude of the mode-1 imperfection as a fraction of the wall h (0: none).",
+            help="Amplitude of the imperfection as a fraction of the wall h (0: none).",
         ),
     ] = IMPERFECTION_H,
+    seed_window: Annotated[
+        float,
+        typer.Option(
+            "--seed-window",
+            metavar="FRACTION",
+            help="The imperfection's shape: mode 1 plus the lowest linear buckling mode of each other "
+            "lobe count within this fraction of mode 1's pcr (0: mode 1 alone).",
+        ),
+    ] = SEED_WINDOW,
     stop_at_pcr: Annotated[
         bool,
         typer.Option(
@@ -63,6 +72,8 @@ def inflate_cmd(
 
     A step that does not converge stops the run (exit 1) and keeps the files written so far."""
     _check(to_volume, to_pressure, fidelity, imperfection, output)
+    if not 0 <= seed_window < 1:
+        raise DesignError(f"--seed-window {seed_window}: must be a fraction of mode 1's pcr in [0, 1)")
     from sponge_fab import progress
     from sponge_fab.analytical import predict
     from sponge_fab.design import load_design
@@ -83,6 +94,7 @@ def inflate_cmd(
             imperfection_h=imperfection,
             on_step=writer,
             stop_at_pcr=stop_at_pcr,
+            seed_window=seed_window,
         )
         analytical_kpa = min(c.pcr_kpa for c in predict(design))
         with progress.step("writing pv.png and inflate.json"):

@@ -29,6 +29,7 @@ from functools import cache
 from importlib import resources
 
 import ngsolve as ngs
+import numpy as np
 import yaml
 from netgen import occ
 from netgen.occ import OCCGeometry
@@ -84,6 +85,11 @@ class SolidMesh:
     order: int
     maxh_mm: dict[str, float]
     seconds: float
+
+    def rest_points(self) -> np.ndarray:
+        """(nv, 3) positions of the mesh vertices in the reference geometry (mm): a deformation
+        set on the mesh (the nonlinear inflation's imperfection) is not in them."""
+        return np.array([p.p for p in self.mesh.ngmesh.Points()])[: self.mesh.nv]
 
     @property
     def surface(self) -> BodyGeometry:  # the shell post-processing reads z_bottom/z_top here

@@ -293,8 +293,8 @@ def _nonlinear(data: ReportData) -> str:
             "runs a longer one"
         )
     pattern = f", pattern past it: <b>{_e(r.pattern)}</b>" if r.pattern else ""
-    # the seed mode's own lobes: where they differ from the buckle's, the path had to switch
-    seed = f" (the mode's own pattern: {_e(imp['pattern'])})" if imp.get("pattern") else ""
+    # the seed's own lobes: where they differ from the buckle's, the path had to switch
+    seed = f", whose own pattern is {_e(imp['pattern'])}" if imp.get("pattern") else ""
     stopped = f"<p><b>The path stopped early:</b> {_e(r.stopped)}.</p>" if r.stopped else ""
     jumps = "; ".join(
         f"at {sn.dv_mm3 / 1000:.3f} ml from {1000 * sn.p_from_mpa:.3f} to {1000 * sn.p_to_mpa:.3f} kPa"
@@ -327,8 +327,8 @@ def _nonlinear(data: ReportData) -> str:
         "<h2>Nonlinear inflation</h2>"
         f"<p>Model: neo-Hookean solid, {_e(r.supports)}, {_e(r.fidelity)} mesh, {r.dofs} degrees of "
         f"freedom; the cavity volume prescribed step by step ({len(r.points) - 1} steps), the "
-        f"pressure its Lagrange multiplier; mode-1 imperfection {imp.get('amplitude_h', 0):g} h"
-        f"{seed}.</p>"
+        f"pressure its Lagrange multiplier; imperfection {imp.get('amplitude_h', 0):g} h of "
+        f"{_e(imp.get('shape', 'none'))}{seed}.</p>"
         f"<p>{pcr}{pattern}.</p>{stopped}{snapped}"
         f"<div class='figrow'>{_img(data.images.get('pv'), 'pressure against volume')}"
         f"{_img(data.images.get('pores'), 'pore widths against pressure')}</div>{onsets}"

@@ -28,8 +28,9 @@ Formulation (docs/inflate.md):
   buckling mode 1 on the same mesh (max |u| = 1 at the vertices), stress free;
 * path: the first step volume controlled, then pseudo arc length in displacement, volume and
   pressure (so the path is followed where the volume turns back after the pressure maximum),
-  steps halved when Newton fails or the path turns sharply, grown after easy steps; secant
-  predictor from the last two states.
+  steps halved when Newton fails or the path turns sharply, grown after easy steps; the
+  predictor is the quadratic through the last three states (the secant of the last two at the
+  second step).
 
 Units: mm, N, MPa inside; the result reports kPa and mm^3.
 """
@@ -47,12 +48,12 @@ from ngsolve import Cof, Det, Grad, Id, Trace, log, specialcf
 
 from sponge_fab import progress
 from sponge_fab.analytical import predict
-from sponge_fab.choices import IMPERFECTION_H
+from sponge_fab.choices import IMPERFECTION_H, SEED_WINDOW
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
 from sponge_fab.mesh.solid import CAVITY, SolidMesh, mesh_body
 from sponge_fab.solve.buckling import FIRST_SHIFTS, definite_shift, window
-from sponge_fab.solve.modes import CellMode, cell_modes, classify
+from sponge_fab.solve.modes import CellMode, cell_modes, classify, participating
 from sponge_fab.solve.pcr_rule import PcrReading, on_volume_path, read_pcr
 from sponge_fab.solve.pores import PoreSection, contact_onset, plane_cut, pore_section
 from sponge_fab.solve.solid import SolidSpace, assemble_solid_forms, condensed_solve, solid_space
@@ -89,6 +90,11 @@ PATTERN_VOLUME = 1.2  # the pattern is read at this multiple of the volume chang
 # a cell is well past its buckling once the pressure exceeds its analytical pcr by this factor
 # (the analytical pcr has stayed within 25 % of FE and the measurements on every published sample)
 LATER_BUCKLE = 1.25
+# the imperfection's modes are picked among the 2 x cells + SEED_EXTRA lowest (choices.SEED_WINDOW):
+# a lobe count's lowest modes come in a group of two per cell (the cos and sin orientations), so
+# this reaches past one whole group into the next (the periodic L36 cell: eight three-lobe modes
+# within 0.8 %, then the two-lobe ones)
+SEED_EXTRA = 4
 
 
 @dataclass(frozen=True)
@@ -459,37 +465,109 @@ def linear_compliance(problem: InflationProblem) -> float:
     return problem.compliance_mm3_per_mpa
 
 
-def mode1_imperfection(space: SolidSpace, p_an_mpa: float) -> tuple[ngs.GridFunction, float, float]:
-    """Linear buckling mode 1 of the solid model on ``space``'s mesh, as a (non-periodic) VectorH1
-    field with max |u| = 1 at the vertices and its largest vertex component positive (so the sign
-    does not depend on the eigen-solver). Solved by the FE stage's engine: the forms assembled
-    once, a shift proved below mode 1 by Cholesky (the first window's trial shifts, fractions of the
-    analytical pcr ``p_an_mpa``), one mode. Returns (field, its pcr in MPa, the shift)."""
+def buckling_modes(
+    space: SolidSpace, p_an_mpa: float, k: int
+) -> tuple[list[ngs.GridFunction], list[float], float]:
+    """The ``k`` lowest linear buckling modes of the solid model on ``space``'s mesh, each as a
+    (non-periodic) VectorH1 field with max |u| = 1 at the vertices and its largest vertex
+    component positive (so the sign does not depend on the eigen-solver). Solved by the FE stage's
+    engine: the forms assembled once, a shift proved below mode 1 by Cholesky (the first window's
+    trial shifts, fractions of the analytical pcr ``p_an_mpa``), one window of ``k`` modes.
+    Returns (fields, their pcr in MPa ascending, the shift)."""
     try:
         forms = assemble_solid_forms(space, follower=True)
         try:
             shift_mpa = definite_shift(forms, [f * p_an_mpa for f in FIRST_SHIFTS])
-            lam, vecs = window(forms, shift_mpa, 1)
+            lam, vecs = window(forms, shift_mpa, k)
         finally:
             forms.release()
-        if not len(lam) or not lam[0] > 0:
+        keep = [m for m in range(len(lam)) if lam[m] > 0]
+        if not keep or keep[0] != 0:
             raise StageError("inflate: the linear buckling solve for the imperfection found no mode")
-        mode_vec = forms.full(vecs[:, 0])
+        full = [forms.full(vecs[:, m]) for m in keep]
     except StageError:
         raise
     except Exception as exc:  # NGSolve raises plain exceptions
         raise StageError(f"inflate: the linear buckling mode for the imperfection failed: {exc}") from None
-    vert = mode_vec[space.vertex_dofs]
-    scale = float(np.linalg.norm(vert, axis=1).max()) or 1.0
-    flat = vert.ravel()
-    if flat[int(np.argmax(np.abs(flat)))] < 0:
-        scale = -scale
-    mode = ngs.GridFunction(space.fes)
-    mode.vec.FV().NumPy()[:] = mode_vec
     body = space.body
-    field_ = ngs.GridFunction(ngs.VectorH1(body.mesh, order=body.order))
-    field_.Set(mode.components[0] * (1.0 / scale))
-    return field_, float(lam[0]), shift_mpa
+    fields = []
+    for mode_vec in full:
+        vert = mode_vec[space.vertex_dofs]
+        scale = float(np.linalg.norm(vert, axis=1).max()) or 1.0
+        flat = vert.ravel()
+        if flat[int(np.argmax(np.abs(flat)))] < 0:
+            scale = -scale
+        mode = ngs.GridFunction(space.fes)
+        mode.vec.FV().NumPy()[:] = mode_vec
+        field_ = ngs.GridFunction(ngs.VectorH1(body.mesh, order=body.order))
+        field_.Set(mode.components[0] * (1.0 / scale))
+        fields.append(field_)
+    return fields, [float(lam[m]) for m in keep], shift_mpa
+
+
+def mode1_imperfection(space: SolidSpace, p_an_mpa: float) -> tuple[ngs.GridFunction, float, float]:
+    """Linear buckling mode 1 (:func:`buckling_modes`): (field, its pcr in MPa, the shift)."""
+    fields, pcrs, shift_mpa = buckling_modes(space, p_an_mpa, 1)
+    return fields[0], pcrs[0], shift_mpa
+
+
+def lobes_of(cells: list[CellMode]) -> int:
+    """A mode's lobe count: the n that carries the largest share of the mode among its
+    participating cells (:func:`sponge_fab.solve.modes.participating`)."""
+    shares: dict[int, float] = {}
+    for c in participating(cells):
+        shares[c.n] = shares.get(c.n, 0.0) + c.share
+    return max(shares.items(), key=lambda kv: kv[1])[0]
+
+
+def seed_modes(pcrs_mpa: list[float], lobes: list[int], window_frac: float) -> list[int]:
+    """Which modes make the seed: mode 1, and the lowest mode of each other lobe count whose pcr
+    lies within ``window_frac`` of mode 1's (``pcrs_mpa`` ascending, ``lobes`` their n)."""
+    chosen = [0]
+    for m in range(1, len(pcrs_mpa)):
+        if pcrs_mpa[m] > (1.0 + window_frac) * pcrs_mpa[0]:
+            break
+        if lobes[m] not in {lobes[c] for c in chosen}:
+            chosen.append(m)
+    return chosen
+
+
+def seed_shape(modes: list[dict]) -> str:
+    """The seed's modes in words (``modes``: :func:`seed_imperfection`'s ``modes``)."""
+    if len(modes) == 1:
+        return f"linear buckling mode {modes[0]['mode']} of the solid model (follower load)"
+    named = [f"{m['mode']} (n = {m['n']})" for m in modes]
+    listed = f"{', '.join(named[:-1])} and {named[-1]}"
+    return f"the sum of linear buckling modes {listed} of the solid model (follower load)"
+
+
+def seed_imperfection(
+    space: SolidSpace, p_an_mpa: float, d: float, window_frac: float = SEED_WINDOW
+) -> tuple[ngs.GridFunction, dict]:
+    """The imperfection's shape: the sum of the modes :func:`seed_modes` picks among the
+    2 x cells + SEED_EXTRA lowest (each with max |u| = 1), scaled so that max |u| = 1 at the
+    vertices again. ``window_frac`` 0: mode 1 alone (one mode solved). Returns (field, a
+    description: each chosen mode's number, pcr in kPa and lobes, and all solved modes' pcr and
+    lobes)."""
+    body = space.body
+    cells = len(cylinder_vertices(body, d))
+    fields, pcrs, _ = buckling_modes(space, p_an_mpa, 2 * cells + SEED_EXTRA if window_frac > 0 else 1)
+    nv = body.mesh.nv
+    vdofs = vertex_dofs(fields[0].space, nv)
+    lobes = [lobes_of(cells_of(body, d, f.vec.FV().NumPy()[vdofs])) for f in fields]
+    chosen = seed_modes(pcrs, lobes, window_frac)
+    seed = fields[chosen[0]]
+    if len(chosen) > 1:
+        for m in chosen[1:]:
+            seed.vec.data += fields[m].vec
+        vert = seed.vec.FV().NumPy()[vdofs]
+        seed.vec.data *= 1.0 / float(np.linalg.norm(vert, axis=1).max())
+    info = {
+        "window": window_frac,
+        "modes": [{"mode": m + 1, "pcr_kpa": 1000.0 * pcrs[m], "n": lobes[m]} for m in chosen],
+        "spectrum": [{"pcr_kpa": 1000.0 * q, "n": n} for q, n in zip(pcrs, lobes, strict=True)],
+    }
+    return seed, info
 
 
 StepCallback = Callable[[int, PathPoint, InflationProblem], None]
@@ -506,11 +584,13 @@ def inflate(
     on_step: StepCallback | None = None,
     body: SolidMesh | None = None,
     stop_at_pcr: bool = False,
+    seed_window: float = SEED_WINDOW,
 ) -> InflationResult:
     """Inflate ``design`` by prescribed cavity volume changes until ``to_volume_mm3`` (default:
     twice the linear volume change at the analytical pcr) or until the pressure reaches
-    ``to_pressure_mpa``. ``imperfection_h``: amplitude of the mode-1 imperfection as a fraction
-    of the thinnest wall h (0: none); ``step_scale`` multiplies every step size (0.5 halves them);
+    ``to_pressure_mpa``. ``imperfection_h``: amplitude of the imperfection as a fraction of the
+    thinnest wall h (0: none), its shape :func:`seed_imperfection`'s with ``seed_window`` (0:
+    mode 1 alone); ``step_scale`` multiplies every step size (0.5 halves them);
     ``on_step(k, point, problem)`` is called after every converged state, the reference first;
     ``stop_at_pcr``: end the path as soon as the pcr rule reads a buckle, the pressure fallen DROP
     below a maximum or the volume turned back (the ``maximum`` or ``snap-back`` rule), wherever
@@ -532,15 +612,18 @@ def inflate(
     deformation = None
     if imperfection_h > 0:
         t1 = time.perf_counter()
-        with progress.step(f"linear buckling mode 1 for the imperfection ({space.fes.ndof} dofs)"):
-            deformation, pcr_lin, _ = mode1_imperfection(space, p_an)
+        what = "mode 1" if seed_window == 0 else "the lowest modes"
+        with progress.step(f"linear buckling: {what} for the imperfection ({space.fes.ndof} dofs)"):
+            deformation, seed = seed_imperfection(space, p_an, design.d, seed_window)
         deformation.vec.data *= imperfection_h * h_min
         body.mesh.SetDeformation(deformation)
+        modes = seed["modes"]
         imperfection = {
-            "shape": "linear buckling mode 1 (solid model, follower load)",
+            "shape": seed_shape(modes),
             "amplitude_h": imperfection_h,
             "amplitude_mm": imperfection_h * h_min,
-            "mode1_pcr_kpa": 1000.0 * pcr_lin,
+            "mode1_pcr_kpa": modes[0]["pcr_kpa"],
+            "seed": seed,
         }
         times["imperfection"] = time.perf_counter() - t1
     try:
@@ -632,8 +715,7 @@ def read_pattern(result: InflationResult, body: SolidMesh, d: float) -> None:
 def cells_of(body: SolidMesh, d: float, u: np.ndarray) -> list[CellMode]:
     """Each cell's lobes (:func:`sponge_fab.solve.modes.cell_modes`) of the vertex displacement
     ``u`` (nv, 3) of the reference mesh, read at mid-height."""
-    mesh = body.mesh
-    points = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]
+    points = body.rest_points()
     geo = body.geometry
     z_mid = 0.5 * (geo.z_bottom + geo.z_top)
     return cell_modes(points, u, cylinder_vertices(body, d), z_mid, geo.L)
@@ -673,7 +755,7 @@ def read_pores(result: InflationResult, body: SolidMesh, design: Design, imperfe
     four pores all take the object of the design's cell (0, 0), as they take its wall."""
     mesh = body.mesh
     geo = body.geometry
-    rest = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]  # the perfect shape
+    rest = body.rest_points()  # the perfect shape
     z_mid = 0.5 * (geo.z_bottom + geo.z_top)
     names = mesh.GetBoundaries()
     faces: dict[str, list[list[int]]] = {}
@@ -722,6 +804,13 @@ def step_units(pcrs_mpa: list[float], compliance_mm3_per_mpa: float) -> Callable
     return unit
 
 
+def _extrapolation(a: float, b: float, t: float) -> tuple[float, float, float]:
+    """Weights of the quadratic through three states at path distances 0 (the last), -a and
+    -(a + b), evaluated at t (Lagrange's basis): the predictor of the next state."""
+    ab = a + b
+    return (t + a) * (t + ab) / (a * ab), -t * (t + ab) / (a * b), t * (t + a) / (ab * b)
+
+
 def trace_path(
     problem: InflationProblem,
     result: InflationResult,
@@ -750,7 +839,8 @@ def trace_path(
     unit0 = step_unit(0.0)
     ds, min_ds = FIRST_STEP * unit0, MIN_STEP * unit0
     k = 1.0 / result.compliance_mm3_per_mpa
-    prev_vec = None
+    prev_vec = older_vec = None
+    older_chord = 0.0  # the chord from the state before prev_vec to prev_vec (path norm)
     cur_vec = problem.state.vec.CreateVector()
     cur_vec.data = problem.state.vec
     last_dir: tuple[float, float] | None = None
@@ -784,7 +874,14 @@ def trace_path(
         with progress.step(label):
             problem.state.vec.data = cur_vec
             problem.pressure.Set(last.p_mpa)
-            if prev_vec is not None:  # secant predictor
+            if older_vec is not None:  # quadratic predictor through the last three states
+                weights = _extrapolation(chord, older_chord, ds)
+                problem.state.vec.data = weights[0] * cur_vec
+                problem.state.vec.data += weights[1] * prev_vec
+                problem.state.vec.data += weights[2] * older_vec
+                ps = [pt.p_mpa for pt in result.points[-1:-4:-1]]
+                problem.pressure.Set(sum(wk * pk for wk, pk in zip(weights, ps, strict=True)))
+            elif prev_vec is not None:  # secant predictor
                 problem.state.vec.data += w * cur_vec
                 problem.state.vec.data -= w * prev_vec
                 problem.pressure.Set(last.p_mpa + w * (last.p_mpa - result.points[-2].p_mpa))
@@ -808,7 +905,12 @@ def trace_path(
             continue
         point = PathPoint(problem.volume() - problem.v0_mm3, problem.p_mpa, iters, nfact, ds)
         progress.note(f"  dV {point.dv_mm3:.1f} mm3, p {point.p_kpa:.4f} kPa, {iters} Newton iterations")
-        prev_vec = cur_vec.CreateVector()
+        if prev_vec is not None:
+            if older_vec is None:
+                older_vec = cur_vec.CreateVector()
+            older_vec.data, older_chord = prev_vec, chord
+        else:
+            prev_vec = cur_vec.CreateVector()
         prev_vec.data = cur_vec
         cur_vec.data = problem.state.vec
         result.points.append(point)
@@ -860,7 +962,10 @@ __all__ = [
     "build_problem",
     "inflate",
     "linear_compliance",
+    "buckling_modes",
     "mode1_imperfection",
+    "seed_imperfection",
+    "seed_modes",
     "Constraint",
     "newton",
     "snaps",

@@ -72,7 +72,7 @@ class PathWriter:
         if self._cells is None:
             mesh = problem.space.body.mesh
             self._cells = np.array([[v.nr for v in el.vertices] for el in mesh.Elements(ngs.VOL)])
-            pts = np.array([p.p for p in mesh.ngmesh.Points()])[: mesh.nv]
+            pts = problem.space.body.rest_points()
             if problem.deformation is not None:
                 vd = vertex_dofs(problem.deformation.space, mesh.nv)
                 pts = pts + problem.deformation.vec.FV().NumPy()[vd]

@@ -63,7 +63,7 @@ def build_solid_model(
         raise
     except Exception as exc:  # NGSolve raises plain exceptions
         raise StageError(f"solid FE assembly failed on {design.name}: {exc}") from None
-    points = np.array([p.p for p in body.mesh.ngmesh.Points()])[: body.mesh.nv]
+    points = body.rest_points()
     geo = body.geometry
     run = SolidModelRun(
         body,  # type: ignore[arg-type]

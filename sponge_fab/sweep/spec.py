@@ -99,8 +99,8 @@ class FEStage(_Frozen):
 
 class NonlinearStage(FEStage):
     """Options of the nonlinear inflation stage (as ``sponge-fab inflate --stop-at-pcr``): the
-    solid mesh level, the 2 x 2 periodic cell instead of the walled array, and the mode-1
-    imperfection amplitude as a fraction of h."""
+    solid mesh level, the 2 x 2 periodic cell instead of the walled array, and the imperfection's
+    amplitude as a fraction of h (its shape: the inflation's seed, ``choices.SEED_WINDOW``)."""
 
     periodic: bool = False
     imperfection: float = Field(default=IMPERFECTION_H, ge=0.0, le=0.5)
