@@ -24,8 +24,9 @@ Formulation (docs/inflate.md):
   chord step), else refreshed; each update is damped until a merit falls. ``K`` is indefinite
   after buckling (unstable under pressure control); the bordered system stays regular, which is
   why the path passes the pressure maximum;
-* imperfection: the reference geometry is displaced by ``a h`` times the linear solid model's
-  buckling mode 1 on the same mesh (max |u| = 1 at the vertices), stress free;
+* imperfection: the reference geometry is displaced by ``a h`` times the seed, stress free: the
+  linear solid model's buckling mode 1 on the same mesh plus the lowest mode of each other lobe
+  count within ``choices.SEED_WINDOW`` of it, summed (max |u| = 1 at the vertices);
 * path: the first step volume controlled, then pseudo arc length in displacement, volume and
   pressure (so the path is followed where the volume turns back after the pressure maximum),
   steps halved when Newton fails or the path turns sharply, grown after easy steps; the
@@ -614,16 +615,16 @@ def inflate(
         t1 = time.perf_counter()
         what = "mode 1" if seed_window == 0 else "the lowest modes"
         with progress.step(f"linear buckling: {what} for the imperfection ({space.fes.ndof} dofs)"):
-            deformation, seed = seed_imperfection(space, p_an, design.d, seed_window)
+            deformation, seed_info = seed_imperfection(space, p_an, design.d, seed_window)
         deformation.vec.data *= imperfection_h * h_min
         body.mesh.SetDeformation(deformation)
-        modes = seed["modes"]
+        modes = seed_info["modes"]
         imperfection = {
             "shape": seed_shape(modes),
             "amplitude_h": imperfection_h,
             "amplitude_mm": imperfection_h * h_min,
             "mode1_pcr_kpa": modes[0]["pcr_kpa"],
-            "seed": seed,
+            "seed": seed_info,
         }
         times["imperfection"] = time.perf_counter() - t1
     try:
@@ -874,7 +875,7 @@ def trace_path(
         with progress.step(label):
             problem.state.vec.data = cur_vec
             problem.pressure.Set(last.p_mpa)
-            if older_vec is not None:  # quadratic predictor through the last three states
+            if older_vec is not None and prev_vec is not None:  # quadratic, the last three states
                 weights = _extrapolation(chord, older_chord, ds)
                 problem.state.vec.data = weights[0] * cur_vec
                 problem.state.vec.data += weights[1] * prev_vec
