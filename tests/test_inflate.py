@@ -271,16 +271,19 @@ def test_the_quadratic_predictor_is_exact_on_a_parabola_and_on_a_line():
         return 2.0 + 3.0 * x - 0.5 * x * x
 
     for a, b, t in ((1.0, 1.0, 1.0), (0.4, 1.3, 0.9), (2.0, 0.5, 3.0)):
-        w = _extrapolation(a, b, t)
+        w = _extrapolation([a, b], t)
         assert sum(w) == pytest.approx(1.0)
         assert w[0] * f(0.0) + w[1] * f(-a) + w[2] * f(-a - b) == pytest.approx(f(t))
         assert w[0] * 0.0 + w[1] * -a + w[2] * (-a - b) == pytest.approx(t)  # a line stays one
+        assert _extrapolation([a], t) == pytest.approx([1 + t / a, -t / a])  # one gap: the secant
+    assert _extrapolation([], 0.7) == [1.0]  # the first step starts from the reference
 
 
 def test_seed_modes_are_mode1_and_the_lowest_of_each_other_lobe_count_in_the_window():
     from sponge_fab.solve.inflate import seed_modes
 
-    # the L36 cell's spectrum (coarse, clear length): four three-lobe modes, the two-lobe 2.9 % up
+    # shaped like the L36 cell's spectrum (coarse, clear length): three-lobe modes, the two-lobe
+    # 2.9 % up (the real one has eight three-lobe modes first)
     pcrs = [0.9177, 0.9190, 0.9210, 0.9229, 0.9447, 0.9460, 1.10]
     lobes = [3, 3, 3, 3, 2, 2, 4]
     assert seed_modes(pcrs, lobes, 0.05) == [0, 4]  # not the second two-lobe, not beyond 5 %
@@ -291,8 +294,7 @@ def test_seed_modes_are_mode1_and_the_lowest_of_each_other_lobe_count_in_the_win
 
 
 def test_a_modes_lobe_count_is_the_n_with_the_largest_share():
-    from sponge_fab.solve.inflate import lobes_of
-    from sponge_fab.solve.modes import CellMode
+    from sponge_fab.solve.modes import CellMode, lobes_of
 
     def cell(k: int, n: int, amplitude: float, share: float) -> CellMode:
         return CellMode(k // 2, k % 2, n, amplitude, share, 0.0, (), (0.0, 0.0))
@@ -329,8 +331,8 @@ def test_seed_imperfection_sums_one_mode_of_each_lobe_count(short_cell):
     assert len(set(ns)) == len(ns) == len({q["n"] for q in spectrum}) >= 2  # one mode per n
     for m in info["modes"]:  # each the lowest of its n
         assert m["pcr_kpa"] == min(q["pcr_kpa"] for q in spectrum if q["n"] == m["n"])
-    fields, _, _ = buckling_modes(space, p_an, len(spectrum))
-    total = sum(fields[k - 1].vec.FV().NumPy()[vdofs] for k in chosen)
+    vecs, _, _ = buckling_modes(space, p_an, len(spectrum))
+    total = sum(vecs[k - 1][space.vertex_dofs] for k in chosen)
     vert = wide.vec.FV().NumPy()[vdofs]
     assert np.linalg.norm(vert, axis=1).max() == pytest.approx(1.0, abs=1e-9)
     assert np.allclose(vert, total / np.linalg.norm(total, axis=1).max(), atol=1e-6)

@@ -71,9 +71,7 @@ def inflate_cmd(
     neo-Hookean solid model; write pv.csv, pv.png, a ParaView series and inflate.json.
 
     A step that does not converge stops the run (exit 1) and keeps the files written so far."""
-    _check(to_volume, to_pressure, fidelity, imperfection, output)
-    if not 0 <= seed_window < 1:
-        raise DesignError(f"--seed-window {seed_window}: must be a fraction of mode 1's pcr in [0, 1)")
+    _check(to_volume, to_pressure, fidelity, imperfection, seed_window, output)
     from sponge_fab import progress
     from sponge_fab.analytical import predict
     from sponge_fab.design import load_design
@@ -107,7 +105,9 @@ def inflate_cmd(
         raise StageError(f"inflate: {result.stopped}; kept pv.csv and the series up to there in {output}")
 
 
-def _check(to_volume, to_pressure, fidelity: str, imperfection: float, output: Path) -> None:
+def _check(
+    to_volume, to_pressure, fidelity: str, imperfection: float, seed_window: float, output: Path
+) -> None:
     if to_volume is not None and to_pressure is not None:
         raise DesignError("--to-volume and --to-pressure: give one of them, not both")
     for name, value in (("--to-volume", to_volume), ("--to-pressure", to_pressure)):
@@ -117,6 +117,8 @@ def _check(to_volume, to_pressure, fidelity: str, imperfection: float, output: P
         raise DesignError(f"--fidelity {fidelity!r}: must be one of {', '.join(FIDELITIES)}")
     if not 0 <= imperfection < 1:
         raise DesignError(f"--imperfection {imperfection}: must be a fraction of h in [0, 1)")
+    if not 0 <= seed_window < 1:
+        raise DesignError(f"--seed-window {seed_window}: must be a fraction of mode 1's pcr in [0, 1)")
     if output.exists() and not output.is_dir():
         raise DesignError(f"-o {output}: exists and is not a folder")
 

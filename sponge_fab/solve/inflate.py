@@ -54,7 +54,7 @@ from sponge_fab.design import Design
 from sponge_fab.errors import StageError
 from sponge_fab.mesh.solid import CAVITY, SolidMesh, mesh_body
 from sponge_fab.solve.buckling import FIRST_SHIFTS, definite_shift, window
-from sponge_fab.solve.modes import CellMode, cell_modes, classify, participating
+from sponge_fab.solve.modes import CellMode, cell_modes, classify, lobes_of
 from sponge_fab.solve.pcr_rule import PcrReading, on_volume_path, read_pcr
 from sponge_fab.solve.pores import PoreSection, contact_onset, plane_cut, pore_section
 from sponge_fab.solve.solid import SolidSpace, assemble_solid_forms, condensed_solve, solid_space
@@ -466,15 +466,13 @@ def linear_compliance(problem: InflationProblem) -> float:
     return problem.compliance_mm3_per_mpa
 
 
-def buckling_modes(
-    space: SolidSpace, p_an_mpa: float, k: int
-) -> tuple[list[ngs.GridFunction], list[float], float]:
-    """The ``k`` lowest linear buckling modes of the solid model on ``space``'s mesh, each as a
-    (non-periodic) VectorH1 field with max |u| = 1 at the vertices and its largest vertex
-    component positive (so the sign does not depend on the eigen-solver). Solved by the FE stage's
-    engine: the forms assembled once, a shift proved below mode 1 by Cholesky (the first window's
-    trial shifts, fractions of the analytical pcr ``p_an_mpa``), one window of ``k`` modes.
-    Returns (fields, their pcr in MPa ascending, the shift)."""
+def buckling_modes(space: SolidSpace, p_an_mpa: float, k: int) -> tuple[list[np.ndarray], list[float], float]:
+    """The ``k`` lowest linear buckling modes of the solid model on ``space``'s mesh, as
+    coefficient vectors of ``space`` scaled to max |u| = 1 at the vertices with the largest
+    vertex component positive (so the sign does not depend on the eigen-solver). Solved by the FE
+    stage's engine: the forms assembled once, a shift proved below mode 1 by Cholesky (the first
+    window's trial shifts, fractions of the analytical pcr ``p_an_mpa``), one window of ``k``
+    modes. Returns (vectors, their pcr in MPa ascending, the shift)."""
     try:
         forms = assemble_solid_forms(space, follower=True)
         try:
@@ -490,35 +488,34 @@ def buckling_modes(
         raise
     except Exception as exc:  # NGSolve raises plain exceptions
         raise StageError(f"inflate: the linear buckling mode for the imperfection failed: {exc}") from None
-    body = space.body
-    fields = []
+    out = []
     for mode_vec in full:
-        vert = mode_vec[space.vertex_dofs]
-        scale = float(np.linalg.norm(vert, axis=1).max()) or 1.0
-        flat = vert.ravel()
-        if flat[int(np.argmax(np.abs(flat)))] < 0:
-            scale = -scale
-        mode = ngs.GridFunction(space.fes)
-        mode.vec.FV().NumPy()[:] = mode_vec
-        field_ = ngs.GridFunction(ngs.VectorH1(body.mesh, order=body.order))
-        field_.Set(mode.components[0] * (1.0 / scale))
-        fields.append(field_)
-    return fields, [float(lam[m]) for m in keep], shift_mpa
+        flat = mode_vec[space.vertex_dofs].ravel()
+        scale = _vertex_max(space, mode_vec) or 1.0
+        out.append(mode_vec * (1.0 / (scale if flat[int(np.argmax(np.abs(flat)))] > 0 else -scale)))
+    return out, [float(lam[m]) for m in keep], shift_mpa
+
+
+def _vertex_max(space: SolidSpace, vec: np.ndarray) -> float:
+    """The largest |u| at the mesh vertices of a coefficient vector of ``space``."""
+    return float(np.linalg.norm(vec[space.vertex_dofs], axis=1).max())
+
+
+def _displacement_field(space: SolidSpace, vec: np.ndarray) -> ngs.GridFunction:
+    """The displacement part of a coefficient vector of ``space`` as a (non-periodic) VectorH1
+    field on the body's mesh (what ``Mesh.SetDeformation`` takes)."""
+    mode = ngs.GridFunction(space.fes)
+    mode.vec.FV().NumPy()[:] = vec
+    body = space.body
+    field_ = ngs.GridFunction(ngs.VectorH1(body.mesh, order=body.order))
+    field_.Set(mode.components[0])
+    return field_
 
 
 def mode1_imperfection(space: SolidSpace, p_an_mpa: float) -> tuple[ngs.GridFunction, float, float]:
-    """Linear buckling mode 1 (:func:`buckling_modes`): (field, its pcr in MPa, the shift)."""
-    fields, pcrs, shift_mpa = buckling_modes(space, p_an_mpa, 1)
-    return fields[0], pcrs[0], shift_mpa
-
-
-def lobes_of(cells: list[CellMode]) -> int:
-    """A mode's lobe count: the n that carries the largest share of the mode among its
-    participating cells (:func:`sponge_fab.solve.modes.participating`)."""
-    shares: dict[int, float] = {}
-    for c in participating(cells):
-        shares[c.n] = shares.get(c.n, 0.0) + c.share
-    return max(shares.items(), key=lambda kv: kv[1])[0]
+    """Linear buckling mode 1 (:func:`buckling_modes`) as a field: (field, its pcr in MPa, the shift)."""
+    vecs, pcrs, shift_mpa = buckling_modes(space, p_an_mpa, 1)
+    return _displacement_field(space, vecs[0]), pcrs[0], shift_mpa
 
 
 def seed_modes(pcrs_mpa: list[float], lobes: list[int], window_frac: float) -> list[int]:
@@ -551,18 +548,13 @@ def seed_imperfection(
     description: each chosen mode's number, pcr in kPa and lobes, and all solved modes' pcr and
     lobes)."""
     body = space.body
-    cells = len(cylinder_vertices(body, d))
-    fields, pcrs, _ = buckling_modes(space, p_an_mpa, 2 * cells + SEED_EXTRA if window_frac > 0 else 1)
-    nv = body.mesh.nv
-    vdofs = vertex_dofs(fields[0].space, nv)
-    lobes = [lobes_of(cells_of(body, d, f.vec.FV().NumPy()[vdofs])) for f in fields]
+    read = cell_reader(body, d)
+    k = 2 * body.geometry.rows * body.geometry.cols + SEED_EXTRA if window_frac > 0 else 1
+    vecs, pcrs, _ = buckling_modes(space, p_an_mpa, k)
+    lobes = [lobes_of(read(v[space.vertex_dofs])) for v in vecs]
     chosen = seed_modes(pcrs, lobes, window_frac)
-    seed = fields[chosen[0]]
-    if len(chosen) > 1:
-        for m in chosen[1:]:
-            seed.vec.data += fields[m].vec
-        vert = seed.vec.FV().NumPy()[vdofs]
-        seed.vec.data *= 1.0 / float(np.linalg.norm(vert, axis=1).max())
+    total = sum((vecs[m] for m in chosen[1:]), vecs[chosen[0]])
+    seed = _displacement_field(space, total * (1.0 / _vertex_max(space, total)))
     info = {
         "window": window_frac,
         "modes": [{"mode": m + 1, "pcr_kpa": 1000.0 * pcrs[m], "n": lobes[m]} for m in chosen],
@@ -713,13 +705,24 @@ def read_pattern(result: InflationResult, body: SolidMesh, d: float) -> None:
         )
 
 
-def cells_of(body: SolidMesh, d: float, u: np.ndarray) -> list[CellMode]:
-    """Each cell's lobes (:func:`sponge_fab.solve.modes.cell_modes`) of the vertex displacement
-    ``u`` (nv, 3) of the reference mesh, read at mid-height."""
+def cell_reader(body: SolidMesh, d: float) -> Callable[[np.ndarray], list[CellMode]]:
+    """A reader of each cell's lobes (:func:`sponge_fab.solve.modes.cell_modes`) of vertex
+    displacements ``u`` (nv, 3) of the reference mesh at mid-height; the mesh's vertices and
+    cylinders are looked up once, for any number of fields."""
     points = body.rest_points()
+    cylinders = cylinder_vertices(body, d)
     geo = body.geometry
     z_mid = 0.5 * (geo.z_bottom + geo.z_top)
-    return cell_modes(points, u, cylinder_vertices(body, d), z_mid, geo.L)
+
+    def read(u: np.ndarray) -> list[CellMode]:
+        return cell_modes(points, u, cylinders, z_mid, geo.L)
+
+    return read
+
+
+def cells_of(body: SolidMesh, d: float, u: np.ndarray) -> list[CellMode]:
+    """Each cell's lobes of one vertex displacement ``u`` (nv, 3) (:class:`cell_reader`)."""
+    return cell_reader(body, d)(u)
 
 
 def read_snaps(result: InflationResult) -> None:
@@ -805,11 +808,16 @@ def step_units(pcrs_mpa: list[float], compliance_mm3_per_mpa: float) -> Callable
     return unit
 
 
-def _extrapolation(a: float, b: float, t: float) -> tuple[float, float, float]:
-    """Weights of the quadratic through three states at path distances 0 (the last), -a and
-    -(a + b), evaluated at t (Lagrange's basis): the predictor of the next state."""
-    ab = a + b
-    return (t + a) * (t + ab) / (a * ab), -t * (t + ab) / (a * b), t * (t + a) / (ab * b)
+def _extrapolation(gaps: list[float], t: float) -> list[float]:
+    """Lagrange weights of the polynomial through the last ``len(gaps) + 1`` states, at path
+    distances 0 (the last), ``-gaps[0]``, ``-(gaps[0] + gaps[1])``, ..., evaluated at ``t``: the
+    predictor of the next state (one gap: the secant; two: the quadratic)."""
+    nodes = [0.0]
+    for gap in gaps:
+        nodes.append(nodes[-1] - gap)
+    return [
+        math.prod((t - xj) / (xi - xj) for j, xj in enumerate(nodes) if j != i) for i, xi in enumerate(nodes)
+    ]
 
 
 def trace_path(
@@ -840,10 +848,11 @@ def trace_path(
     unit0 = step_unit(0.0)
     ds, min_ds = FIRST_STEP * unit0, MIN_STEP * unit0
     k = 1.0 / result.compliance_mm3_per_mpa
-    prev_vec = older_vec = None
-    older_chord = 0.0  # the chord from the state before prev_vec to prev_vec (path norm)
-    cur_vec = problem.state.vec.CreateVector()
-    cur_vec.data = problem.state.vec
+    # the last (up to) three converged states, newest first, and the path distance between the
+    # second and the third (that between the first two is the step's chord)
+    states = [problem.state.vec.CreateVector()]
+    states[0].data = problem.state.vec
+    older_gap: list[float] = []
     last_dir: tuple[float, float] | None = None
     while result.points[-1].dv_mm3 < dv_end * (1 - 1e-9):
         if len(result.points) > MAX_STEPS:
@@ -852,11 +861,12 @@ def trace_path(
             )
             return
         last = result.points[-1]
-        if prev_vec is None:
-            constraint, w = Constraint.volume(min(last.dv_mm3 + ds, dv_end)), 0.0
+        gaps: list[float] = []  # the predictor's path distances, newest first
+        if len(states) == 1:
+            constraint = Constraint.volume(min(last.dv_mm3 + ds, dv_end))
         else:
             before = result.points[-2]
-            du = (cur_vec.FV().NumPy() - prev_vec.FV().NumPy()) * problem.u_dofs
+            du = (states[0].FV().NumPy() - states[1].FV().NumPy()) * problem.u_dofs
             su = float(np.linalg.norm(du)) / problem.u_per_volume
             sv, sp = last.dv_mm3 - before.dv_mm3, (last.p_mpa - before.p_mpa) / k
             chord = math.sqrt(su * su + sv * sv + sp * sp)
@@ -868,24 +878,17 @@ def trace_path(
                 wu = 1.0 / problem.u_per_volume
                 tu = du * (wu / chord)
                 constraint = Constraint(
-                    tv, tp, last.dv_mm3, last.p_mpa, ds, k, wu, tu, cur_vec.FV().NumPy().copy()
+                    tv, tp, last.dv_mm3, last.p_mpa, ds, k, wu, tu, states[0].FV().NumPy().copy()
                 )
-            w = ds / chord
+            gaps = [chord, *older_gap]
         label = f"step {len(result.points)}: from dV {last.dv_mm3:.1f} mm3, p {last.p_kpa:.4f} kPa"
         with progress.step(label):
-            problem.state.vec.data = cur_vec
-            problem.pressure.Set(last.p_mpa)
-            if older_vec is not None and prev_vec is not None:  # quadratic, the last three states
-                weights = _extrapolation(chord, older_chord, ds)
-                problem.state.vec.data = weights[0] * cur_vec
-                problem.state.vec.data += weights[1] * prev_vec
-                problem.state.vec.data += weights[2] * older_vec
-                ps = [pt.p_mpa for pt in result.points[-1:-4:-1]]
-                problem.pressure.Set(sum(wk * pk for wk, pk in zip(weights, ps, strict=True)))
-            elif prev_vec is not None:  # secant predictor
-                problem.state.vec.data += w * cur_vec
-                problem.state.vec.data -= w * prev_vec
-                problem.pressure.Set(last.p_mpa + w * (last.p_mpa - result.points[-2].p_mpa))
+            weights = _extrapolation(gaps, ds)  # the predictor ([1] at the first step)
+            problem.state.vec.data = weights[0] * states[0]
+            for wk, vec in zip(weights[1:], states[1:], strict=True):
+                problem.state.vec.data += wk * vec
+            ps = [pt.p_mpa for pt in result.points[::-1][: len(weights)]]
+            problem.pressure.Set(sum(wk * pk for wk, pk in zip(weights, ps, strict=True)))
             try:
                 ok, iters, nfact = newton(problem, constraint)
             except Exception as exc:  # NGSolve raises plain exceptions (a singular factorisation)
@@ -893,7 +896,7 @@ def trace_path(
             else:
                 failure = ""
         if not ok:
-            problem.state.vec.data = cur_vec
+            problem.state.vec.data = states[0]
             problem.pressure.Set(last.p_mpa)
             if ds / 2 < min_ds:
                 result.stopped = (
@@ -906,14 +909,10 @@ def trace_path(
             continue
         point = PathPoint(problem.volume() - problem.v0_mm3, problem.p_mpa, iters, nfact, ds)
         progress.note(f"  dV {point.dv_mm3:.1f} mm3, p {point.p_kpa:.4f} kPa, {iters} Newton iterations")
-        if prev_vec is not None:
-            if older_vec is None:
-                older_vec = cur_vec.CreateVector()
-            older_vec.data, older_chord = prev_vec, chord
-        else:
-            prev_vec = cur_vec.CreateVector()
-        prev_vec.data = cur_vec
-        cur_vec.data = problem.state.vec
+        newest = states.pop() if len(states) == 3 else problem.state.vec.CreateVector()
+        newest.data = problem.state.vec
+        states.insert(0, newest)
+        older_gap = gaps[:1]
         result.points.append(point)
         result.states.append(problem.vertex_displacement())
         if on_step:
@@ -940,8 +939,8 @@ def trace_path(
             )
             return
         sv, sp = point.dv_mm3 - last.dv_mm3, (point.p_mpa - last.p_mpa) / k
-        chord = math.hypot(sv, sp)
-        new_dir = (sv / chord, sp / chord)  # the turn of the path in the (dV, p / k) plane
+        length = math.hypot(sv, sp)
+        new_dir = (sv / length, sp / length)  # the turn of the path in the (dV, p / k) plane
         turn = last_dir is not None and new_dir[0] * last_dir[0] + new_dir[1] * last_dir[1] < COS_TURN
         last_dir = new_dir
         if turn:

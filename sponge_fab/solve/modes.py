@@ -102,6 +102,15 @@ def participating(cells: list[CellMode]) -> list[CellMode]:
     return [c for c in cells if c.amplitude >= PARTICIPATION * top]
 
 
+def lobes_of(cells: list[CellMode]) -> int:
+    """A mode's lobe count: the n that carries the largest share of the mode among its
+    participating cells."""
+    shares: dict[int, float] = {}
+    for c in participating(cells):
+        shares[c.n] = shares.get(c.n, 0.0) + c.share
+    return max(shares.items(), key=lambda kv: kv[1])[0]
+
+
 def classify(cells: list[CellMode]) -> str:
     """Global pattern of a mode from its participating cells.
 
