@@ -490,8 +490,9 @@ def buckling_modes(space: SolidSpace, p_an_mpa: float, k: int) -> tuple[list[np.
         raise StageError(f"inflate: the linear buckling mode for the imperfection failed: {exc}") from None
     out = []
     for mode_vec in full:
-        flat = mode_vec[space.vertex_dofs].ravel()
-        scale = _vertex_max(space, mode_vec) or 1.0
+        vert = mode_vec[space.vertex_dofs]
+        scale = float(np.linalg.norm(vert, axis=1).max()) or 1.0
+        flat = vert.ravel()
         out.append(mode_vec * (1.0 / (scale if flat[int(np.argmax(np.abs(flat)))] > 0 else -scale)))
     return out, [float(lam[m]) for m in keep], shift_mpa
 
@@ -887,7 +888,7 @@ def trace_path(
             problem.state.vec.data = weights[0] * states[0]
             for wk, vec in zip(weights[1:], states[1:], strict=True):
                 problem.state.vec.data += wk * vec
-            ps = [pt.p_mpa for pt in result.points[::-1][: len(weights)]]
+            ps = [pt.p_mpa for pt in result.points[-1 : -len(weights) - 1 : -1]]
             problem.pressure.Set(sum(wk * pk for wk, pk in zip(weights, ps, strict=True)))
             try:
                 ok, iters, nfact = newton(problem, constraint)
