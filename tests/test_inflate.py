@@ -233,6 +233,45 @@ def test_small_inflation_follows_the_linear_solid(tiny_cell):
     assert problem.p_mpa / dv == pytest.approx(1.0 / c_linear, rel=2e-3)
 
 
+def test_the_jumps_constrained_solve_meets_the_closed_form_stiffness(tiny_cell):
+    """The jump's solve at fixed volume with a prescribed amplitude s along a direction phi
+    (inflate._constrained_newton): at a small inflation the energy is quadratic, so its slope is
+    lam = s / (phi . S phi), S the compliance at fixed volume, S = K^-1 - (K^-1 b)(K^-1 b)^T / (b .
+    K^-1 b), from the tangent's own solves; the volume and the amplitude are met."""
+    from sponge_fab.solve.inflate import _constrained_newton, _Factorisation
+
+    design, body, space = tiny_cell
+    problem = build_problem(space)
+    linear_compliance(problem)
+    dv = 1e-5 * problem.v0_mm3
+    assert newton(problem, dv)[0]
+    ref = problem.state.vec.CreateVector()
+    ref.data = problem.state.vec
+    # phi: an ovalising field of the cell's walls (x x - y y, smooth, not a volume change)
+    shape = ngs.GridFunction(space.fes)
+    shape.components[0].Set(ngs.CF((ngs.x - 15.0, -(ngs.y - 15.0), 0)))
+    phi = problem.state.vec.CreateVector()
+    phi.FV().NumPy()[:] = shape.vec.FV().NumPy() * problem.u_dofs
+    phi.data *= 1.0 / np.linalg.norm(phi.FV().NumPy())
+    fact = _Factorisation(problem)
+    fact.refresh()
+    b, y2, y3 = (problem.state.vec.CreateVector() for _ in range(3))
+    problem.volume_form.Apply(problem.state.vec, b)
+    b.FV().NumPy()[~problem.mask] = 0.0
+    fact.solve(b, y2)
+    fact.solve(phi, y3)
+    bn, y2n, y3n, phin = (v.FV().NumPy() * problem.mask for v in (b, y2, y3, phi))
+    s_phi = y3n - y2n * (bn @ y3n) / (bn @ y2n)
+    kappa = 1.0 / float(phin @ s_phi)
+    s = 1e-4
+    problem.state.vec.data += s * phi
+    ok, lam = _constrained_newton(problem, dv, phi, ref, s, 0.0)
+    assert ok
+    assert lam == pytest.approx(kappa * s, rel=1e-3)
+    assert abs(problem.volume() - problem.v0_mm3 - dv) <= VOL_TOL * problem.v0_mm3
+    assert float(phin @ (problem.state.vec.FV().NumPy() - ref.FV().NumPy())) == pytest.approx(s, rel=1e-9)
+
+
 # ---- pore widths and contact onsets -------------------------------------------------------------
 
 
@@ -526,6 +565,25 @@ def test_volume_controlled_path_jumps_over_a_snap_back():
     assert sn.p_to_mpa == pytest.approx(2.2 + (3.0 - 2.6) / 0.6 * 0.2)
 
 
+def test_a_computed_jump_lands_on_the_experiments_path_at_the_turns_volume():
+    """A jump at fixed volume (jump_at_fixed_volume) appends the state it landed on, at the turn's
+    volume (here a hair below it, as Newton meets the volume): that state is on the
+    volume-controlled path, and the snap's pressure after the jump is its own, not an
+    interpolation; the states after it follow the ordinary rule."""
+    points = _path([0.0, 1.0, 2.0, 3.0, 2.9], [0.0, 1.0, 2.0, 3.0, 2.95])
+    points.append(PathPoint(3.0 - 1e-9, 1.7, 0, 0, 0.0, jumped=True))
+    points += _path([3.5, 3.4, 4.0], [1.9, 1.8, 2.1])
+    assert volume_controlled(points).tolist() == [True] * 4 + [False, True, True, False, True]
+    first, second = snaps(points)
+    assert first.computed and (first.start, first.end, first.dv_mm3) == (3, 5, 3.0)
+    assert (first.p_from_mpa, first.p_to_mpa, first.skipped) == (3.0, 1.7, 1)
+    assert not second.computed and second.p_to_mpa == pytest.approx(1.8 + (3.5 - 3.4) / 0.6 * 0.3)
+    result = InflationResult("x", "periodic 2x2 cell", "coarse", 1, 1.0, 1.0, {}, points=points)
+    read_snaps(result)
+    assert "the jump at fixed volume was computed" in result.notes[0] and "1700.0000 kPa" in result.notes[0]
+    assert "returns to that volume" in result.notes[1]
+
+
 def test_a_path_that_ends_inside_a_snap_back_has_no_jump_and_says_so():
     points = _path([0.0, 1.0, 2.0, 1.5, 1.8], [0.0, 1.0, 1.5, 1.4, 1.3])
     assert volume_controlled(points).tolist() == [True, True, True, False, False]
@@ -620,7 +678,8 @@ def test_a_snap_back_the_path_cannot_pass_stops_it_with_the_reason(short_cell, m
     """The short cell's volume turns back after its pressure maximum (a snap-back) and its path
     does not come back past that volume soon: after SNAP_STEPS states on the unstable branches
     the run stops, says where and why, and keeps its states; the volume-controlled reading marks
-    the states after the turn."""
+    the states after the turn. The jump at fixed volume is tried first and fails on this cell (its
+    descent meets a second instability: docs/inflate.md); that is a note, not a silent fallback."""
     from sponge_fab.solve import inflate as inflate_module
 
     monkeypatch.setattr(inflate_module, "SNAP_STEPS", 8)
@@ -636,6 +695,9 @@ def test_a_snap_back_the_path_cannot_pass_stops_it_with_the_reason(short_cell, m
     # the rule's 0.5 % only on the branches after the turn, so it is no maximum)
     assert r.pcr is not None and r.pcr.rule == "snap-back" and r.pcr.p_mpa == pytest.approx(top.p_mpa)
     assert r.snaps == [] and any("did not return to it" in n for n in r.notes)
+    (tried,) = r.jumps
+    assert tried["failed"] and tried["dv_mm3"] == pytest.approx(top.dv_mm3)
+    assert any(n.startswith("the jump at fixed volume after dV") and "failed" in n for n in r.notes)
 
 
 @pytest.mark.slow

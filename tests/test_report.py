@@ -100,11 +100,19 @@ def test_every_stage_warning_gets_plain_advice(templates):
     # the inflation's snap-back notes, as inflate.read_snaps writes them
     from sponge_fab.solve.inflate import InflationResult, PathPoint, read_snaps
 
-    for dv in ([0.0, 1.0, 2.0, 1.5, 2.5], [0.0, 1.0, 2.0, 1.5]):
+    for dv in ([0.0, 1.0, 2.0, 1.5, 2.5], [0.0, 1.0, 2.0, 1.5], [0.0, 1.0, 2.0, 1.9, 2.0]):
         points = [PathPoint(v, 1e-3 * v, 1, 1, 1.0) for v in dv]
+        if len(dv) == 5 and dv[-1] == 2.0:  # a computed jump at the turn's volume
+            points[-1] = PathPoint(2.0, 1.5e-3, 0, 0, 0.0, jumped=True)
         result = InflationResult("g", "side walls fixed", "coarse", 1, 1.0, 1.0, {}, points=points)
         read_snaps(result)
         texts += [f"nonlinear: {n}" for n in result.notes]
+    # a jump that failed (inflate.trace_path's note)
+    texts.append(
+        "nonlinear: the jump at fixed volume after dV = 46838.7 mm^3 (2.9955 kPa) failed (Newton did "
+        "not converge 262 mm (coefficient norm) past the turn); the path goes on along the unstable "
+        "branches"
+    )
     # the FE stage's own advice (solve.advice), from a result with every kind of disagreement
     cells = (
         FECell(0, 0, 0.70, 1, 3, 0.5, 0.0, 0.927, 2, 0.755, True, 3, 0.5, True),  # lobes and pcr
@@ -119,7 +127,7 @@ def test_every_stage_warning_gets_plain_advice(templates):
     wide = fe_warnings(FEResult("g", "shell", "side walls fixed", "coarse", 100, modes, (cells[0], two), {}))
     assert any("pressure is -35 to -24 % from the analytical one" in t for t in wide)
     texts += fe_texts
-    assert len(texts) == 18
+    assert len(texts) == 20
     for text in texts:
         a = advise(text)
         assert any(p.search(text) for p, _ in RULES), text

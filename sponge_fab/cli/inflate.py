@@ -65,6 +65,14 @@ def inflate_cmd(
             help="End the path once pcr is read (a pressure maximum or the volume turning back).",
         ),
     ] = False,
+    jump: Annotated[
+        bool,
+        typer.Option(
+            "--jump/--no-jump",
+            help="At a snap-back (the volume turns back), compute the jump at fixed volume and go on "
+            "from where it lands; --no-jump follows the unstable branches instead.",
+        ),
+    ] = True,
     as_json: JsonFlag = False,
 ) -> None:
     """Inflate the cavity step by step (prescribed volume, pressure as the multiplier) with a
@@ -93,6 +101,7 @@ def inflate_cmd(
             on_step=writer,
             stop_at_pcr=stop_at_pcr,
             seed_window=seed_window,
+            jump=jump,
         )
         analytical_kpa = min(c.pcr_kpa for c in predict(design))
         with progress.step("writing pv.png and inflate.json"):

@@ -214,6 +214,20 @@ def _nl_snap(m: re.Match, text: str) -> Advice:
     )
 
 
+def _nl_failed_jump(m: re.Match, text: str) -> Advice:
+    return Advice(
+        f"The snap at {float(m['dv']) / 1000:.2f} ml could not be computed directly",
+        "Past the buckling pressure the computed path turned back in volume, and the search for the "
+        "shape the body snaps to, at that volume, did not find it. The path went on along the "
+        "unstable shapes instead: where it comes back past that volume the snap is read off the "
+        "path; otherwise the path stops there.",
+        f"Trust the curve up to {float(m['p']):.3f} kPa; beyond it, check the report's other notes on "
+        "this snap, and measure the first cast part.",
+        text,
+        level="note",
+    )
+
+
 def _nl_open_snap(m: re.Match, text: str) -> Advice:
     return Advice(
         "The nonlinear inflation ended in the middle of a snap",
@@ -252,9 +266,17 @@ RULES: tuple[Rule, ...] = (
     (
         re.compile(
             r"^nonlinear: snap-back at dV = (?P<dv>[\d.]+) mm\^3: the volume turns back after "
-            r"(?P<p0>[\d.]+) kPa and the path returns to that volume at (?P<p1>[\d.]+) kPa"
+            r"(?P<p0>[\d.]+) kPa(?: and the path returns to that volume at|; the jump at fixed "
+            r"volume was computed .*? lands at) (?P<p1>[\d.]+) kPa"
         ),
         _nl_snap,
+    ),
+    (
+        re.compile(
+            r"^nonlinear: the jump at fixed volume after dV = (?P<dv>[\d.]+) mm\^3 \((?P<p>[\d.]+) "
+            r"kPa\) failed"
+        ),
+        _nl_failed_jump,
     ),
     (re.compile(r"^nonlinear: the path ends on a branch that is unstable"), _nl_open_snap),
     (re.compile(r"^(?P<k>\d+) modes lie within 2 %"), _near_modes),

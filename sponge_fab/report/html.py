@@ -298,6 +298,7 @@ def _nonlinear(data: ReportData) -> str:
     stopped = f"<p><b>The path stopped early:</b> {_e(r.stopped)}.</p>" if r.stopped else ""
     jumps = "; ".join(
         f"at {sn.dv_mm3 / 1000:.3f} ml from {1000 * sn.p_from_mpa:.3f} to {1000 * sn.p_to_mpa:.3f} kPa"
+        + (", computed at fixed volume" if sn.computed else ", read where the path returns")
         for sn in r.snaps
     )
     snapped = (

@@ -96,18 +96,36 @@ LATER_BUCKLE = 1.25
 # this reaches past one whole group into the next (the periodic L36 cell: eight three-lobe modes
 # within 0.8 %, then the two-lobe ones)
 SEED_EXTRA = 4
+# A snap-back is jumped at fixed volume (:func:`jump_at_fixed_volume`): steps of the amplitude
+# along the path's direction past the turn, as multiples of that last step's displacement (first
+# JUMP_FIRST, grown by GROW after each converged one up to JUMP_MAX, halved on failure down to
+# JUMP_MIN), at most JUMP_STEPS of them, given up if the energy has only risen after JUMP_UPHILL;
+# the state it rests in must differ from the turning state by JUMP_DISTINCT (relative |u|).
+JUMP_FIRST = 0.5
+JUMP_MAX = 8.0
+JUMP_MIN = 1 / 64
+JUMP_STEPS = 40
+JUMP_UPHILL = 4
+JUMP_DISTINCT = 0.05
+# the valley's bottom on the jump's last step: regula falsi (Illinois) until the energy's slope is
+# JUMP_FLAT of that at the step's ends (then the state meets Newton's tolerance nearly as it is),
+# at most JUMP_BRACKET guesses
+JUMP_FLAT = 1e-4
+JUMP_BRACKET = 12
 
 
 @dataclass(frozen=True)
 class PathPoint:
     """One converged state: volume change (mm^3), cavity pressure (MPa), Newton iterations,
-    factorisations and the dV step that led to it (mm^3)."""
+    factorisations and the dV step that led to it (mm^3); ``jumped``: the state a jump at fixed
+    volume landed on (:func:`jump_at_fixed_volume`), at the volume of the state before the turn."""
 
     dv_mm3: float
     p_mpa: float
     iterations: int
     factorisations: int
     step_mm3: float
+    jumped: bool = False
 
     @property
     def p_kpa(self) -> float:
@@ -121,13 +139,15 @@ class Snap:
     volume control until the state ``end``, the first whose volume exceeds it again. The
     experiment, which prescribes the volume, jumps at ``dv_mm3`` from ``p_from_mpa`` to
     ``p_to_mpa``, the pressure of the path where it returns to that volume (linear between the
-    states ``end - 1`` and ``end``)."""
+    states ``end - 1`` and ``end``), or, where the path did not come back but a jump was computed
+    (``computed``, :func:`jump_at_fixed_volume`), the pressure of the state it landed on, ``end``."""
 
     start: int
     end: int
     dv_mm3: float
     p_from_mpa: float
     p_to_mpa: float
+    computed: bool = False
 
     @property
     def skipped(self) -> int:
@@ -140,8 +160,11 @@ def volume_controlled(points: list[PathPoint]) -> np.ndarray:
     (:func:`~sponge_fab.solve.pcr_rule.on_volume_path`, the rule the pcr reading uses): the
     reference, and every state whose volume exceeds every earlier state's. Where the equilibrium
     path turns back in volume, the states until it passes its largest volume again lie on branches
-    that are unstable under volume control: the body jumps over them (:func:`snaps`)."""
-    return on_volume_path(np.array([pt.dv_mm3 for pt in points]))
+    that are unstable under volume control: the body jumps over them (:func:`snaps`). A state a
+    computed jump landed on (``PathPoint.jumped``) is on it, at the turn's volume."""
+    keep = on_volume_path(np.array([pt.dv_mm3 for pt in points]))
+    keep[[k for k, pt in enumerate(points) if pt.jumped]] = True
+    return keep
 
 
 def snaps(points: list[PathPoint]) -> list[Snap]:
@@ -159,8 +182,11 @@ def snaps(points: list[PathPoint]) -> list[Snap]:
         if end is None:
             break
         top, a, b = points[start], points[end - 1], points[end]
-        f = (top.dv_mm3 - a.dv_mm3) / (b.dv_mm3 - a.dv_mm3)
-        out.append(Snap(start, end, top.dv_mm3, top.p_mpa, a.p_mpa + f * (b.p_mpa - a.p_mpa)))
+        if b.jumped:
+            out.append(Snap(start, end, top.dv_mm3, top.p_mpa, b.p_mpa, computed=True))
+        else:
+            f = (top.dv_mm3 - a.dv_mm3) / (b.dv_mm3 - a.dv_mm3)
+            out.append(Snap(start, end, top.dv_mm3, top.p_mpa, a.p_mpa + f * (b.p_mpa - a.p_mpa)))
         k = end + 1
     return out
 
@@ -191,6 +217,8 @@ class InflationResult:
     # the object diameter (mm) and the contact onset (kPa, None: not reached) of cells with an object
     objects: dict[tuple[int, int], tuple[float, float | None]] = field(default_factory=dict)
     snaps: list[Snap] = field(default_factory=list)  # the jumps of the volume-controlled path
+    # each jump computed at fixed volume (jump_at_fixed_volume): how, and what it cost
+    jumps: list[dict] = field(default_factory=list)
 
     @property
     def pcr_kpa(self) -> float | None:
@@ -579,6 +607,7 @@ def inflate(
     body: SolidMesh | None = None,
     stop_at_pcr: bool = False,
     seed_window: float = SEED_WINDOW,
+    jump: bool = True,
 ) -> InflationResult:
     """Inflate ``design`` by prescribed cavity volume changes until ``to_volume_mm3`` (default:
     twice the linear volume change at the analytical pcr) or until the pressure reaches
@@ -588,7 +617,9 @@ def inflate(
     ``on_step(k, point, problem)`` is called after every converged state, the reference first;
     ``stop_at_pcr``: end the path as soon as the pcr rule reads a buckle, the pressure fallen DROP
     below a maximum or the volume turned back (the ``maximum`` or ``snap-back`` rule), wherever
-    ``to_volume_mm3`` lies.
+    ``to_volume_mm3`` lies; ``jump``: jump each snap-back at fixed volume
+    (:func:`jump_at_fixed_volume`; without it, or without an imperfection, the path follows the
+    unstable branches until it comes back past the turn's volume, or stops after SNAP_STEPS).
 
     A step that fails at the smallest step size ends the path: ``stopped`` says where, the
     points so far are kept (the caller decides whether that is an error)."""
@@ -649,7 +680,13 @@ def inflate(
         t_path = time.perf_counter()
         # the periodic cell has one wall (its design's cell (0, 0)): one buckling pressure
         unit = step_units([p_an] if periodic else cell_pcrs, compliance * step_scale)
-        trace_path(problem, result, unit, dv_end, to_pressure_mpa, on_step, stop_at_pcr)
+        jumper = None
+        if jump and deformation is not None:
+
+            def jumper(top: int, turn, after) -> str | None:
+                return jump_at_fixed_volume(problem, result, top, turn, after)
+
+        trace_path(problem, result, unit, dv_end, to_pressure_mpa, on_step, stop_at_pcr, jumper)
         times["path"] = time.perf_counter() - t_path
         imperfect = np.zeros((body.mesh.nv, 3))  # the imperfection at the vertices (mm)
         if deformation is not None:
@@ -731,6 +768,14 @@ def read_snaps(result: InflationResult) -> None:
     note; and a note if the path ends on a branch the experiment would have jumped over."""
     result.snaps = snaps(result.points)
     for sn in result.snaps:
+        if sn.computed:
+            result.notes.append(
+                f"snap-back at dV = {sn.dv_mm3:.1f} mm^3: the volume turns back after "
+                f"{1000 * sn.p_from_mpa:.4f} kPa; the jump at fixed volume was computed (a descent of "
+                f"the energy at that volume from the turning state) and lands at {1000 * sn.p_to_mpa:.4f} "
+                f"kPa, where the path goes on; the {sn.skipped} state(s) between lie on unstable branches"
+            )
+            continue
         result.notes.append(
             f"snap-back at dV = {sn.dv_mm3:.1f} mm^3: the volume turns back after "
             f"{1000 * sn.p_from_mpa:.4f} kPa and the path returns to that volume at "
@@ -821,6 +866,216 @@ def _extrapolation(gaps: list[float], t: float) -> list[float]:
     ]
 
 
+def jump_at_fixed_volume(
+    problem: InflationProblem, result: InflationResult, top: int, turn, after
+) -> str | None:
+    """The jump the experiment makes at a snap-back, at the volume of state ``top`` (the largest so
+    far: ``turn``, its coefficients; ``after``, the next state's, on the unstable branch).
+
+    There the only equilibrium close by is the turning state itself, so Newton at that volume
+    cannot leave it. The jump follows instead a family of constrained states at that fixed volume:
+    the amplitude ``s = phi . (u - u_top)`` along the path's direction past the turn (``phi``, the
+    unit displacement part of ``after - turn``, where the buckle grows) is prescribed, with its
+    Lagrange multiplier ``lam = dW/ds`` (the energy's slope at fixed volume; 0 at equilibrium) and
+    the pressure that of the volume. ``s`` grows in steps until ``lam``, negative while the energy
+    falls, turns positive again: past the energy's valley, where the body comes to rest. From the
+    state of the last negative ``lam`` Newton at that volume alone finds the equilibrium in the
+    valley. Leaves ``problem`` at it and returns None; or restores ``turn`` and returns why it
+    failed. Each jump goes to ``result.jumps``."""
+    t0 = time.perf_counter()
+    st = problem.state
+    point = result.points[top]
+    dv_target = point.dv_mm3
+    log = {"dv_mm3": dv_target, "p_from_kpa": point.p_kpa, "method": "fixed-volume descent along the path"}
+    result.jumps.append(log)
+    phi, ref = st.vec.CreateVector(), st.vec.CreateVector()
+    u_dofs = problem.u_dofs
+    assert u_dofs is not None
+    unit = _direction(phi, after, turn, u_dofs)  # the path's last step (coefficient norm)
+    if not unit > 0:
+        return "the path's step past the turn has no displacement"
+    st.vec.data = turn
+    problem.pressure.Set(point.p_mpa)
+    s, lam, ds = 0.0, 0.0, JUMP_FIRST * unit
+    history: list[tuple[float, float, float]] = [(0.0, 0.0, point.p_mpa)]  # (s, lam, p)
+    why = None
+    with progress.step(f"jump at fixed volume, dV {dv_target:.1f} mm3 (from {point.p_kpa:.4f} kPa)"):
+        while True:
+            if len(history) > JUMP_STEPS:
+                why = f"the energy did not level off within {JUMP_STEPS} steps"
+                break
+            ref.data = st.vec
+            p_saved = problem.p_mpa
+            st.vec.data += ds * phi  # the predictor: the last state moved along the secant
+            ok, lam_new = _constrained_newton(problem, dv_target, phi, ref, ds, lam)
+            if not ok:
+                st.vec.data = ref
+                problem.pressure.Set(p_saved)
+                ds /= 2
+                if ds < JUMP_MIN * unit:
+                    why = f"Newton did not converge {s:.3g} mm (coefficient norm) past the turn"
+                    break
+                continue
+            s, lam = s + ds, lam_new
+            history.append((s, lam, problem.p_mpa))
+            progress.note(
+                f"  {s:.3g} mm past the turn, energy slope {lam:.3g} N, p {1000 * problem.p_mpa:.4f} kPa"
+            )
+            if lam > 0 and any(h[1] < 0 for h in history):
+                break  # past the valley
+            if lam > 0 and len(history) > JUMP_UPHILL:
+                why = "the energy rises along the path's direction past the turn"
+                break
+            _direction(phi, st.vec, ref, u_dofs)
+            ds = min(ds * GROW, JUMP_MAX * unit)
+        if why is None:  # the valley lies between the last two amplitudes
+            _valley(problem, dv_target, phi, ref, ds, history[-2][1], lam, log)
+            ok, iters, _ = newton(problem, dv_target)  # at rest in it: the volume alone
+            u, u_top = st.vec.FV().NumPy() * u_dofs, turn.FV().NumPy() * u_dofs
+            moved = float(np.linalg.norm(u - u_top)) / max(float(np.linalg.norm(u_top)), 1e-30)
+            if not ok:
+                why = "Newton at fixed volume did not converge from the bottom of the energy's valley"
+            elif moved < JUMP_DISTINCT:
+                why = f"the path came back to the turning state (|du| / |u| = {moved:.3f})"
+            log["distance"] = moved
+    log["amplitude_steps"] = len(history) - 1
+    log["amplitudes"] = [h[0] for h in history]
+    log["energy_slopes"] = [h[1] for h in history]
+    log["time_s"] = time.perf_counter() - t0
+    if why is not None:
+        st.vec.data = turn
+        problem.pressure.Set(point.p_mpa)
+        log["failed"] = why
+        return why
+    log["p_to_kpa"] = 1000.0 * problem.p_mpa
+    return None
+
+
+def _valley(
+    problem: InflationProblem, dv_target: float, phi, ref, ds: float, lam_lo: float, lam_hi: float, log: dict
+) -> None:
+    """The bottom of the energy's valley on the last step of a jump (from ``ref``, amplitude 0
+    along ``phi``, slope ``lam_lo`` < 0, to the present state, amplitude ``ds``, slope ``lam_hi`` >
+    0): regula falsi on the amplitude, each guess solved with the constraint, until the slope is
+    JUMP_FLAT of the larger end's or JUMP_BRACKET guesses are spent. Leaves the state at the last
+    converged guess (the step's end if none converged)."""
+    st = problem.state
+    lo, hi = ref.CreateVector(), st.vec.CreateVector()
+    lo.data, hi.data = ref, st.vec
+    a, b = (0.0, lam_lo), (ds, lam_hi)
+    scale = max(-lam_lo, lam_hi)
+    p_hi = problem.p_mpa
+    tries = []
+    side = 0  # Illinois: the end kept twice in a row has its slope halved
+    for _ in range(JUMP_BRACKET):
+        t = a[0] + (b[0] - a[0]) * (-a[1]) / (b[1] - a[1])
+        w = (t - a[0]) / (b[0] - a[0])
+        st.vec.data = (1.0 - w) * lo + w * hi
+        ok, lam_t = _constrained_newton(problem, dv_target, phi, ref, t, a[1] + w * (b[1] - a[1]))
+        tries.append((t, lam_t if ok else None))
+        if not ok:
+            st.vec.data = hi
+            problem.pressure.Set(p_hi)
+            break
+        if lam_t < 0:
+            a = (t, lam_t)
+            lo.data = st.vec
+            if side < 0:
+                b = (b[0], b[1] / 2)
+            side = -1
+        else:
+            b = (t, lam_t)
+            hi.data = st.vec
+            p_hi = problem.p_mpa
+            if side > 0:
+                a = (a[0], a[1] / 2)
+            side = 1
+        if abs(lam_t) <= JUMP_FLAT * scale:
+            break
+    log["valley"] = tries
+
+
+def _direction(out, a, b, u_dofs: np.ndarray) -> float:
+    """``out`` = the unit displacement part of ``a - b`` (coefficient norm); returns its length."""
+    diff = (a.FV().NumPy() - b.FV().NumPy()) * u_dofs
+    length = float(np.linalg.norm(diff))
+    out.FV().NumPy()[:] = diff / length if length > 0 else 0.0
+    return length
+
+
+def _constrained_newton(problem: InflationProblem, dv_target: float, phi, u_ref, s: float, lam: float):
+    """Newton for an equilibrium at volume change ``dv_target`` (mm^3) with the amplitude
+    ``phi . (u - u_ref) = s`` prescribed, ``lam`` its multiplier (the residual is that of the
+    energy minus ``lam phi``): three solves with one factorisation per iteration, updates damped
+    until the merit falls. Returns (converged, lam)."""
+    st = problem.state
+    fact = _Factorisation(problem)
+    res, b, y1, y2, y3, base = (st.vec.CreateVector() for _ in range(6))
+    phi_np = phi.FV().NumPy()
+    ref_np = u_ref.FV().NumPy()
+
+    def residual():
+        with ngs.TaskManager():
+            problem.energy.Apply(st.vec, res)
+            problem.volume_form.Apply(st.vec, b)
+        r = res.FV().NumPy()
+        r -= lam_now[0] * phi_np
+        r[~problem.mask] = 0.0
+        b.FV().NumPy()[~problem.mask] = 0.0
+        cv = problem.volume() - problem.v0_mm3 - dv_target
+        ca = float(phi_np @ (st.vec.FV().NumPy() - ref_np)) - s
+        r_norm, b_norm = float(np.linalg.norm(r)), float(np.linalg.norm(b.FV().NumPy()))
+        weight = b_norm / problem.compliance_mm3_per_mpa
+        merit = r_norm + abs(cv) * weight + abs(ca) * weight / problem.u_per_volume
+        return (merit if math.isfinite(merit) else math.inf), r_norm, cv, ca, b_norm
+
+    lam_now = [lam]
+    merit, r_norm, cv, ca, b_norm = residual()
+    merits = [merit]
+    for _ in range(MAX_ITER):
+        if (
+            r_norm <= RES_TOL * problem.p_scale_mpa * b_norm
+            and abs(cv) <= VOL_TOL * problem.v0_mm3
+            and abs(ca) <= VOL_TOL * problem.v0_mm3 * problem.u_per_volume
+        ):
+            return True, lam_now[0]
+        if len(merits) > STALL_ITER and merit > 0.5 * merits[-1 - STALL_ITER]:
+            return False, lam  # not halved over STALL_ITER iterations (each a factorisation)
+        fact.refresh()
+        fact.solve(res, y1)
+        y1.data *= -1.0
+        fact.solve(b, y2)
+        fact.solve(phi, y3)
+        for y in (y1, y2, y3):
+            y.FV().NumPy()[~problem.mask] = 0.0
+        bn, y1n, y2n, y3n = b.FV().NumPy(), y1.FV().NumPy(), y2.FV().NumPy(), y3.FV().NumPy()
+        mat = np.array([[bn @ y2n, bn @ y3n], [phi_np @ y2n, phi_np @ y3n]])
+        rhs = np.array([-cv - bn @ y1n, -ca - phi_np @ y1n])
+        try:
+            dp, dlam = np.linalg.solve(mat, rhs)
+        except np.linalg.LinAlgError:
+            return False, lam
+        y1.data += float(dp) * y2
+        y1.data += float(dlam) * y3
+        base.data = st.vec
+        p0, lam0, alpha = problem.p_mpa, lam_now[0], 1.0
+        for _ in range(LINE_SEARCH + 1):
+            st.vec.data = base + alpha * y1
+            problem.pressure.Set(p0 + alpha * float(dp))
+            lam_now[0] = lam0 + alpha * float(dlam)
+            trial = residual()
+            if trial[0] < merit:
+                break
+            alpha /= 2
+        else:
+            st.vec.data = base
+            problem.pressure.Set(p0)
+            return False, lam
+        merit, r_norm, cv, ca, b_norm = trial
+        merits.append(merit)
+    return False, lam
+
+
 def trace_path(
     problem: InflationProblem,
     result: InflationResult,
@@ -829,6 +1084,8 @@ def trace_path(
     to_pressure_mpa: float | None,
     on_step: StepCallback | None,
     stop_at_pcr: bool = False,
+    jump: Callable[[int, ngs.BaseVector, ngs.BaseVector], str | None] | None = None,
+    snap_steps: int | None = None,
 ) -> None:
     """Follow the path from the reference state to ``dv_end`` (mm^3), appending to
     ``result.points``. The first step is volume controlled, every later one a pseudo-arc-length
@@ -839,8 +1096,12 @@ def trace_path(
     pressure of the last state; the smallest step is that of the reference state's unit). Stops
     early when the pressure reaches ``to_pressure_mpa``, after a pressure maximum or a snap-back
     with ``stop_at_pcr``, when a step fails at the smallest size, or when after a snap-back (the
-    volume turns back) SNAP_STEPS states have passed without the path getting past its largest
-    volume again (:func:`volume_controlled`; ``result.stopped`` says where)."""
+    volume turns back) ``snap_steps`` (default SNAP_STEPS) states have passed without the path
+    getting past its largest volume again (:func:`volume_controlled`; ``result.stopped`` says
+    where). With ``jump`` (``jump(k, turn, after)``: :func:`jump_at_fixed_volume` from state k
+    and its coefficients, ``after`` the next state's), a snap-back is jumped at fixed volume as
+    soon as the volume turns back, and the path goes on from the state it landed on; a failed
+    jump is a note, and the path goes on along the unstable branches."""
     start = PathPoint(0.0, 0.0, 0, 0, 0.0)
     result.points.append(start)
     result.states.append(problem.vertex_displacement())
@@ -899,7 +1160,7 @@ def trace_path(
         if not ok:
             problem.state.vec.data = states[0]
             problem.pressure.Set(last.p_mpa)
-            if ds / 2 < min_ds:
+            if ds / 2 < (min_ds * JUMP_MIN if last.jumped else min_ds):
                 result.stopped = (
                     f"Newton did not converge beyond dV = {last.dv_mm3:.1f} mm^3 "
                     f"({last.dv_mm3 / 1000:.4f} ml) at p = {last.p_kpa:.4f} kPa (step {ds:.3g} mm^3 "
@@ -922,14 +1183,15 @@ def trace_path(
             return
         keep = volume_controlled(result.points)
         last_on = int(np.flatnonzero(keep)[-1])
-        if len(result.points) - 1 - last_on >= SNAP_STEPS:
+        cap = snap_steps or SNAP_STEPS
+        if len(result.points) - 1 - last_on >= cap:
             top, amp = result.points[last_on], result.imperfection["amplitude_h"]
             result.stopped = (
                 f"the volume turns back after dV = {top.dv_mm3:.1f} mm^3 ({top.dv_mm3 / 1000:.4f} ml, "
                 f"p = {top.p_kpa:.4f} kPa), a snap-back, and the path did not return past it in "
-                f"{SNAP_STEPS} steps on the unstable branches (it wanders among them: this solver has no "
-                f"jump at fixed volume); an imperfection larger than {amp:g} h "
-                "(--imperfection) may smooth the snap"
+                f"{cap} steps on the unstable branches (it wanders among them"
+                f"{'; the jump at fixed volume failed: see the notes' if jump is not None else ''}); "
+                f"an imperfection larger than {amp:g} h (--imperfection) may smooth the snap"
             )
             return
         buckled = _buckled(result.points) if stop_at_pcr else None
@@ -939,6 +1201,33 @@ def trace_path(
                 f"the path was stopped after the {after} (--stop-at-pcr), at {point.dv_mm3:.1f} mm^3"
             )
             return
+        if jump is not None and last_on == len(result.points) - 2:  # the volume has just turned back
+            top = result.points[last_on]
+            why = jump(last_on, states[1], states[0])
+            if why is None:
+                landed = PathPoint(problem.volume() - problem.v0_mm3, problem.p_mpa, 0, 0, 0.0, jumped=True)
+                progress.note(
+                    f"  jumped at dV {top.dv_mm3:.1f} mm3 from {top.p_kpa:.4f} to {landed.p_kpa:.4f} kPa"
+                )
+                result.points.append(landed)
+                result.states.append(problem.vertex_displacement())
+                if on_step:
+                    on_step(len(result.points) - 1, landed, problem)
+                states = [states[0]]
+                states[0].data = problem.state.vec
+                older_gap, last_dir = [], None
+                # the first step from it is volume controlled: as long in volume as the step into
+                # the turn (the arc length's ds is mostly displacement there: the landed state may
+                # lie just short of the next cell's turn)
+                ds = max(top.dv_mm3 - result.points[last_on - 1].dv_mm3, min_ds * JUMP_MIN)
+                continue
+            result.notes.append(
+                f"the jump at fixed volume after dV = {top.dv_mm3:.1f} mm^3 ({top.p_kpa:.4f} kPa) "
+                f"failed ({why}); the path goes on along the unstable branches"
+            )
+            progress.note(f"  {result.notes[-1]}")
+            problem.state.vec.data = states[0]
+            problem.pressure.Set(point.p_mpa)
         sv, sp = point.dv_mm3 - last.dv_mm3, (point.p_mpa - last.p_mpa) / k
         length = math.hypot(sv, sp)
         new_dir = (sv / length, sp / length)  # the turn of the path in the (dV, p / k) plane

@@ -78,7 +78,7 @@ class PathWriter:
                 pts = pts + problem.deformation.vec.FV().NumPy()[vd]
             self._points = pts
         v0 = problem.v0_mm3
-        on_path = point.dv_mm3 > self._top  # as inflate.volume_controlled, state by state
+        on_path = point.jumped or point.dv_mm3 > self._top  # as inflate.volume_controlled, state by state
         self._top = max(self._top, point.dv_mm3)
         self.rows.append(
             f"{k},{point.dv_mm3:.6f},{point.dv_mm3 / 1000:.9f},{point.dv_mm3 / v0:.9f},"
@@ -177,9 +177,11 @@ def result_dict(result: InflationResult, analytical_kpa: float) -> dict:
                 "p_from_kpa": 1000 * sn.p_from_mpa,
                 "p_to_kpa": 1000 * sn.p_to_mpa,
                 "unstable_steps": sn.skipped,
+                "computed": sn.computed,
             }
             for sn in result.snaps
         ],
+        "jumps": result.jumps,
         "cells": _cells(result),
         "contact_rule": CONTACT_RULE,
         "imperfection": result.imperfection,
