@@ -100,10 +100,15 @@ def test_every_stage_warning_gets_plain_advice(templates):
     # the inflation's snap-back notes, as inflate.read_snaps writes them
     from sponge_fab.solve.inflate import InflationResult, PathPoint, read_snaps
 
-    for dv in ([0.0, 1.0, 2.0, 1.5, 2.5], [0.0, 1.0, 2.0, 1.5], [0.0, 1.0, 2.0, 1.9, 2.0]):
-        points = [PathPoint(v, 1e-3 * v, 1, 1, 1.0) for v in dv]
-        if len(dv) == 5 and dv[-1] == 2.0:  # a computed jump at the turn's volume
-            points[-1] = PathPoint(2.0, 1.5e-3, 0, 0, 0.0, jumped=True)
+    paths = [
+        [PathPoint(v, 1e-3 * v, 1, 1, 1.0) for v in dv]
+        for dv in ([0.0, 1.0, 2.0, 1.5, 2.5], [0.0, 1.0, 2.0, 1.5])
+    ]
+    # a computed jump at the turn's volume
+    paths.append(
+        paths[1][:3] + [PathPoint(1.9, 1.9e-3, 1, 1, 1.0), PathPoint(2.0, 1.5e-3, 0, 0, 0.0, jumped=True)]
+    )
+    for points in paths:
         result = InflationResult("g", "side walls fixed", "coarse", 1, 1.0, 1.0, {}, points=points)
         read_snaps(result)
         texts += [f"nonlinear: {n}" for n in result.notes]

@@ -897,7 +897,7 @@ def jump_at_fixed_volume(
     st.vec.data = turn
     problem.pressure.Set(point.p_mpa)
     s, lam, ds = 0.0, 0.0, JUMP_FIRST * unit
-    history: list[tuple[float, float, float]] = [(0.0, 0.0, point.p_mpa)]  # (s, lam, p)
+    history: list[tuple[float, float]] = [(0.0, 0.0)]  # (amplitude s, energy slope lam)
     why = None
     with progress.step(f"jump at fixed volume, dV {dv_target:.1f} mm3 (from {point.p_kpa:.4f} kPa)"):
         while True:
@@ -917,7 +917,7 @@ def jump_at_fixed_volume(
                     break
                 continue
             s, lam = s + ds, lam_new
-            history.append((s, lam, problem.p_mpa))
+            history.append((s, lam))
             progress.note(
                 f"  {s:.3g} mm past the turn, energy slope {lam:.3g} N, p {1000 * problem.p_mpa:.4f} kPa"
             )
@@ -1085,7 +1085,6 @@ def trace_path(
     on_step: StepCallback | None,
     stop_at_pcr: bool = False,
     jump: Callable[[int, ngs.BaseVector, ngs.BaseVector], str | None] | None = None,
-    snap_steps: int | None = None,
 ) -> None:
     """Follow the path from the reference state to ``dv_end`` (mm^3), appending to
     ``result.points``. The first step is volume controlled, every later one a pseudo-arc-length
@@ -1096,17 +1095,20 @@ def trace_path(
     pressure of the last state; the smallest step is that of the reference state's unit). Stops
     early when the pressure reaches ``to_pressure_mpa``, after a pressure maximum or a snap-back
     with ``stop_at_pcr``, when a step fails at the smallest size, or when after a snap-back (the
-    volume turns back) ``snap_steps`` (default SNAP_STEPS) states have passed without the path
-    getting past its largest volume again (:func:`volume_controlled`; ``result.stopped`` says
+    volume turns back) SNAP_STEPS states have passed without the path getting past its largest
+    volume again (:func:`volume_controlled`; ``result.stopped`` says
     where). With ``jump`` (``jump(k, turn, after)``: :func:`jump_at_fixed_volume` from state k
     and its coefficients, ``after`` the next state's), a snap-back is jumped at fixed volume as
     soon as the volume turns back, and the path goes on from the state it landed on; a failed
     jump is a note, and the path goes on along the unstable branches."""
-    start = PathPoint(0.0, 0.0, 0, 0, 0.0)
-    result.points.append(start)
-    result.states.append(problem.vertex_displacement())
-    if on_step:
-        on_step(0, start, problem)
+
+    def record(point: PathPoint) -> None:  # a converged state, at the problem's state
+        result.points.append(point)
+        result.states.append(problem.vertex_displacement())
+        if on_step:
+            on_step(len(result.points) - 1, point, problem)
+
+    record(PathPoint(0.0, 0.0, 0, 0, 0.0))
     unit0 = step_unit(0.0)
     ds, min_ds = FIRST_STEP * unit0, MIN_STEP * unit0
     k = 1.0 / result.compliance_mm3_per_mpa
@@ -1175,21 +1177,17 @@ def trace_path(
         newest.data = problem.state.vec
         states.insert(0, newest)
         older_gap = gaps[:1]
-        result.points.append(point)
-        result.states.append(problem.vertex_displacement())
-        if on_step:
-            on_step(len(result.points) - 1, point, problem)
+        record(point)
         if to_pressure_mpa is not None and point.p_mpa >= to_pressure_mpa:
             return
         keep = volume_controlled(result.points)
         last_on = int(np.flatnonzero(keep)[-1])
-        cap = snap_steps or SNAP_STEPS
-        if len(result.points) - 1 - last_on >= cap:
+        if len(result.points) - 1 - last_on >= SNAP_STEPS:
             top, amp = result.points[last_on], result.imperfection["amplitude_h"]
             result.stopped = (
                 f"the volume turns back after dV = {top.dv_mm3:.1f} mm^3 ({top.dv_mm3 / 1000:.4f} ml, "
                 f"p = {top.p_kpa:.4f} kPa), a snap-back, and the path did not return past it in "
-                f"{cap} steps on the unstable branches (it wanders among them"
+                f"{SNAP_STEPS} steps on the unstable branches (it wanders among them"
                 f"{'; the jump at fixed volume failed: see the notes' if jump is not None else ''}); "
                 f"an imperfection larger than {amp:g} h (--imperfection) may smooth the snap"
             )
@@ -1209,10 +1207,7 @@ def trace_path(
                 progress.note(
                     f"  jumped at dV {top.dv_mm3:.1f} mm3 from {top.p_kpa:.4f} to {landed.p_kpa:.4f} kPa"
                 )
-                result.points.append(landed)
-                result.states.append(problem.vertex_displacement())
-                if on_step:
-                    on_step(len(result.points) - 1, landed, problem)
+                record(landed)
                 states = [states[0]]
                 states[0].data = problem.state.vec
                 older_gap, last_dir = [], None
