@@ -143,3 +143,29 @@ def test_every_stage_warning_gets_plain_advice(templates):
     )
     odd = advise("something new: 3 things")
     assert odd.title == "Something new" and odd.detail == "something new: 3 things"
+
+
+def test_nonlinear_section_tells_a_computed_jump_from_one_read_off_the_path(templates):
+    """A path with two snap-backs, one the path came back past by itself and one it jumped at
+    fixed volume: the report's nonlinear section names each jump's volume and pressures and how
+    it was found, in path order."""
+    from sponge_fab.report.html import ReportData, _nonlinear
+    from sponge_fab.solve.inflate import InflationResult, PathPoint, read_snaps
+
+    def pt(dv_ml: float, p_kpa: float, jumped: bool = False) -> PathPoint:
+        return PathPoint(1000.0 * dv_ml, p_kpa / 1000.0, 3, 1, 1.0, jumped=jumped)
+
+    points = [pt(0.0, 0.0), pt(5.0, 0.6), pt(10.1, 0.9096), pt(9.9, 0.905)]
+    points += [pt(10.1, 0.9011, jumped=True), pt(20.0, 1.6), pt(30.0, 2.4), pt(29.0, 2.3)]
+    points += [pt(29.8, 2.2), pt(30.5, 2.25)]
+    result = InflationResult("g", "side walls fixed", "coarse", 1000, 1.0, 1.0, {}, points=points)
+    read_snaps(result)
+    assert [sn.computed for sn in result.snaps] == [True, False]
+    design = load_design(templates / "gripper4x2.yaml")
+    html = _nonlinear(ReportData(design, "0" * 64, [], nonlinear=result))
+    first = "at 10.100 ml from 0.910 to 0.901 kPa, computed at fixed volume"
+    # the path returns to 30 ml between 29.8 ml (2.2 kPa) and 30.5 ml (2.25 kPa)
+    second = "at 30.000 ml from 2.400 to 2.214 kPa, read where the path returns"
+    assert "Snap-backs: the volume turns back" in html
+    assert first in html and second in html and html.index(first) < html.index(second)
+    assert "(9 steps)" in html

@@ -189,7 +189,7 @@ SCRIPT = r"""
   }
   const kinds = {parts: parts, shapes: shapes};
   // Each view is drawn when it first comes near the screen, so opening the page stays quick;
-  // sfRenderAll() draws every view now (used before printing and by the browser test).
+  // sfRenderAll() draws every view now (the browser test uses it; print hides the views).
   const pending = new Map();
   function draw(el) {
     if (!pending.has(el)) {
