@@ -265,11 +265,63 @@ def test_the_jumps_constrained_solve_meets_the_closed_form_stiffness(tiny_cell):
     kappa = 1.0 / float(phin @ s_phi)
     s = 1e-4
     problem.state.vec.data += s * phi
-    ok, lam = _constrained_newton(problem, dv, phi, ref, s, 0.0)
+    ok, lam = _constrained_newton(problem, dv, phi, phi, ref, s, 0.0)
     assert ok
     assert lam == pytest.approx(kappa * s, rel=1e-3)
     assert abs(problem.volume() - problem.v0_mm3 - dv) <= VOL_TOL * problem.v0_mm3
     assert float(phin @ (problem.state.vec.FV().NumPy() - ref.FV().NumPy())) == pytest.approx(s, rel=1e-9)
+    # the load along phi, the amplitude along another direction (a later step's secant): the
+    # state moves by lam S phi, so lam = s / (normal . S phi)
+    twist = ngs.GridFunction(space.fes)
+    twist.components[0].Set(ngs.CF((-(ngs.y - 15.0), ngs.x - 15.0, 0.1 * ngs.z)))
+    normal = problem.state.vec.CreateVector()
+    normal.FV().NumPy()[:] = twist.vec.FV().NumPy() * problem.u_dofs
+    normal.FV().NumPy()[:] = phin + normal.FV().NumPy() / np.linalg.norm(normal.FV().NumPy())
+    normal.data *= 1.0 / np.linalg.norm(normal.FV().NumPy())
+    normaln = normal.FV().NumPy() * problem.mask
+    problem.state.vec.data = ref
+    problem.pressure.Set(0.0)
+    assert newton(problem, dv)[0]
+    problem.state.vec.data += s * normal
+    ok, lam = _constrained_newton(problem, dv, phi, normal, ref, s, 0.0)
+    assert ok
+    assert lam == pytest.approx(s / float(normaln @ s_phi), rel=1e-3)
+    assert float(normaln @ (problem.state.vec.FV().NumPy() - ref.FV().NumPy())) == pytest.approx(s, rel=1e-9)
+
+
+def test_tangent_modes_are_eigenpairs_of_the_tangent_and_interlace_at_fixed_volume(tiny_cell):
+    """tangent_modes (the jump's test of where it lands): at the unloaded state every eigenvalue
+    nearest zero is positive, each returned pair is an eigenpair of the assembled condensed
+    tangent on the displacement dofs (free, or projected on dV/du . du = 0 for fixed volume, the
+    mode then keeping the volume), and fixing the volume, a rank-one restriction, interlaces:
+    free_i <= fixed_i <= free_i+1 (Cauchy)."""
+    import scipy.sparse as sp
+
+    from sponge_fab.solve.inflate import tangent_modes
+
+    design, body, space = tiny_cell
+    problem = build_problem(space)
+    linear_compliance(problem)
+    free_vals, free_modes = tangent_modes(problem, 4, fixed_volume=False)
+    vol_vals, vol_modes = tangent_modes(problem, 4, fixed_volume=True)
+    assert all(v > 0 for v in free_vals) and free_vals == sorted(free_vals)
+    data, indices, indptr = problem.energy.mat.CSR()  # assembled by tangent_modes, at u = 0
+    n = problem.energy.mat.height
+    ud = problem.u_dofs
+    K = sp.csr_matrix((data, indices, indptr), shape=(n, n))[ud][:, ud]
+    b = problem.state.vec.CreateVector()
+    problem.volume_form.Apply(problem.state.vec, b)
+    bn = b.FV().NumPy()[ud] / np.linalg.norm(b.FV().NumPy()[ud])
+    for lam, mode in zip(free_vals, free_modes, strict=True):
+        m = mode[ud]
+        assert np.linalg.norm(K @ m - lam * m) <= 5e-3 * lam  # Lanczos to 1e-5: pairs 1e-2 apart
+    for lam, mode in zip(vol_vals, vol_modes, strict=True):
+        m = mode[ud]
+        km = K @ m
+        assert abs(float(bn @ m)) <= 1e-8
+        assert np.linalg.norm(km - bn * float(bn @ km) - lam * m) <= 5e-3 * lam
+    for i in range(3):
+        assert free_vals[i] * (1 - 1e-6) <= vol_vals[i] <= free_vals[i + 1] * (1 + 1e-6)
 
 
 # ---- pore widths and contact onsets -------------------------------------------------------------
@@ -678,11 +730,14 @@ def test_a_snap_back_the_path_cannot_pass_stops_it_with_the_reason(short_cell, m
     """The short cell's volume turns back after its pressure maximum (a snap-back) and its path
     does not come back past that volume soon: after SNAP_STEPS states on the unstable branches
     the run stops, says where and why, and keeps its states; the volume-controlled reading marks
-    the states after the turn. The jump at fixed volume is tried first and fails on this cell (its
-    descent meets a second instability: docs/inflate.md); that is a note, not a silent fallback."""
+    the states after the turn. The jump at fixed volume is tried first: its descent comes to rest
+    on a saddle (an equilibrium at the volume whose tangent at fixed volume has negative
+    eigenvalues: docs/inflate.md), which is no state the experiment rests in, so with one descent
+    allowed the jump fails; that is a note, not a silent fallback."""
     from sponge_fab.solve import inflate as inflate_module
 
     monkeypatch.setattr(inflate_module, "SNAP_STEPS", 8)
+    monkeypatch.setattr(inflate_module, "JUMP_STAGES", 1)  # the default's two more take 20 min
     design, body, _ = short_cell
     # 0.01 h: the amplitude at which this cell's volume turns back (docs/inflate.md)
     r = inflate(design, periodic=True, body=body, to_volume_mm3=60000.0, imperfection_h=0.01)
@@ -696,7 +751,10 @@ def test_a_snap_back_the_path_cannot_pass_stops_it_with_the_reason(short_cell, m
     assert r.pcr is not None and r.pcr.rule == "snap-back" and r.pcr.p_mpa == pytest.approx(top.p_mpa)
     assert r.snaps == [] and any("did not return to it" in n for n in r.notes)
     (tried,) = r.jumps
-    assert tried["failed"] and tried["dv_mm3"] == pytest.approx(top.dv_mm3)
+    assert "still unstable at fixed volume" in tried["failed"]
+    assert tried["dv_mm3"] == pytest.approx(top.dv_mm3)
+    (stage,) = tried["stages"]  # an equilibrium at the turn's volume, a saddle there
+    assert stage["fixed_volume_eigenvalues"][0] < 0 < stage["distance"]
     assert any(n.startswith("the jump at fixed volume after dV") and "failed" in n for n in r.notes)
 
 

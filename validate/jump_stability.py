@@ -11,7 +11,8 @@ named; prints one line per state checked.
 
 The eigenvalues are those of the tangent on the displacement coefficients (the element pressures
 condensed out, Euclidean metric: their signs, not their sizes, carry over to the mass metric), by
-Lanczos on its inverse through the problem's own factorisation (4 nearest zero, ARPACK). The
+Lanczos on its inverse through the problem's own factorisation (4 nearest zero, ARPACK;
+`inflate.tangent_modes`, which the jump uses to test where it lands). The
 check refactorises the tangent at the state, so the next step's first chord uses that
 factorisation: the path's iteration counts may differ from a run without it, its states do not.
 Measured on the walled gripper (docs/inflate.md, "The gripper past its snap-backs").
@@ -23,10 +24,6 @@ import argparse
 import sys
 import time
 from pathlib import Path
-
-import ngsolve as ngs
-import numpy as np
-from scipy.sparse.linalg import LinearOperator, eigsh
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -40,37 +37,10 @@ NEAREST = 4  # eigenvalues nearest zero
 
 def nearest_eigenvalues(problem: inf.InflationProblem) -> tuple[list[float], list[float]]:
     """(at fixed pressure, at fixed volume): the NEAREST eigenvalues of the tangent at the
-    problem's state nearest zero, ascending."""
-    fact = inf._Factorisation(problem)
-    fact.refresh()
-    st, ud, mask = problem.state, problem.u_dofs, problem.mask
-    assert ud is not None
-    x, y, b, kb = (st.vec.CreateVector() for _ in range(4))
-    with ngs.TaskManager():
-        problem.volume_form.Apply(st.vec, b)
-    b.FV().NumPy()[~mask] = 0.0
-    fact.solve(b, kb)
-    bn, kbn = b.FV().NumPy().copy(), kb.FV().NumPy().copy()
-    kbn[~mask] = 0.0
-    btkb = float(bn @ kbn)
-    n = int(ud.sum())
-
-    def apply(v: np.ndarray, fixed_volume: bool) -> np.ndarray:
-        x.FV().NumPy()[:] = 0.0
-        x.FV().NumPy()[ud] = v
-        fact.solve(x, y)
-        out = y.FV().NumPy().copy()
-        out[~mask] = 0.0
-        if fixed_volume:  # the bordered system's displacement block
-            out -= kbn * (float(bn @ out) / btkb)
-        return out[ud]
-
-    found = []
-    for fixed_volume in (False, True):
-        op = LinearOperator((n, n), matvec=lambda v, f=fixed_volume: apply(v, f), dtype=float)
-        inverse = eigsh(op, k=NEAREST, which="LM", tol=1e-5, return_eigenvectors=False, maxiter=500)
-        found.append(sorted(1.0 / float(mu) for mu in inverse))
-    return found[0], found[1]
+    problem's state nearest zero, ascending (:func:`sponge_fab.solve.inflate.tangent_modes`)."""
+    at_p, _ = inf.tangent_modes(problem, NEAREST, fixed_volume=False)
+    at_v, _ = inf.tangent_modes(problem, NEAREST, fixed_volume=True)
+    return at_p, at_v
 
 
 def main() -> None:

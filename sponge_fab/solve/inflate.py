@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 import ngsolve as ngs
 import numpy as np
 from ngsolve import Cof, Det, Grad, Id, Trace, log, specialcf
+from scipy.sparse.linalg import LinearOperator, eigsh
 
 from sponge_fab import progress
 from sponge_fab.analytical import predict
@@ -96,11 +97,14 @@ LATER_BUCKLE = 1.25
 # this reaches past one whole group into the next (the periodic L36 cell: eight three-lobe modes
 # within 0.8 %, then the two-lobe ones)
 SEED_EXTRA = 4
-# A snap-back is jumped at fixed volume (:func:`jump_at_fixed_volume`): steps of the amplitude
-# along the path's direction past the turn, as multiples of that last step's displacement (first
-# JUMP_FIRST, grown by GROW after each converged one up to JUMP_MAX, halved on failure down to
-# JUMP_MIN), at most JUMP_STEPS of them, given up if the energy has only risen after JUMP_UPHILL;
-# the state it rests in must differ from the turning state by JUMP_DISTINCT (relative |u|).
+# A snap-back is jumped at fixed volume (:func:`jump_at_fixed_volume`), in at most JUMP_STAGES
+# descents (a descent that ends on a saddle goes on along its unstable mode); each descent takes
+# steps of the amplitude as multiples of the path's last step past the turn (first JUMP_FIRST,
+# grown by GROW after each converged one up to JUMP_MAX, halved on failure down to JUMP_MIN), at
+# most JUMP_STEPS of them, given up if the energy has only risen after JUMP_UPHILL; the state it
+# rests in must be stable at fixed volume and differ from the turning state by JUMP_DISTINCT
+# (relative |u|).
+JUMP_STAGES = 3
 JUMP_FIRST = 0.5
 JUMP_MAX = 8.0
 JUMP_MIN = 1 / 64
@@ -873,74 +877,67 @@ def jump_at_fixed_volume(
     far: ``turn``, its coefficients; ``after``, the next state's, on the unstable branch).
 
     There the only equilibrium close by is the turning state itself, so Newton at that volume
-    cannot leave it. The jump follows instead a family of constrained states at that fixed volume:
-    the amplitude ``s = phi . (u - u_top)`` along the path's direction past the turn (``phi``, the
-    unit displacement part of ``after - turn``, where the buckle grows) is prescribed, with its
-    Lagrange multiplier ``lam = dW/ds`` (the energy's slope at fixed volume; 0 at equilibrium) and
-    the pressure that of the volume. ``s`` grows in steps until ``lam``, negative while the energy
-    falls, turns positive again: past the energy's valley, where the body comes to rest. From the
-    state of the last negative ``lam`` Newton at that volume alone finds the equilibrium in the
-    valley. Leaves ``problem`` at it and returns None; or restores ``turn`` and returns why it
-    failed. Each jump goes to ``result.jumps``."""
+    cannot leave it. The jump descends the energy at that volume instead, in stages
+    (:func:`_descend`): the first along the path's direction past the turn (the unit
+    displacement part of ``after - turn``, where the buckle grows). A stage ends in an
+    equilibrium at the volume; it is a rest state only if the tangent at fixed volume has no
+    negative eigenvalue (:func:`tangent_modes`). Where it has one (a saddle: the descent met a
+    second instability), the next stage descends from there along that eigenvalue's mode, up to
+    JUMP_STAGES stages. The rest state must also lie JUMP_DISTINCT from the turning state. Leaves
+    ``problem`` at it and returns None; or restores ``turn`` and returns why it failed. Each jump
+    goes to ``result.jumps``, with every stage's amplitudes, slopes and eigenvalues."""
     t0 = time.perf_counter()
     st = problem.state
     point = result.points[top]
     dv_target = point.dv_mm3
-    log = {"dv_mm3": dv_target, "p_from_kpa": point.p_kpa, "method": "fixed-volume descent along the path"}
+    log: dict = {
+        "dv_mm3": dv_target,
+        "p_from_kpa": point.p_kpa,
+        "method": "fixed-volume descent",
+        "stages": [],
+    }
     result.jumps.append(log)
-    phi, ref = st.vec.CreateVector(), st.vec.CreateVector()
+    phi = st.vec.CreateVector()
     u_dofs = problem.u_dofs
     assert u_dofs is not None
     unit = _direction(phi, after, turn, u_dofs)  # the path's last step (coefficient norm)
-    if not unit > 0:
-        return "the path's step past the turn has no displacement"
+    why = None if unit > 0 else "the path's step past the turn has no displacement"
     st.vec.data = turn
     problem.pressure.Set(point.p_mpa)
-    s, lam, ds = 0.0, 0.0, JUMP_FIRST * unit
-    history: list[tuple[float, float]] = [(0.0, 0.0)]  # (amplitude s, energy slope lam)
-    why = None
+    u_top = turn.FV().NumPy() * u_dofs
     with progress.step(f"jump at fixed volume, dV {dv_target:.1f} mm3 (from {point.p_kpa:.4f} kPa)"):
-        while True:
-            if len(history) > JUMP_STEPS:
-                why = f"the energy did not level off within {JUMP_STEPS} steps"
+        while why is None:
+            stage: dict = {}
+            log["stages"].append(stage)
+            why = _descend(problem, dv_target, phi, unit, stage)
+            if why is not None:
                 break
-            ref.data = st.vec
-            p_saved = problem.p_mpa
-            st.vec.data += ds * phi  # the predictor: the last state moved along the secant
-            ok, lam_new = _constrained_newton(problem, dv_target, phi, ref, ds, lam)
-            if not ok:
-                st.vec.data = ref
-                problem.pressure.Set(p_saved)
-                ds /= 2
-                if ds < JUMP_MIN * unit:
-                    why = f"Newton did not converge {s:.3g} mm (coefficient norm) past the turn"
-                    break
-                continue
-            s, lam = s + ds, lam_new
-            history.append((s, lam))
-            progress.note(
-                f"  {s:.3g} mm past the turn, energy slope {lam:.3g} N, p {1000 * problem.p_mpa:.4f} kPa"
-            )
-            if lam > 0 and any(h[1] < 0 for h in history):
-                break  # past the valley
-            if lam > 0 and len(history) > JUMP_UPHILL:
-                why = "the energy rises along the path's direction past the turn"
-                break
-            _direction(phi, st.vec, ref, u_dofs)
-            ds = min(ds * GROW, JUMP_MAX * unit)
-        if why is None:  # the valley lies between the last two amplitudes
-            _valley(problem, dv_target, phi, ref, ds, history[-2][1], lam, log)
-            ok, iters, _ = newton(problem, dv_target)  # at rest in it: the volume alone
-            u, u_top = st.vec.FV().NumPy() * u_dofs, turn.FV().NumPy() * u_dofs
+            values, modes = tangent_modes(problem)
+            u = st.vec.FV().NumPy() * u_dofs
             moved = float(np.linalg.norm(u - u_top)) / max(float(np.linalg.norm(u_top)), 1e-30)
-            if not ok:
-                why = "Newton at fixed volume did not converge from the bottom of the energy's valley"
-            elif moved < JUMP_DISTINCT:
-                why = f"the path came back to the turning state (|du| / |u| = {moved:.3f})"
-            log["distance"] = moved
-    log["amplitude_steps"] = len(history) - 1
-    log["amplitudes"] = [h[0] for h in history]
-    log["energy_slopes"] = [h[1] for h in history]
+            stage.update(p_kpa=1000.0 * problem.p_mpa, distance=moved, fixed_volume_eigenvalues=values)
+            progress.note(
+                f"  stage {len(log['stages'])}: at rest? {1000 * problem.p_mpa:.4f} kPa, |du| / |u| = "
+                f"{moved:.3f} from the turn, eigenvalues at fixed volume "
+                + ", ".join(f"{v:.3g}" for v in values)
+            )
+            if values[0] > 0:
+                if moved < JUMP_DISTINCT:
+                    why = f"the descent came back to the turning state (|du| / |u| = {moved:.3f})"
+                log["distance"] = moved
+                break
+            if len(log["stages"]) == JUMP_STAGES:
+                why = (
+                    f"after {JUMP_STAGES} descent{'s' if JUMP_STAGES > 1 else ''} the state is still "
+                    f"unstable at fixed volume (lowest "
+                    f"eigenvalue {values[0]:.3g})"
+                )
+                break
+            # a saddle: descend along its unstable mode, onwards (away from the turn)
+            mode = modes[0]
+            sign = 1.0 if float(mode @ (u - u_top)) >= 0 else -1.0
+            phi.FV().NumPy()[:] = sign * mode
+    log["amplitude_steps"] = sum(len(sg.get("amplitudes", [])) - 1 for sg in log["stages"])
     log["time_s"] = time.perf_counter() - t0
     if why is not None:
         st.vec.data = turn
@@ -951,8 +948,132 @@ def jump_at_fixed_volume(
     return None
 
 
+def _descend(problem: InflationProblem, dv_target: float, phi, unit: float, log: dict) -> str | None:
+    """One stage of a jump: from the problem's state, a descent of the energy at volume change
+    ``dv_target`` starting along ``phi`` (a unit displacement direction), through constrained
+    states: under a generalised load ``lam load`` the amplitude along the descent's own last
+    secant (first ``phi``) is prescribed, and ``lam``, the energy's slope along ``load`` (negative
+    while the energy falls), is its Lagrange multiplier (:func:`_constrained_newton`). The load
+    turns with the secant (each step descends along the direction the last one took), as long as
+    Newton can follow: turning it changes the family of states, and where a step fails at every
+    size down to JUMP_MIN x ``unit`` the load is held from then on at that of the last converged
+    state, whose equilibrium it is (``log["load_held_at"]``: the amplitude). Steps start at
+    JUMP_FIRST x ``unit``, grow by GROW after a converged one up to JUMP_MAX x ``unit`` and are
+    halved on failure. When ``lam`` turns positive again (past the energy's valley), regula falsi
+    finds the valley's bottom (:func:`_valley`) and Newton at the volume alone the equilibrium
+    there. Leaves the problem at it and returns None, or returns why not (the state is then
+    undefined). ``log`` gets the amplitudes, slopes and valley guesses."""
+    st = problem.state
+    load, held, normal, ref = (st.vec.CreateVector() for _ in range(4))
+    load.data, held.data, normal.data = phi, phi, phi
+    u_dofs = problem.u_dofs
+    assert u_dofs is not None
+    s, lam, ds = 0.0, 0.0, JUMP_FIRST * unit
+    turning = True
+    history: list[tuple[float, float]] = [(0.0, 0.0)]  # (amplitude s, energy slope lam)
+    why = None
+    while True:
+        if len(history) > JUMP_STEPS:
+            why = f"the energy did not level off within {JUMP_STEPS} steps"
+            break
+        ref.data = st.vec
+        p_saved = problem.p_mpa
+        st.vec.data += ds * normal  # the predictor: the last state moved along the secant
+        ok, lam_new = _constrained_newton(problem, dv_target, load, normal, ref, ds, lam)
+        if not ok:
+            st.vec.data = ref
+            problem.pressure.Set(p_saved)
+            ds /= 2
+            if ds < JUMP_MIN * unit and turning:  # hold the load of the last state from now on
+                turning = False
+                load.data = held
+                ds = JUMP_FIRST * unit
+                log["load_held_at"] = s
+            elif ds < JUMP_MIN * unit:
+                why = f"Newton did not converge {s:.3g} mm (coefficient norm) along the descent"
+                break
+            continue
+        s, lam = s + ds, lam_new
+        history.append((s, lam))
+        held.data = load  # the load the present state is in equilibrium with
+        progress.note(
+            f"  {s:.3g} mm along the descent, energy slope {lam:.3g} N, p {1000 * problem.p_mpa:.4f} kPa"
+        )
+        if lam > 0 and any(h[1] < 0 for h in history):
+            break  # past the valley
+        if lam > 0 and len(history) > JUMP_UPHILL:
+            why = "the energy rises along the descent's direction"
+            break
+        _direction(normal, st.vec, ref, u_dofs)
+        if turning:
+            load.data = normal
+        ds = min(ds * GROW, JUMP_MAX * unit)
+    if why is None:  # the valley lies between the last two amplitudes
+        _valley(problem, dv_target, load, normal, ref, ds, history[-2][1], lam, log)
+        if not newton(problem, dv_target)[0]:  # at rest in it: the volume alone
+            why = "Newton at fixed volume did not converge from the bottom of the energy's valley"
+    log["amplitudes"] = [h[0] for h in history]
+    log["energy_slopes"] = [h[1] for h in history]
+    return why
+
+
+def tangent_modes(
+    problem: InflationProblem, k: int = 4, fixed_volume: bool = True
+) -> tuple[list[float], list]:
+    """The ``k`` eigenvalues nearest zero of the condensed tangent at the problem's state, on the
+    displacement coefficients (Euclidean metric: their signs, not their sizes, carry over to the
+    mass metric), ascending, and their unit modes (full coefficient vectors, numpy). With
+    ``fixed_volume`` the tangent is restricted to the displacements that keep the volume
+    (``dV/du . du = 0``): the Hessian of the energy at fixed volume, whose lowest eigenvalue is
+    positive at a state the experiment can rest in. By Lanczos (ARPACK) on the tangent's inverse
+    through the problem's factorisation, refactorised here; a negative eigenvalue far from zero
+    (larger in size than the k nearest) would be missed: near a snap-back the unstable ones are
+    small."""
+    fact = _Factorisation(problem)
+    fact.refresh()
+    st, ud, mask = problem.state, problem.u_dofs, problem.mask
+    assert ud is not None
+    x, y, b, kb = (st.vec.CreateVector() for _ in range(4))
+    with ngs.TaskManager():
+        problem.volume_form.Apply(st.vec, b)
+    b.FV().NumPy()[~mask] = 0.0
+    fact.solve(b, kb)
+    bn, kbn = b.FV().NumPy().copy(), kb.FV().NumPy().copy()
+    kbn[~mask] = 0.0
+    btkb = float(bn @ kbn)
+
+    def apply(v: np.ndarray) -> np.ndarray:
+        x.FV().NumPy()[:] = 0.0
+        x.FV().NumPy()[ud] = v
+        fact.solve(x, y)
+        out = y.FV().NumPy().copy()
+        out[~mask] = 0.0
+        if fixed_volume:  # the bordered system's displacement block
+            out -= kbn * (float(bn @ out) / btkb)
+        return out[ud]
+
+    n = int(ud.sum())
+    op = LinearOperator((n, n), matvec=apply, dtype=float)
+    inverse, vectors = eigsh(op, k=k, which="LM", tol=1e-5, maxiter=500)
+    order = np.argsort(1.0 / inverse)
+    modes = []
+    for i in order:
+        full = np.zeros(problem.state.vec.size)
+        full[ud] = vectors[:, i]
+        modes.append(full / np.linalg.norm(full))
+    return [1.0 / float(inverse[i]) for i in order], modes
+
+
 def _valley(
-    problem: InflationProblem, dv_target: float, phi, ref, ds: float, lam_lo: float, lam_hi: float, log: dict
+    problem: InflationProblem,
+    dv_target: float,
+    phi,
+    normal,
+    ref,
+    ds: float,
+    lam_lo: float,
+    lam_hi: float,
+    log: dict,
 ) -> None:
     """The bottom of the energy's valley on the last step of a jump (from ``ref``, amplitude 0
     along ``phi``, slope ``lam_lo`` < 0, to the present state, amplitude ``ds``, slope ``lam_hi`` >
@@ -971,7 +1092,7 @@ def _valley(
         t = a[0] + (b[0] - a[0]) * (-a[1]) / (b[1] - a[1])
         w = (t - a[0]) / (b[0] - a[0])
         st.vec.data = (1.0 - w) * lo + w * hi
-        ok, lam_t = _constrained_newton(problem, dv_target, phi, ref, t, a[1] + w * (b[1] - a[1]))
+        ok, lam_t = _constrained_newton(problem, dv_target, phi, normal, ref, t, a[1] + w * (b[1] - a[1]))
         tries.append((t, lam_t if ok else None))
         if not ok:
             st.vec.data = hi
@@ -1003,15 +1124,20 @@ def _direction(out, a, b, u_dofs: np.ndarray) -> float:
     return length
 
 
-def _constrained_newton(problem: InflationProblem, dv_target: float, phi, u_ref, s: float, lam: float):
-    """Newton for an equilibrium at volume change ``dv_target`` (mm^3) with the amplitude
-    ``phi . (u - u_ref) = s`` prescribed, ``lam`` its multiplier (the residual is that of the
-    energy minus ``lam phi``): three solves with one factorisation per iteration, updates damped
-    until the merit falls. Returns (converged, lam)."""
+def _constrained_newton(
+    problem: InflationProblem, dv_target: float, phi, normal, u_ref, s: float, lam: float
+):
+    """Newton for an equilibrium at volume change ``dv_target`` (mm^3) under a generalised load
+    ``lam phi`` (the residual is that of the energy minus ``lam phi``: ``lam`` is the energy's
+    slope along ``phi``), with the amplitude ``normal . (u - u_ref) = s`` prescribed (``lam`` its
+    multiplier): three solves with one factorisation per iteration, updates damped until the merit
+    falls. ``phi`` stays the same along a jump, so its states form one family, whichever
+    ``normal`` each step takes. Returns (converged, lam)."""
     st = problem.state
     fact = _Factorisation(problem)
     res, b, y1, y2, y3, base = (st.vec.CreateVector() for _ in range(6))
     phi_np = phi.FV().NumPy()
+    normal_np = normal.FV().NumPy()
     ref_np = u_ref.FV().NumPy()
 
     def residual():
@@ -1023,7 +1149,7 @@ def _constrained_newton(problem: InflationProblem, dv_target: float, phi, u_ref,
         r[~problem.mask] = 0.0
         b.FV().NumPy()[~problem.mask] = 0.0
         cv = problem.volume() - problem.v0_mm3 - dv_target
-        ca = float(phi_np @ (st.vec.FV().NumPy() - ref_np)) - s
+        ca = float(normal_np @ (st.vec.FV().NumPy() - ref_np)) - s
         r_norm, b_norm = float(np.linalg.norm(r)), float(np.linalg.norm(b.FV().NumPy()))
         weight = b_norm / problem.compliance_mm3_per_mpa
         merit = r_norm + abs(cv) * weight + abs(ca) * weight / problem.u_per_volume
@@ -1049,8 +1175,8 @@ def _constrained_newton(problem: InflationProblem, dv_target: float, phi, u_ref,
         for y in (y1, y2, y3):
             y.FV().NumPy()[~problem.mask] = 0.0
         bn, y1n, y2n, y3n = b.FV().NumPy(), y1.FV().NumPy(), y2.FV().NumPy(), y3.FV().NumPy()
-        mat = np.array([[bn @ y2n, bn @ y3n], [phi_np @ y2n, phi_np @ y3n]])
-        rhs = np.array([-cv - bn @ y1n, -ca - phi_np @ y1n])
+        mat = np.array([[bn @ y2n, bn @ y3n], [normal_np @ y2n, normal_np @ y3n]])
+        rhs = np.array([-cv - bn @ y1n, -ca - normal_np @ y1n])
         try:
             dp, dlam = np.linalg.solve(mat, rhs)
         except np.linalg.LinAlgError:
