@@ -1131,8 +1131,8 @@ def _constrained_newton(
     ``lam phi`` (the residual is that of the energy minus ``lam phi``: ``lam`` is the energy's
     slope along ``phi``), with the amplitude ``normal . (u - u_ref) = s`` prescribed (``lam`` its
     multiplier): three solves with one factorisation per iteration, updates damped until the merit
-    falls. ``phi`` stays the same along a jump, so its states form one family, whichever
-    ``normal`` each step takes. Returns (converged, lam)."""
+    falls. A state solved for one ``phi`` is not an equilibrium under another: a caller that
+    turns ``phi`` between steps (:func:`_descend`) changes the family. Returns (converged, lam)."""
     st = problem.state
     fact = _Factorisation(problem)
     res, b, y1, y2, y3, base = (st.vec.CreateVector() for _ in range(6))
