@@ -8,7 +8,12 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import runpy
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import ngsolve as ngs
@@ -663,6 +668,66 @@ def test_the_json_and_the_curve_carry_the_jump(tmp_path):
     assert any(n.startswith("snap-back at dV = 3000.0 mm^3") for n in record["notes"])
     plot_pv(result, 0.9, tmp_path / "pv.png")
     assert (tmp_path / "pv.png").stat().st_size > 0
+
+
+def test_an_interrupt_inside_a_jump_closes_its_log_and_says_where():
+    """inflate's handler of Ctrl-C / SIGTERM (with ``interruptible``): the path's end, the signal
+    and a jump that was under way, marked failed (a finished jump keeps its own record)."""
+    from sponge_fab.solve.inflate import _interrupted
+
+    result = InflationResult("x", "periodic 2x2 cell", "coarse", 1, 1.0, 1.0, {})
+    result.points = _path([0.0, 1500.0, 2500.0], [0.0, 0.001, 0.0015])
+    result.jumps = [{"dv_mm3": 1.0, "p_to_kpa": 1.0}, {"dv_mm3": 2500.0, "stages": [{}]}]
+    _interrupted(result, signal.SIGTERM)
+    assert result.interrupted == 15
+    assert (
+        result.stopped
+        == "interrupted (SIGTERM) after 2 steps, at dV = 2500.0 mm^3 (2.5000 ml), p = 1.5000 kPa"
+    )
+    assert "failed" not in result.jumps[0]
+    assert result.jumps[1]["failed"] == "interrupted (SIGTERM) during the jump"
+
+
+def test_ctrl_c_ends_the_path_and_keeps_what_it_computed(tmp_path, templates):
+    """A real SIGINT to ``sponge-fab inflate`` once it has written two states (the short periodic
+    cell, no imperfection, so no buckling solve): exit 130, one line that says where and what was
+    kept, no traceback; the JSON, inflate.json, pv.csv, pv.png and the series all hold the same
+    converged states."""
+    design = tmp_path / "short.yaml"
+    design.write_text((templates / "paper_L36.yaml").read_text().replace("L: 36 ", "L: 12 "))
+    out = tmp_path / "inflate"
+    root = Path(__file__).resolve().parents[1]
+    args = ["inflate", str(design), "-o", str(out), "--periodic", "--json", "--imperfection", "0"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sponge_fab", *args, "--to-volume", "1000"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=root,
+        env={**os.environ, "PYTHONPATH": str(root)},
+    )
+    csv_path, deadline = out / "pv.csv", time.monotonic() + 600
+    while not (csv_path.exists() and len(csv_path.read_text().splitlines()) >= 4):  # header + 3 states
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no three states in 10 min"
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
+    last = stderr.strip().splitlines()[-1]
+    assert last.startswith("inflate: interrupted (Ctrl-C) after ") and last.endswith(f"up to there in {out}")
+    assert "\ninterrupted\n" not in stderr  # the command reported it; no second word from the entry point
+    data = json.loads(stdout[stdout.index("{") :])
+    assert data["stopped"].startswith("interrupted (Ctrl-C) after ")
+    assert json.loads((out / "inflate.json").read_text())["stopped"] == data["stopped"]
+    rows = list(csv.DictReader(csv_path.open()))
+    assert len(rows) == len(data["steps"]) >= 3
+    assert [float(r["p_kpa"]) for r in rows] == pytest.approx([st["p_kpa"] for st in data["steps"]])
+    assert (out / "pv_states.pvd").read_text().count("<DataSet") == len(rows)
+    assert len(list((out / "pv_states").glob("*.vtu"))) == len(rows)
+    assert (out / "pv.png").stat().st_size > 0
+    assert f"after {len(rows) - 1} steps" in data["stopped"]
 
 
 def test_a_path_without_snap_back_is_all_volume_controlled():

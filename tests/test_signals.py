@@ -194,7 +194,8 @@ def test_an_interrupt_that_surfaces_as_another_error_is_reported_as_interrupted(
         raise ImportError("initialization failed")
 
     monkeypatch.setattr(export, "export_body", import_interrupted)
-    monkeypatch.setattr(signals, "_received", [])
+    monkeypatch.setattr(signals, "_received", [])  # a fresh record of signals, none reported yet
+    monkeypatch.setattr(signals, "_reported_upto", [0])
     res = CliRunner().invoke(app, ["body", str(templates / "fluidic2x1.yaml"), "-o", str(tmp_path / "o")])
     assert res.exit_code == 130 and res.stderr == "interrupted\n"
     assert list(tmp_path.iterdir()) == []
@@ -224,3 +225,34 @@ def test_a_signal_during_argument_parsing_is_reported(sig, monkeypatch, capsys):
             signal.signal(s, h)
     assert exc.value.code == 128 + sig
     assert capsys.readouterr().err == "interrupted\n"
+
+
+@pytest.mark.parametrize("by_another_thread", [False, True])
+def test_a_held_signal_arrives_right_after_the_block(by_another_thread):
+    """interrupts.held: Ctrl-C inside the block (sent to this thread, or received by another one,
+    as NGSolve's worker threads may) raises only once the block is done, to the handler of before."""
+    import threading
+
+    from sponge_fab import interrupts
+
+    def send() -> None:
+        signal.pthread_kill(threading.get_ident(), signal.SIGINT)  # to the thread that runs this
+
+    done = []
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)  # importing the CLI set its own
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with interrupts.held():
+                if by_another_thread:
+                    worker = threading.Thread(target=send)
+                    worker.start()
+                    worker.join()
+                else:
+                    send()
+                time.sleep(0.2)  # a handler would have run by now
+                done.append("block")
+            done.append("after")
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert done == ["block"]

@@ -117,7 +117,7 @@ def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
         except KeyboardInterrupt as exc:
             _interrupted(before, getattr(exc, "signum", signal.SIGINT))
         except Exception as exc:
-            during = signals.received()[seen:]  # signals that arrived while this command ran
+            during = signals.unreported(seen)  # signals that arrived while this command ran, unreported
             if during:  # e.g. Ctrl-C inside a C extension's import: an ImportError
                 _interrupted(before, during[-1])
             if not isinstance(exc, SpongeError):

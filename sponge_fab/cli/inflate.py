@@ -9,8 +9,19 @@ from typing import Annotated
 
 import typer
 
+from sponge_fab import interrupts
 from sponge_fab.choices import FIDELITIES, IMPERFECTION_H, SEED_WINDOW
-from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, example, user_errors
+from sponge_fab.cli import signals
+from sponge_fab.cli.app import (
+    DesignFile,
+    JsonFlag,
+    app,
+    choice,
+    console,
+    err_console,
+    example,
+    user_errors,
+)
 from sponge_fab.errors import DesignError, StageError
 
 
@@ -90,6 +101,11 @@ def inflate_cmd(
 
     output.mkdir(parents=True, exist_ok=True)
     writer = PathWriter(output)
+
+    def on_step(k, point, problem) -> None:  # a state's CSV row, VTU and PVD entry go in together
+        with interrupts.held():
+            writer(k, point, problem)
+
     with progress.reporting():
         result = inflate(
             design,
@@ -98,10 +114,11 @@ def inflate_cmd(
             to_volume_mm3=None if to_volume is None else 1000.0 * to_volume,
             to_pressure_mpa=None if to_pressure is None else to_pressure / 1000.0,
             imperfection_h=imperfection,
-            on_step=writer,
+            on_step=on_step,
             stop_at_pcr=stop_at_pcr,
             seed_window=seed_window,
             jump=jump,
+            interruptible=True,
         )
         analytical_kpa = min(c.pcr_kpa for c in predict(design))
         with progress.step("writing pv.png and inflate.json"):
@@ -110,6 +127,16 @@ def inflate_cmd(
         print(json.dumps(result_dict(result, analytical_kpa), indent=2))
     else:
         _print(result, analytical_kpa, paths)
+    if result.interrupted:  # Ctrl-C / SIGTERM ended the path: what it computed is read and kept
+        signals.mark_reported()
+        err_console.print(
+            f"inflate: {result.stopped}; kept pv.csv, pv.png, inflate.json and the series up to there "
+            f"in {output}",
+            highlight=False,
+            soft_wrap=True,
+            markup=False,
+        )
+        raise typer.Exit(128 + result.interrupted)
     if result.stopped:
         raise StageError(f"inflate: {result.stopped}; kept pv.csv and the series up to there in {output}")
 

@@ -15,13 +15,13 @@ import json
 import os
 import re
 import shutil
-import signal
 import tempfile
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path, PurePosixPath
 from typing import Any
 
+from sponge_fab import interrupts
 from sponge_fab.errors import DesignError, StageError
 
 MANIFEST_NAME = "manifest.json"
@@ -306,27 +306,12 @@ def atomic_output_dir(out: str | Path, protect: Iterable[str | Path] = ()) -> It
         _remove_created(created)
         raise
     try:
-        with _signals_held():
+        with interrupts.held():
             _swap_in(tmp, out.absolute())
             _committed.append(out)
     except OSError as exc:
         shutil.rmtree(tmp, ignore_errors=True)
         raise StageError(f"{out}: cannot move the finished output into place ({exc.strerror})") from None
-
-
-@contextmanager
-def _signals_held() -> Iterator[None]:
-    """Hold SIGINT and SIGTERM back while the swap runs (they arrive right after it)."""
-    held = {signal.SIGINT, signal.SIGTERM}
-    try:
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
-    except (AttributeError, OSError, ValueError):  # no pthread_sigmask here
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 _RENAME_EXCHANGE = 2

@@ -39,6 +39,7 @@ Units: mm, N, MPa inside; the result reports kPa and mm^3.
 from __future__ import annotations
 
 import math
+import signal
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -223,6 +224,8 @@ class InflationResult:
     snaps: list[Snap] = field(default_factory=list)  # the jumps of the volume-controlled path
     # each jump computed at fixed volume (jump_at_fixed_volume): how, and what it cost
     jumps: list[dict] = field(default_factory=list)
+    # the signal (SIGINT 2, SIGTERM 15) that ended the path, with inflate(interruptible=True)
+    interrupted: int | None = None
 
     @property
     def pcr_kpa(self) -> float | None:
@@ -612,6 +615,7 @@ def inflate(
     stop_at_pcr: bool = False,
     seed_window: float = SEED_WINDOW,
     jump: bool = True,
+    interruptible: bool = False,
 ) -> InflationResult:
     """Inflate ``design`` by prescribed cavity volume changes until ``to_volume_mm3`` (default:
     twice the linear volume change at the analytical pcr) or until the pressure reaches
@@ -626,7 +630,11 @@ def inflate(
     unstable branches until it comes back past the turn's volume, or stops after SNAP_STEPS).
 
     A step that fails at the smallest step size ends the path: ``stopped`` says where, the
-    points so far are kept (the caller decides whether that is an error)."""
+    points so far are kept (the caller decides whether that is an error). With
+    ``interruptible``, so does Ctrl-C or SIGTERM (a KeyboardInterrupt) once the path has begun:
+    the converged states so far are read as a finished path would be (pcr, pattern, pores), and
+    ``interrupted`` holds the signal's number; an interrupt before the path, or while the states
+    are read, propagates."""
     t0 = time.perf_counter()
     times: dict[str, float] = {}
     cell_pcrs = [c.buckling.pcr_mpa for c in predict(design)]  # analytical, MPa
@@ -690,7 +698,12 @@ def inflate(
             def jumper(top: int, turn, after) -> str | None:
                 return jump_at_fixed_volume(problem, result, top, turn, after)
 
-        trace_path(problem, result, unit, dv_end, to_pressure_mpa, on_step, stop_at_pcr, jumper)
+        try:
+            trace_path(problem, result, unit, dv_end, to_pressure_mpa, on_step, stop_at_pcr, jumper)
+        except KeyboardInterrupt as exc:
+            if not interruptible or not result.points:
+                raise
+            _interrupted(result, getattr(exc, "signum", signal.SIGINT))
         times["path"] = time.perf_counter() - t_path
         imperfect = np.zeros((body.mesh.nv, 3))  # the imperfection at the vertices (mm)
         if deformation is not None:
@@ -714,6 +727,20 @@ def inflate(
     times["total"] = time.perf_counter() - t0
     result.timings_s = times
     return result
+
+
+def _interrupted(result: InflationResult, signum: int) -> None:
+    """The path was interrupted (Ctrl-C or SIGTERM): say where, and close a jump it was in."""
+    result.interrupted = int(signum)
+    last = result.points[-1]
+    name = "SIGTERM" if signum == signal.SIGTERM else "Ctrl-C"
+    result.stopped = (
+        f"interrupted ({name}) after {len(result.points) - 1} steps, at dV = {last.dv_mm3:.1f} mm^3 "
+        f"({last.dv_mm3 / 1000:.4f} ml), p = {last.p_kpa:.4f} kPa"
+    )
+    open_jump = result.jumps and not {"failed", "p_to_kpa"} & result.jumps[-1].keys()
+    if open_jump:
+        result.jumps[-1]["failed"] = f"interrupted ({name}) during the jump"
 
 
 def read_pattern(result: InflationResult, body: SolidMesh, d: float) -> None:
