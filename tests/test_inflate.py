@@ -24,7 +24,7 @@ from typer.testing import CliRunner
 from sponge_fab.cli import app
 from sponge_fab.design import load_design
 from sponge_fab.geometry.volumes import cavity_volume_mm3
-from sponge_fab.mesh.solid import mesh_body
+from sponge_fab.mesh.solid import CAVITY, mesh_body
 from sponge_fab.solve import pores
 from sponge_fab.solve.inflate import (
     VOL_TOL,
@@ -213,6 +213,42 @@ def test_reference_cavity_volume_is_the_closed_form(tiny_cell):
     closed = cavity_volume_mm3(design.replace(rows=2, cols=2, h=design.h[0][0]))
     assert closed == pytest.approx(4 * design.L * (design.d**2 - math.pi * (design.R + 0.75) ** 2))
     assert problem.v0_mm3 == pytest.approx(closed, rel=1e-4)
+
+
+def test_the_inflated_cavity_volume_is_the_deformed_meshs(templates):
+    """The volume the path prescribes (``problem.volume``: only the z part of the deformed area
+    vector, Cof F N) against the cavity of the deformed mesh itself: a walled 1 x 1 cell (a closed
+    cavity), inflated by 5 % and 15 % of its volume (up to 2 mm of displacement), the mesh
+    moved by the solution, the volume from the divergence theorem with x, y and z each on their
+    own. The three agree with it to 1e-8, and the x and y ones are not the formula's own."""
+    design = load_design(templates / "paper_L36.yaml").replace(rows=1, cols=1, L=12, h=1.5)
+    body = mesh_body(design, "coarse", periodic=False)
+    space = solid_space(body, design.material.E_mpa, design.material.nu, periodic=False)
+    problem = build_problem(space)
+    problem.p_scale_mpa = 0.01
+    problem.compliance_mm3_per_mpa = linear_compliance(problem)
+    mesh, n = body.mesh, -ngs.specialcf.normal(3)  # the cavity's outward normal
+    cavity = mesh.Boundaries(CAVITY)
+
+    def mesh_volumes() -> list[float]:
+        return [
+            ngs.Integrate(c * n[i] * ngs.ds(definedon=cavity), mesh)
+            for i, c in enumerate((ngs.x, ngs.y, ngs.z))
+        ]
+
+    assert mesh_volumes() == pytest.approx([problem.v0_mm3] * 3, rel=1e-10)
+    for fraction in (0.05, 0.15):
+        ok, _, _ = newton(problem, fraction * problem.v0_mm3)
+        assert ok
+        target = (1 + fraction) * problem.v0_mm3
+        assert problem.volume() == pytest.approx(target, rel=VOL_TOL)
+        mesh.SetDeformation(problem.state.components[0])
+        try:
+            volumes = mesh_volumes()
+        finally:
+            mesh.UnsetDeformation()
+        assert volumes == pytest.approx([problem.volume()] * 3, rel=1e-8)
+    assert np.abs(problem.state.components[0].vec.FV().NumPy()).max() > 1.0  # mm: not a small strain
 
 
 def test_small_inflation_follows_the_linear_solid(tiny_cell):
