@@ -89,7 +89,9 @@ def inflate_cmd(
     """Inflate the cavity step by step (prescribed volume, pressure as the multiplier) with a
     neo-Hookean solid model; write pv.csv, pv.png, a ParaView series and inflate.json.
 
-    A step that does not converge stops the run (exit 1) and keeps the files written so far."""
+    A step that does not converge stops the run (exit 1) and keeps the files written so far;
+    Ctrl-C ends the path where it is, reads pcr, the pattern and the onsets from the states so
+    far, writes pv.png and inflate.json and exits 130."""
     _check(to_volume, to_pressure, fidelity, imperfection, seed_window, output)
     from sponge_fab import progress
     from sponge_fab.analytical import predict
