@@ -343,8 +343,8 @@ def test_tangent_modes_are_eigenpairs_of_the_tangent_and_interlace_at_fixed_volu
     design, body, space = tiny_cell
     problem = build_problem(space)
     linear_compliance(problem)
-    free_vals, free_modes = tangent_modes(problem, 4, fixed_volume=False)
-    vol_vals, vol_modes = tangent_modes(problem, 4, fixed_volume=True)
+    free_vals, free_modes = tangent_modes(problem, 4, fixed_volume=False, tol=1e-9)
+    vol_vals, vol_modes = tangent_modes(problem, 4, fixed_volume=True, refactorise=False, tol=1e-9)
     assert all(v > 0 for v in free_vals) and free_vals == sorted(free_vals)
     data, indices, indptr = problem.energy.mat.CSR()  # assembled by tangent_modes, at u = 0
     n = problem.energy.mat.height
@@ -355,7 +355,7 @@ def test_tangent_modes_are_eigenpairs_of_the_tangent_and_interlace_at_fixed_volu
     bn = b.FV().NumPy()[ud] / np.linalg.norm(b.FV().NumPy()[ud])
     for lam, mode in zip(free_vals, free_modes, strict=True):
         m = mode[ud]
-        assert np.linalg.norm(K @ m - lam * m) <= 5e-3 * lam  # Lanczos to 1e-5: pairs 1e-2 apart
+        assert np.linalg.norm(K @ m - lam * m) <= 5e-3 * lam  # Lanczos to 1e-9 (at 1e-5 up to 7e-3, measured)
     for lam, mode in zip(vol_vals, vol_modes, strict=True):
         m = mode[ud]
         km = K @ m

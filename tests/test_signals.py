@@ -230,22 +230,29 @@ def test_a_signal_during_argument_parsing_is_reported(sig, monkeypatch, capsys):
 @pytest.mark.parametrize("by_another_thread", [False, True])
 def test_a_held_signal_arrives_right_after_the_block(by_another_thread):
     """interrupts.held: Ctrl-C inside the block (sent to this thread, or received by another one,
-    as NGSolve's worker threads may) raises only once the block is done, to the handler of before."""
+    as NGSolve's worker threads may) raises only once the block is done, to the handler of before.
+    The other thread is started before the block, so it does not inherit a signal mask set there:
+    a mask in this thread alone (the first version) lets its signal through inside the block."""
     import threading
 
     from sponge_fab import interrupts
 
+    go = threading.Event()
+
     def send() -> None:
+        go.wait()
         signal.pthread_kill(threading.get_ident(), signal.SIGINT)  # to the thread that runs this
 
+    worker = threading.Thread(target=send)
+    if by_another_thread:
+        worker.start()
     done = []
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)  # importing the CLI set its own
     try:
         with pytest.raises(KeyboardInterrupt):
             with interrupts.held():
+                go.set()
                 if by_another_thread:
-                    worker = threading.Thread(target=send)
-                    worker.start()
                     worker.join()
                 else:
                     send()

@@ -39,7 +39,7 @@ def nearest_eigenvalues(problem: inf.InflationProblem) -> tuple[list[float], lis
     """(at fixed pressure, at fixed volume): the NEAREST eigenvalues of the tangent at the
     problem's state nearest zero, ascending (:func:`sponge_fab.solve.inflate.tangent_modes`)."""
     at_p, _ = inf.tangent_modes(problem, NEAREST, fixed_volume=False)
-    at_v, _ = inf.tangent_modes(problem, NEAREST, fixed_volume=True)
+    at_v, _ = inf.tangent_modes(problem, NEAREST, fixed_volume=True, refactorise=False)  # same state
     return at_p, at_v
 
 

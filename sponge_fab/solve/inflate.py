@@ -964,7 +964,7 @@ def jump_at_fixed_volume(
             mode = modes[0]
             sign = 1.0 if float(mode @ (u - u_top)) >= 0 else -1.0
             phi.FV().NumPy()[:] = sign * mode
-    log["amplitude_steps"] = sum(len(sg.get("amplitudes", [])) - 1 for sg in log["stages"])
+    log["amplitude_steps"] = sum(len(sg["amplitudes"]) - 1 for sg in log["stages"])
     log["time_s"] = time.perf_counter() - t0
     if why is not None:
         st.vec.data = turn
@@ -1045,7 +1045,11 @@ def _descend(problem: InflationProblem, dv_target: float, phi, unit: float, log:
 
 
 def tangent_modes(
-    problem: InflationProblem, k: int = 4, fixed_volume: bool = True
+    problem: InflationProblem,
+    k: int = 4,
+    fixed_volume: bool = True,
+    refactorise: bool = True,
+    tol: float = 1e-5,
 ) -> tuple[list[float], list]:
     """The ``k`` eigenvalues nearest zero of the condensed tangent at the problem's state, on the
     displacement coefficients (Euclidean metric: their signs, not their sizes, carry over to the
@@ -1053,11 +1057,14 @@ def tangent_modes(
     ``fixed_volume`` the tangent is restricted to the displacements that keep the volume
     (``dV/du . du = 0``): the Hessian of the energy at fixed volume, whose lowest eigenvalue is
     positive at a state the experiment can rest in. By Lanczos (ARPACK) on the tangent's inverse
-    through the problem's factorisation, refactorised here; a negative eigenvalue far from zero
-    (larger in size than the k nearest) would be missed: near a snap-back the unstable ones are
-    small."""
+    through the problem's factorisation, refactorised here unless ``refactorise`` is False (a
+    second call at the same state); ``tol``: ARPACK's relative accuracy of the eigenvalues (the
+    modes' residuals are larger: 7e-3 of the eigenvalue at 1e-5 on the tiny test cell); the start
+    vector is seeded, so a run repeats; a negative eigenvalue far from zero (larger
+    in size than the k nearest) would be missed: near a snap-back the unstable ones are small."""
     fact = _Factorisation(problem)
-    fact.refresh()
+    if refactorise or not fact.ready:
+        fact.refresh()
     st, ud, mask = problem.state, problem.u_dofs, problem.mask
     assert ud is not None
     x, y, b, kb = (st.vec.CreateVector() for _ in range(4))
@@ -1081,7 +1088,8 @@ def tangent_modes(
 
     n = int(ud.sum())
     op = LinearOperator((n, n), matvec=apply, dtype=float)
-    inverse, vectors = eigsh(op, k=k, which="LM", tol=1e-5, maxiter=500)
+    start = np.random.default_rng(0).standard_normal(n)  # ARPACK's own start is random: runs would differ
+    inverse, vectors = eigsh(op, k=k, which="LM", tol=tol, maxiter=500, v0=start)
     order = np.argsort(1.0 / inverse)
     modes = []
     for i in order:
