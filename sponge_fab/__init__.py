@@ -12,10 +12,13 @@ from __future__ import annotations
 
 import sys
 
+from sponge_fab._lazy import lazy_getattr
+
 __version__ = "0.1.0"  # the one version source (pyproject reads it)
 
-# Nothing is imported here beyond sys: the command line installs its Ctrl-C / SIGTERM handlers
-# right after this package loads (sponge_fab.cli.signals), so the window before them stays tiny.
+# Nothing is imported here beyond sys and the import-free _lazy: the command line installs its
+# Ctrl-C / SIGTERM handlers right after this package loads (sponge_fab.cli.signals), so the window
+# before them stays tiny.
 TYPE_CHECKING = False
 if TYPE_CHECKING:
     from typing import Any
@@ -37,12 +40,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        import importlib
-
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'sponge_fab' has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _LAZY)
 
 
 class _Package(type(sys)):  # type: ignore[misc]  # the module type

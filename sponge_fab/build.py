@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 from sponge_fab import progress
 from sponge_fab.analytical import CellPrediction, predict
-from sponge_fab.choices import MESH_CHECKS, WALLS
+from sponge_fab.choices import check_build_options
 from sponge_fab.design import Design, load_design
 from sponge_fab.errors import DesignError, SpongeError, StageError
 from sponge_fab.export.atomic import MANIFEST_NAME, atomic_output_dir, check_output_dir
@@ -446,12 +446,7 @@ def build(
     :func:`sponge_fab.progress.step`, shown when the caller opened
     :func:`sponge_fab.progress.reporting`; ``on_stage`` is called with each stage's name.
     """
-    if options.fidelity not in FIDELITIES:
-        raise DesignError(f"--fidelity = {options.fidelity!r}: must be one of {', '.join(FIDELITIES)}")
-    if options.mesh_check not in MESH_CHECKS:
-        raise DesignError(f"--mesh-check = {options.mesh_check!r}: must be one of {', '.join(MESH_CHECKS)}")
-    if options.walls not in WALLS:
-        raise DesignError(f"--walls = {options.walls!r}: must be one of {', '.join(WALLS)}")
+    check_build_options(options.fidelity, options.mesh_check, options.walls)
     out = Path(out)
     protect: tuple[Path, ...] = ()
     if isinstance(design_file, Design):

@@ -33,3 +33,19 @@ IMPERFECTION_H = 0.05
 # of mode 1's (0: mode 1 alone). Where two lobe counts compete (the L36 cell: three-lobe modes
 # lowest, the two-lobe 2.9 % above) the path then chooses between them, not the seed.
 SEED_WINDOW = 0.05
+
+
+def check_choice(flag: str, value: str, allowed: tuple[str, ...]) -> None:
+    """Refuse ``value`` for the option ``flag`` unless it is one of ``allowed`` (one line, exit 2)."""
+    if value not in allowed:
+        from sponge_fab.errors import DesignError
+
+        raise DesignError(f"{flag} = {value!r}: must be one of {', '.join(allowed)}")
+
+
+def check_build_options(fidelity: str, mesh_check: str, walls: str) -> None:
+    """The build's closed-set options, checked before any work (the command line checks them before
+    it imports the CAD kernel, :func:`sponge_fab.build.build` again for API callers)."""
+    check_choice("--fidelity", fidelity, FIDELITIES)
+    check_choice("--mesh-check", mesh_check, MESH_CHECKS)
+    check_choice("--walls", walls, WALLS)

@@ -200,11 +200,11 @@ def test_report_holds_table_and_pictures(fe_build):
     assert "an observed rate of convergence; that needs three" in html  # the FE stage gives 2 meshes
 
 
-def test_no_fe_build_is_deterministic(tmp_path, templates):
-    a, b = tmp_path / "a", tmp_path / "b"
-    for out in (a, b):
-        res = run_cli("build", templates / "gripper4x2.yaml", "-o", out, "--no-fe")
-        assert res.returncode == 0, res.stderr
+def test_no_fe_build_is_deterministic(tmp_path, templates, good_output):
+    """Two builds in fresh processes give the same files: this one and the module's earlier one."""
+    a, b = tmp_path / "a", good_output
+    res = run_cli("build", templates / "gripper4x2.yaml", "-o", a, "--no-fe")
+    assert res.returncode == 0, res.stderr
     for stl in a.glob("*.stl"):
         assert stl.read_bytes() == (b / stl.name).read_bytes(), stl.name
     ma = json.loads((a / "manifest.json").read_text())

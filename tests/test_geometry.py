@@ -196,3 +196,21 @@ def test_inlet_at_the_edge_of_its_allowed_range(side, z, offset):
     assert abs(mesh.volume / body_volume_mm3(design) - 1) < REL_TOL
     exact = body_solid(design)
     assert exact.isValid() and exact.Volume() == pytest.approx(body_volume_mm3(design), rel=1e-9)
+
+
+def test_manifold_api_bridges_both_majors():
+    """The two calls whose spelling changed in manifold3d 4 (FillRule, compose) give the solids
+    their closed forms say, on whichever major is installed."""
+    import manifold3d as mf
+    import numpy as np
+
+    from sponge_fab.geometry.manifold_api import disjoint_union, section
+
+    square = np.array([(0.0, 0.0), (4.0, 0.0), (4.0, 4.0), (0.0, 4.0)])
+    hole = np.array([(1.0, 1.0), (3.0, 1.0), (3.0, 3.0), (1.0, 3.0)])  # counter-clockwise, like the outline
+    assert section([square, hole], even_odd=True).area() == pytest.approx(16.0 - 4.0)
+    assert section([square, hole]).area() == pytest.approx(16.0)  # positive rule: the hole fills
+    cubes = [mf.Manifold.cube((1.0, 1.0, 1.0)).translate((3.0 * k, 0.0, 0.0)) for k in range(3)]
+    union = disjoint_union(cubes)
+    assert union.volume() == pytest.approx(3.0) and len(union.decompose()) == 3
+    assert disjoint_union([]).is_empty()

@@ -25,6 +25,7 @@ from sponge_fab.geometry import (
     pores,
     to_trimesh,
 )
+from sponge_fab.geometry.manifold_api import disjoint_union
 from sponge_fab.geometry.mesh import passage
 
 INSIDE = 1 - 1e-9  # keeps a value drawn at its limit inside it despite rounding
@@ -90,13 +91,13 @@ def _passage_cuts(design) -> tuple[float, float]:
     a, t, L = design.a, design.t, design.L
     wx, wy = design.cols * design.d, design.rows * design.d
     tool = passage(design)
-    plates = mf.Manifold.compose(
+    plates = disjoint_union(
         [
             mf.Manifold.cube((wx + 2 * a, wy + 2 * a, t)).translate((-a, -a, 0.0)),
             mf.Manifold.cube((wx + 2 * a, wy + 2 * a, t)).translate((-a, -a, t + L)),
         ]
     )
-    cylinders = mf.Manifold.compose(
+    cylinders = disjoint_union(
         [
             mf.Manifold.cylinder(L + 2 * t, p.r_out, p.r_out, 64).translate((p.x, p.y, 0.0))
             for p in pores(design)

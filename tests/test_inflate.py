@@ -330,6 +330,7 @@ def test_the_jumps_constrained_solve_meets_the_closed_form_stiffness(tiny_cell):
     assert float(normaln @ (problem.state.vec.FV().NumPy() - ref.FV().NumPy())) == pytest.approx(s, rel=1e-9)
 
 
+@pytest.mark.slow  # an eigen-solve or an inflation path on a solid mesh: 13-29 s
 def test_tangent_modes_are_eigenpairs_of_the_tangent_and_interlace_at_fixed_volume(tiny_cell):
     """tangent_modes (the jump's test of where it lands): at the unloaded state every eigenvalue
     nearest zero is positive, each returned pair is an eigenpair of the assembled condensed
@@ -368,6 +369,7 @@ def test_tangent_modes_are_eigenpairs_of_the_tangent_and_interlace_at_fixed_volu
 # ---- pore widths and contact onsets -------------------------------------------------------------
 
 
+@pytest.mark.slow  # an eigen-solve or an inflation path on a solid mesh: 13-29 s
 def test_imperfection_mode_is_normalised_and_signed(tiny_cell):
     """Mode 1 for the imperfection (the FE stage's engine): max |u| = 1 at the vertices, the
     largest vertex component positive (the sign does not depend on the eigen-solver), and its
@@ -438,6 +440,7 @@ def test_a_modes_lobe_count_is_the_n_with_the_largest_share():
     assert lobes_of([cell(0, 2, 1.0, 0.55), cell(1, 3, 0.1, 0.45)]) == 2
 
 
+@pytest.mark.slow  # an eigen-solve or an inflation path on a solid mesh: 13-29 s
 def test_seed_imperfection_sums_one_mode_of_each_lobe_count(short_cell):
     """The seed's field: window 0 is mode 1 itself; a wide window sums the chosen modes (one per
     lobe count, mode 1 first, pressures ascending) and scales the sum to max |u| = 1. (The short
@@ -724,6 +727,7 @@ def test_an_interrupt_inside_a_jump_closes_its_log_and_says_where():
     assert result.jumps[1]["failed"] == "interrupted (SIGTERM) during the jump"
 
 
+@pytest.mark.slow  # an eigen-solve or an inflation path on a solid mesh: 13-29 s
 def test_ctrl_c_ends_the_path_and_keeps_what_it_computed(tmp_path, templates):
     """A real SIGINT to ``sponge-fab inflate`` once it has written two states (the short periodic
     cell, no imperfection, so no buckling solve): exit 130, one line that says where and what was

@@ -40,7 +40,7 @@ PROVIDERS = {
     "matplotlib": "matplotlib",
     "mpl_toolkits": "matplotlib",
     "cadquery": "cadquery",
-    "OCP": "cadquery",
+    "OCP": "cadquery-ocp",  # imported directly (STEP headers), so declared with its own range
     "manifold3d": "manifold3d",
     "trimesh": "trimesh",
     "ngsolve": "ngsolve",
@@ -107,6 +107,33 @@ def test_dependencies_are_what_the_code_imports():
     assert "lxml" not in declared and "networkx" not in declared
     assert declared == used  # gmsh too: netgen meshes the FE decks, so nothing imports gmsh
     assert all(re.search(r">=\d", d) for d in PYPROJECT["project"]["dependencies"])  # lower bounds
+
+
+# The compiled, API-unstable dependencies: a new major is tried before it is allowed (issue 33).
+UPPER_BOUNDED = {"manifold3d", "cadquery", "cadquery-ocp", "ngsolve", "vtk", "cvxopt", "trimesh"}
+
+
+def test_compiled_dependencies_stop_before_their_next_major():
+    specs = {re.split(r"[<>=\[ ]", d)[0].lower(): d for d in PYPROJECT["project"]["dependencies"]}
+    for name in UPPER_BOUNDED:
+        assert re.search(r",\s*<\d", specs[name]), specs[name]
+    assert "--durations=15" in PYPROJECT["tool"]["pytest"]["ini_options"]["addopts"]  # CI's log shows them
+
+
+def test_constraints_pin_every_declared_dependency_inside_its_range():
+    from packaging.requirements import Requirement
+
+    pins = {}
+    for line in (ROOT / "constraints.txt").read_text().splitlines():
+        if line and not line.startswith("#"):
+            name, version = line.split("==")
+            pins[re.sub(r"[-_.]+", "-", name).lower()] = version
+    extras = PYPROJECT["project"]["optional-dependencies"]
+    for spec in [*PYPROJECT["project"]["dependencies"], *extras["test"], *extras["sweep"]]:
+        req = Requirement(spec)
+        name = re.sub(r"[-_.]+", "-", req.name).lower()
+        assert name in pins, f"constraints.txt does not pin {name}"
+        assert req.specifier.contains(pins[name], prereleases=True), (spec, pins[name])
 
 
 def test_constraints_pin_every_dependency():

@@ -147,7 +147,14 @@ def _before_the_handlers(err: str) -> bool:
     for path, code in frames:
         if "sponge_fab" not in path:
             continue  # runpy and importlib machinery
-        if path.endswith(("sponge_fab/__init__.py", "sponge_fab/__main__.py", "sponge_fab/cli/signals.py")):
+        if path.endswith(
+            (
+                "sponge_fab/__init__.py",
+                "sponge_fab/_lazy.py",
+                "sponge_fab/__main__.py",
+                "sponge_fab/cli/signals.py",
+            )
+        ):
             continue
         lead_in = "import signals" in code or "quiet_until" in code
         if path.endswith("sponge_fab/cli/__init__.py") and lead_in:

@@ -177,6 +177,7 @@ def test_model_uncertainty_line(templates):
     assert "outside" in model_uncertainty(design.model_copy(update={"h": ((5.0,) * 4,) * 4}))
 
 
+@pytest.mark.slow  # a solid FE solve through the CLI: 12-23 s
 def test_validate_solid_cli(tmp_path, report):
     """validate --model solid on a 1 x 2 array (about 20 s): the shell's engine and files, model and
     load in the JSON. The first window's shift is proved below mode 1 (a Cholesky factorisation),

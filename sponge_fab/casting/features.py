@@ -14,6 +14,7 @@ import numpy as np
 
 from sponge_fab.geometry.inlet import Profile
 from sponge_fab.geometry.layout import segments
+from sponge_fab.geometry.manifold_api import section
 from sponge_fab.geometry.mesh import _revolve  # the body's inlet revolve, reused as is
 
 
@@ -45,8 +46,7 @@ def drafted_block(
     bx, by = hx - sign * delta, hy - sign * delta
     tx, ty = hx + sign * delta, hy + sign * delta
     rect = np.array([(-bx, -by), (bx, -by), (bx, by), (-bx, by)], dtype=float)
-    section = mf.CrossSection([rect], mf.FillRule.Positive)
-    solid = mf.Manifold.extrude(section, z1 - z0, scale_top=(tx / bx, ty / by))
+    solid = mf.Manifold.extrude(section([rect]), z1 - z0, scale_top=(tx / bx, ty / by))
     return solid.translate((cx, cy, z0))
 
 

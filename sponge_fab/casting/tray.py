@@ -29,6 +29,7 @@ from sponge_fab.casting.model import MoldPart
 from sponge_fab.design import Design
 from sponge_fab.geometry.inlet import Profile, passage_profile
 from sponge_fab.geometry.layout import array_size, inlet_frame, pores, segments
+from sponge_fab.geometry.manifold_api import disjoint_union, section
 from sponge_fab.geometry.mesh import fitting
 from sponge_fab.profiles import ProcessProfile
 
@@ -62,7 +63,7 @@ def pore_pins(
         r0, r1 = pin_radii(design, profile, p.r_in, z0, z1)
         # the body's pores use the outer radius's segment count: the same polygon, no slivers
         solids.append(ft.pin(p.x, p.y, z0, z1, r0 + grow, r1 + grow, segments(p.r_out)))
-    return mf.Manifold.compose(solids)
+    return disjoint_union(solids)
 
 
 def cavity_core(design: Design, profile: ProcessProfile) -> mf.Manifold:
@@ -77,7 +78,7 @@ def cavity_core(design: Design, profile: ProcessProfile) -> mf.Manifold:
     for p in pores(design):
         r0, r1 = pin_radii(design, profile, p.r_out, z0 - 1.0, z1 + 1.0)
         holes.append(ft.pin(p.x, p.y, z0 - 1.0, z1 + 1.0, r0, r1))
-    return block - mf.Manifold.compose(holes)
+    return block - disjoint_union(holes)
 
 
 def _pin_profile(design: Design, lay: TrayLayout, grow: float = 0.0) -> tuple[Profile, float]:
@@ -130,9 +131,9 @@ def socket_roof(design: Design, lay: TrayLayout, clearance: float) -> mf.Manifol
     # inner face, so no face of the cut lies in a face of the core.
     k = 1.01 * rho / math.sqrt(2.0)
     d = 0.1 * k
-    tri = mf.CrossSection(
+    tri = section(
         [np.array([(0.0, 0.0), (-(k - d), -(k + d)), (-2.0 * k, 0.0), (-(k - d), k + d)])],
-        mf.FillRule.EvenOdd,
+        even_odd=True,
     )
     s0, s1 = -design.a - lay.seat - clearance - 0.05, -design.a + 0.3
     return _on_axis(design, mf.Manifold.extrude(tri, s1 - s0).translate((0.0, 0.0, s0)))
@@ -151,7 +152,7 @@ def tray_parts(design: Design, profile: ProcessProfile, lay: TrayLayout) -> list
     x0, y0, x1, y1 = lay.outline
     env = envelope(design)
     channel = inlet_channel(design, lay, c)
-    bolts = mf.Manifold.compose(
+    bolts = disjoint_union(
         [ft.pin(x, y, lay.z_bottom - 1, lay.z_top + 1, profile.bolt_diameter_mm / 2) for x, y in lay.bolts]
     )
     key_r = profile.key_diameter_mm / 2
@@ -159,13 +160,13 @@ def tray_parts(design: Design, profile: ProcessProfile, lay: TrayLayout) -> list
     draft = profile.draft_deg
     # keys: full radius at the parting plane, drafted towards the tip
     k = math.tan(math.radians(draft))
-    keys = mf.Manifold.compose(
+    keys = disjoint_union(
         [
             ft.pin(x, y, lay.z_part - 1.0, lay.z_part + key_h, key_r + k, key_r - k * key_h)
             for x, y in lay.keys
         ]
     )
-    key_sockets = mf.Manifold.compose(
+    key_sockets = disjoint_union(
         [ft.pin(x, y, lay.z_part - 1.0, lay.z_part + key_h + c, key_r + c) for x, y in lay.keys]
     )
 
@@ -226,15 +227,15 @@ def _fitting_vent_holes(lay: TrayLayout, z0: float, reach: float) -> list[mf.Man
 
 def _lid_holes(profile: ProcessProfile, lay: TrayLayout) -> mf.Manifold:
     """Everything cut through the lid from its outer face: spout and vents."""
-    return mf.Manifold.compose(_plate_holes(profile, lay) + _fitting_vent_holes(lay, lay.z_bottom - 1.0, 0.5))
+    return disjoint_union(_plate_holes(profile, lay) + _fitting_vent_holes(lay, lay.z_bottom - 1.0, 0.5))
 
 
 def sprue_channels(profile: ProcessProfile, lay: TrayLayout) -> mf.Manifold:
     """The spout and vent channels outside the body (mm): what fills with elastomer beyond the
     tray and is cut off after demolding."""
     slab = ft.box((-1e4, -1e4, lay.z_bottom), (1e4, 1e4, 0.0))
-    plate = mf.Manifold.compose(_plate_holes(profile, lay)) ^ slab
-    return plate + mf.Manifold.compose(_fitting_vent_holes(lay, lay.z_bottom, 0.0))
+    plate = disjoint_union(_plate_holes(profile, lay)) ^ slab
+    return plate + disjoint_union(_fitting_vent_holes(lay, lay.z_bottom, 0.0))
 
 
 def _flat(solid: mf.Manifold, flip: bool) -> np.ndarray:

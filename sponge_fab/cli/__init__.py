@@ -6,11 +6,12 @@ are imported inside the commands so that ``--help`` and ``predict`` start fast.
 # ruff: noqa: E402  (the signal handlers go in before the other imports)
 
 import sys
-from typing import NoReturn
 
 from sponge_fab.cli import signals as _signals
 
-_signals.quiet_until_ready()  # before the imports below: Ctrl-C there gives no traceback
+_signals.quiet_until_ready()  # before the imports below (typing too): Ctrl-C there gives no traceback
+
+from typing import NoReturn
 
 from sponge_fab.cli import analytical as _analytical  # noqa: F401  (predict, map)
 from sponge_fab.cli import body as _body  # noqa: F401  (body)

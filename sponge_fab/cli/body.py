@@ -16,10 +16,12 @@ def body_cmd(
     Each cell's analytical pcr and lobe count go into the files' metadata and the manifest."""
     from sponge_fab.analytical import predict
     from sponge_fab.design import load_design
-    from sponge_fab.export import check_output_dir, export_body, predictions_cell_data  # CAD kernel
+    from sponge_fab.export.atomic import check_output_dir
 
     design = load_design(design_file)
     check_output_dir(output, protect=(design_file,))  # before any work
+    from sponge_fab.export import export_body, predictions_cell_data  # the CAD kernel
+
     manifest = export_body(design, output, predictions_cell_data(predict(design), "analytical"))
     d = manifest.derived
     for part in manifest.parts:

@@ -79,11 +79,18 @@ def build_cmd(
 ) -> None:
     """Body (STEP/STL/3MF), casting molds, analytical and FE predictions, report.html."""
     from sponge_fab import progress
-    from sponge_fab.build import BuildOptions, build
+    from sponge_fab.choices import check_build_options
     from sponge_fab.design import load_design
 
-    design = load_design(design_file)  # bad input fails here, before any work
+    check_build_options(fidelity, mesh_check, walls)
+    from sponge_fab.export.atomic import check_output_dir
+
+    design = load_design(design_file)  # bad input fails here, before the CAD kernel is imported
     out = output or Path("build") / design.name
+    check_output_dir(out, protect=(design_file,))  # checked again by build(), at the start and the swap
+
+    from sponge_fab.build import BuildOptions, build  # the CAD kernel, the mesher, the report
+
     with progress.reporting():
         result = build(
             design_file,

@@ -35,15 +35,15 @@ def molds_cmd(
     ] = None,
 ) -> None:
     """Write the body and its two-part casting molds (STL, 3MF, print-oriented), checked."""
-    from sponge_fab.casting import DEFAULT_STRATEGY  # mesh kernel: imported only when needed
-    from sponge_fab.casting.export import CASTING_TEXT, export_molds, plan
     from sponge_fab.design import load_design
-
-    strategy = strategy or DEFAULT_STRATEGY
-    from sponge_fab.export import check_output_dir
+    from sponge_fab.export.atomic import check_output_dir
 
     design = load_design(design_file)
     check_output_dir(output, protect=(design_file,))  # before any work
+    from sponge_fab.casting import DEFAULT_STRATEGY  # the mesh kernel: imported only when needed
+    from sponge_fab.casting.export import CASTING_TEXT, export_molds, plan
+
+    strategy = strategy or DEFAULT_STRATEGY
     manifest, molds, checks = export_molds(design, output, process, strategy)
     for part in manifest.parts:
         for name in part.files.values():

@@ -29,6 +29,7 @@ from sponge_fab.geometry.layout import (
     pores,
     segments,
 )
+from sponge_fab.geometry.manifold_api import section
 
 
 def circle(x: float, y: float, r: float, n: int) -> np.ndarray:
@@ -44,7 +45,7 @@ def rectangle(x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
 
 
 def _section(outline: np.ndarray, holes: list[np.ndarray]) -> mf.CrossSection:
-    return mf.CrossSection([outline, *holes], mf.FillRule.EvenOdd)
+    return section([outline, *holes], even_odd=True)
 
 
 def block_with_pores(design: Design, tol_mm: float = CHORD_TOL_MM) -> mf.Manifold:
@@ -66,8 +67,7 @@ def cavity(design: Design, tol_mm: float = CHORD_TOL_MM) -> mf.Manifold:
 
 def _revolve(profile: Profile, n: int) -> mf.Manifold:
     """Revolve r(s) about the local z axis (z = s)."""
-    section = mf.CrossSection([np.array(profile.half_section())], mf.FillRule.Positive)
-    return mf.Manifold.revolve(section, n)
+    return mf.Manifold.revolve(section([np.array(profile.half_section())]), n)
 
 
 def _place(solid: mf.Manifold, frame: InletFrame) -> mf.Manifold:
