@@ -117,6 +117,38 @@ def test_missing_key_named():
         design_from_dict(data)
 
 
+@pytest.mark.parametrize(
+    "rename, expected",
+    [
+        (
+            ("material", "materail"),
+            "missing required key 'material'; the key 'materail' is unknown: did you mean 'material'?",
+        ),
+        (("L", "l"), "missing required key 'L'; the key 'l' is unknown: did you mean 'L'?"),
+    ],
+)
+def test_a_misspelt_required_key_names_both_keys(rename, expected):
+    """Issue 39 (7): the misspelling that is right there is named beside the missing key."""
+    old, new = rename
+    data = dict(BASE)
+    data[new] = data.pop(old)
+    with pytest.raises(DesignError) as err:
+        design_from_dict(data)
+    assert str(err.value) == f"design: {expected}"
+
+
+def test_a_misspelt_optional_key_gets_a_did_you_mean():
+    data = {**BASE, "actuaton": {}}
+    with pytest.raises(DesignError, match=r"unknown key 'actuaton' \(did you mean 'actuation'\?"):
+        design_from_dict(data)
+    data = {**BASE, "inlet": {"side": "-x", "tubeod": 4}}
+    with pytest.raises(DesignError, match=r"unknown key 'inlet.tubeod' \(did you mean 'inlet.tube_od'\?"):
+        design_from_dict(data)
+    with pytest.raises(DesignError) as err:
+        design_from_dict({**BASE, "zzz": 1})
+    assert "did you mean" not in str(err.value)  # nothing close: no guess
+
+
 def test_thin_shell_warning():
     assert make(h=1.5).warnings() == []
     assert "h/R = 0.35" in make(h=3.5, d=40).warnings()[0]

@@ -233,3 +233,102 @@ def test_a_file_or_a_path_under_a_file_is_refused(tmp_path):
         with pytest.raises(DesignError):
             check_output_dir(target)
     assert (tmp_path / "f").read_text() == "x"
+
+
+# -- issue 40: the rule at the swap, the manifest's own edits, read-only folders, the umask -------
+
+
+def _leftovers(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.parent.iterdir() if p.name.startswith(".sfab-"))
+
+
+def test_a_file_saved_into_a_new_out_while_the_command_runs_is_kept(tmp_path):
+    """Issue 40 (1): the folder is checked again at the swap, not only at the start."""
+    from sponge_fab.errors import StageError
+    from sponge_fab.export.atomic import atomic_output_dir
+
+    out = tmp_path / "out"
+    with pytest.raises(StageError, match=r"not empty.*changed while the command ran.*not written"):
+        with atomic_output_dir(out) as tmp:
+            (tmp / "part.stl").write_text("solid")
+            out.mkdir()  # the user, meanwhile
+            (out / "notes.txt").write_text("my notes")
+    assert tree(out) == {"notes.txt": hashlib.sha256(b"my notes").hexdigest()}
+    assert _leftovers(out) == []
+
+
+def test_a_file_saved_into_an_earlier_output_during_a_build_is_kept(
+    earlier, tmp_path, templates, monkeypatch
+):
+    """Issue 40 (1), through the real pipeline: a stage that runs while the user saves a file and
+    another command writes a folder into OUT; the build fails at the swap and keeps both."""
+    import importlib
+
+    from sponge_fab.build import BuildOptions, build
+    from sponge_fab.errors import StageError
+
+    build_mod = importlib.import_module("sponge_fab.build")
+    out = _copy(earlier, tmp_path)
+
+    def meanwhile(ctx):
+        (out / "notes.txt").write_text("my notes")
+        (out / "fe").mkdir()
+        (out / "fe" / "fe_result.json").write_text("{}")
+
+    stages = tuple((n, meanwhile if n == "report" else fn) for n, fn in build_mod.STAGES)
+    monkeypatch.setattr(build_mod, "STAGES", stages)
+    before = tree(out)
+    with pytest.raises(StageError, match="changed while the command ran"):
+        build(templates / "fluidic2x1.yaml", out, BuildOptions(fe=False))
+    after = tree(out)
+    assert after["notes.txt"] == hashlib.sha256(b"my notes").hexdigest() and "fe/fe_result.json" in after
+    assert {k: v for k, v in after.items() if k in before} == before  # the earlier output as it was
+    assert _leftovers(out) == []
+
+
+def test_an_edited_manifest_is_not_an_earlier_output_any_more(earlier, tmp_path):
+    """Issue 40 (4): the manifest carries the digest of its own content; a changed value is the
+    user's edit and is kept, a re-indented file is still the same manifest."""
+    out = _copy(earlier, tmp_path)
+    data = json.loads((out / MANIFEST_NAME).read_text())
+    (out / MANIFEST_NAME).write_text(json.dumps(data))  # re-indented only
+    check_output_dir(out)
+    data["design"]["name"] = "my-own-name"
+    (out / MANIFEST_NAME).write_text(json.dumps(data, indent=2))
+    before = tree(out)
+    with pytest.raises(DesignError, match="manifest.json was changed since sponge-fab wrote it"):
+        check_output_dir(out)
+    res = run_cli("body", ROOT / "templates" / "fluidic2x1.yaml", "-o", out)
+    assert_refused_one_line(res, "manifest.json was changed")
+    assert tree(out) == before
+
+
+def test_a_read_only_out_is_refused_and_nothing_is_left_beside_it(earlier, tmp_path):
+    """Issue 40 (5): mode 555 says "keep this"; it is refused before any work (also for root)."""
+    out = _copy(earlier, tmp_path)
+    before = tree(out)
+    out.chmod(0o555)
+    try:
+        res = run_cli("body", ROOT / "templates" / "fluidic2x1.yaml", "-o", out)
+        assert_refused_one_line(res, "is read-only (mode 555)")
+        assert tree(out) == before and _leftovers(out) == []
+    finally:
+        out.chmod(0o755)
+
+
+def test_the_output_folder_follows_the_umask(tmp_path):
+    """Issue 40 (10): with umask 077 OUT is 0700, like the files in it (it was forced to 0755)."""
+    import os
+    import stat
+
+    from sponge_fab.export.atomic import atomic_output_dir
+
+    out = tmp_path / "out"
+    old = os.umask(0o077)
+    try:
+        with atomic_output_dir(out) as tmp:
+            (tmp / "part.stl").write_text("solid")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(out.stat().st_mode) == 0o700
+    assert stat.S_IMODE((out / "part.stl").stat().st_mode) == 0o600

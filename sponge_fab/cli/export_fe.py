@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from typing import Annotated
 
 import typer
@@ -47,7 +46,7 @@ def export_fe_cmd(
     """Mesh the body (quadratic tetrahedra) or its mid-surface (6-node shells) and write a buckling
     deck (buckle.inp + README.md)."""
     from sponge_fab.design import load_design
-    from sponge_fab.export.atomic import MANIFEST_NAME, atomic_output_dir, check_output_dir, list_files
+    from sponge_fab.export.atomic import atomic_output_dir, check_output_dir, write_manifest
     from sponge_fab.export.fe_deck import ELEMENTS, FORMATS, Deck, build_deck, readme_text, write_deck
     from sponge_fab.export.fe_shell_deck import (
         PERIODIC_REFUSAL,
@@ -80,23 +79,20 @@ def export_fe_cmd(
         else:
             write_deck(deck, tmp / "buckle.inp", fmt)
             (tmp / "README.md").write_text(readme_text(deck, fmt))
-        (tmp / MANIFEST_NAME).write_text(
-            json.dumps(
-                {
-                    "schema": SCHEMA,  # an earlier deck folder may be replaced (export/atomic.py)
-                    "command": "export-fe",
-                    "design": design.name,
-                    "format": fmt,
-                    "elements": elements,
-                    "periodic": periodic,
-                    "fidelity": fidelity,
-                    "nodes": len(deck.nodes),
-                    "elements_count": len(deck.elements),
-                    "p_ref_mpa": deck.p_ref_mpa,
-                    "files": list_files(tmp),
-                },
-                indent=2,
-            )
+        write_manifest(
+            tmp,
+            {
+                "schema": SCHEMA,  # an earlier deck folder may be replaced (export/atomic.py)
+                "command": "export-fe",
+                "design": design.name,
+                "format": fmt,
+                "elements": elements,
+                "periodic": periodic,
+                "fidelity": fidelity,
+                "nodes": len(deck.nodes),
+                "elements_count": len(deck.elements),
+                "p_ref_mpa": deck.p_ref_mpa,
+            },
         )
     console.print(
         f"{design.name}: {fmt} deck, {len(deck.elements)} {kind}, {len(deck.nodes)} nodes, "

@@ -8,13 +8,15 @@ it is expanded), and no key given twice.
 
 from __future__ import annotations
 
+import difflib
 import os
 import stat
+import typing
 from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from sponge_fab.design.model import Design
 from sponge_fab.errors import DesignError
@@ -162,23 +164,63 @@ def design_from_dict(data: dict[str, Any], source: str = "design") -> Design:
     try:
         return Design.model_validate(data)
     except ValidationError as exc:
-        raise DesignError(f"{source}: {format_validation_error(exc)}") from None
+        raise DesignError(f"{source}: {format_validation_error(exc, model=Design)}") from None
     except RecursionError:
         raise DesignError(f"{source}: nested too deeply") from None
 
 
-def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
-    """Turn pydantic's first error into ``key = value: rule`` (the value cut to 80 characters)."""
+def format_validation_error(
+    exc: ValidationError, prefix: str = "", model: type[BaseModel] | None = None
+) -> str:
+    """Turn pydantic's first error into ``key = value: rule`` (the value cut to 80 characters). A
+    missing or unknown key names its likely misspelling ("did you mean"), looked for among the other
+    keys pydantic found missing or unknown at the same level and among ``model``'s fields there."""
     err = exc.errors(include_url=False)[0]
     loc = prefix + ".".join(str(p) for p in err["loc"])
     msg = err["msg"].removeprefix("Value error, ")
     kind = err["type"]
-    if kind == "missing":
-        return f"missing required key '{loc}'"
-    if kind == "extra_forbidden":
-        return f"unknown key {show(loc)} (check the spelling; see the README's design-file reference)"
+    if kind in ("missing", "extra_forbidden"):
+        return _key_message(exc, err, prefix, model)
     if kind in ("int_type", "int_from_float", "int_parsing"):
         msg = "must be a whole number (written without quotes or a decimal point)"
     if not loc or msg.startswith(f"{loc}."):  # a rule on several keys, or a nested one: named
         return msg
     return f"{loc} = {show(err.get('input'))}: {msg}"
+
+
+def _closest(name: str, candidates: list[str]) -> list[str]:
+    """The candidate most like ``name`` (case aside), if any is alike enough for a guess."""
+    by_lower = {c.lower(): c for c in candidates}
+    return [by_lower[c] for c in difflib.get_close_matches(name.lower(), list(by_lower), n=1, cutoff=0.6)]
+
+
+def _fields_at(model: type[BaseModel] | None, path: tuple[Any, ...]) -> list[str]:
+    """The field names of the sub-model of ``model`` at ``path`` (keys of nested mappings)."""
+    for part in path:
+        if model is None or str(part) not in model.model_fields:
+            return []
+        annotation = model.model_fields[str(part)].annotation
+        candidates = [annotation, *typing.get_args(annotation)]
+        model = next((c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None)
+    return list(model.model_fields) if model is not None else []
+
+
+def _key_message(exc: ValidationError, err: Any, prefix: str, model: type[BaseModel] | None) -> str:
+    """``missing required key 'material'; the key 'materail' is unknown: did you mean 'material'?``"""
+    loc = tuple(err["loc"])
+    name, parent = str(loc[-1]), loc[:-1]
+    others = exc.errors(include_url=False)
+    unknown = [
+        str(e["loc"][-1]) for e in others if e["type"] == "extra_forbidden" and tuple(e["loc"][:-1]) == parent
+    ]
+    missing = [str(e["loc"][-1]) for e in others if e["type"] == "missing" and tuple(e["loc"][:-1]) == parent]
+    dotted = prefix + ".".join(str(p) for p in loc)
+    at = prefix + "".join(f"{p}." for p in parent)
+    if err["type"] == "missing":
+        close = _closest(name, unknown)
+        hint = f"; the key '{at}{close[0]}' is unknown: did you mean '{dotted}'?" if close else ""
+        return f"missing required key '{dotted}'{hint}"
+    known = missing + [k for k in _fields_at(model, parent) if k not in missing]
+    close = _closest(name, known)
+    hint = f"did you mean '{at}{close[0]}'? " if close else ""
+    return f"unknown key {show(dotted)} ({hint}check the spelling; see the README's design-file reference)"

@@ -15,6 +15,7 @@ import json
 import os
 import re
 import shutil
+import stat
 import tempfile
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
@@ -53,6 +54,32 @@ def list_files(folder: Path) -> list[dict[str, Any]]:
     return sorted(out, key=lambda e: e["path"])
 
 
+SELF_KEY = "manifest_sha256"  # the manifest's own content, so that an edit to it is seen too
+
+
+def _self_digest(data: dict[str, Any]) -> str:
+    """SHA-256 of the manifest's content without its own digest (canonical JSON: a re-indented
+    file reads the same, a changed value does not)."""
+    rest = {k: v for k, v in data.items() if k != SELF_KEY}
+    return hashlib.sha256(json.dumps(rest, sort_keys=True, allow_nan=False).encode()).hexdigest()
+
+
+def write_manifest(folder: Path, data: dict[str, Any]) -> Path:
+    """Write ``folder/manifest.json``, last: ``data`` with ``files`` (every other file in the
+    folder with its SHA-256, how a later run recognises the folder as an earlier output it may
+    replace) and ``manifest_sha256`` (the digest of the rest, so that an edit to the manifest
+    itself is kept too). Sorted keys, indented; NaN or infinity is a :class:`StageError`."""
+    path = Path(folder) / MANIFEST_NAME
+    data = {**data, "files": list_files(Path(folder))}
+    try:
+        data[SELF_KEY] = _self_digest(data)
+        text = json.dumps(data, indent=2, sort_keys=True, allow_nan=False)
+    except ValueError as exc:  # NaN or infinity: not JSON, and never a figure to hand on
+        raise StageError(f"{MANIFEST_NAME}: {exc}") from None
+    path.write_text(text + "\n")
+    return path
+
+
 def _entries(folder: Path) -> Iterator[tuple[str, str]]:
     """``(relative path, kind)`` of everything under ``folder``, lazily; kind is ``file``,
     ``empty folder``, ``symbolic link`` or ``special file``. Symbolic links are not followed."""
@@ -75,8 +102,16 @@ def _entries(folder: Path) -> Iterator[tuple[str, str]]:
                 yield rel, "special file"
 
 
-def _refuse(out: Path, why: str) -> DesignError:
-    return DesignError(f"-o {out}: {why}; choose a new or empty folder (nothing was touched)")
+class OutputRefused(DesignError):
+    """OUT may not be replaced: ``why`` says which rule it breaks."""
+
+    def __init__(self, out: Path, why: str) -> None:
+        super().__init__(f"-o {out}: {why}; choose a new or empty folder (nothing was touched)")
+        self.why = why
+
+
+def _refuse(out: Path, why: str) -> OutputRefused:
+    return OutputRefused(out, why)
 
 
 def _listed_files(out: Path) -> dict[str, str]:
@@ -98,6 +133,13 @@ def _listed_files(out: Path) -> dict[str, str]:
     schema = data.get("schema") if isinstance(data, dict) else None
     if not isinstance(schema, str) or not schema.startswith(MANIFEST_SCHEMA_PREFIX):
         raise _refuse(out, f"{not_ours} (no schema {MANIFEST_SCHEMA_PREFIX}...)")
+    own = data.get(SELF_KEY)  # absent in outputs of sponge-fab before 2026-12-25
+    if own is not None and own != _self_digest(data):
+        raise _refuse(
+            out,
+            f"its {MANIFEST_NAME} was changed since sponge-fab wrote it, so replacing the folder "
+            "would lose the change",
+        )
     files = data.get("files")
     if not isinstance(files, list):
         raise _refuse(
@@ -166,6 +208,10 @@ def check_output_dir(out: str | Path, protect: Iterable[str | Path] = ()) -> Pat
                 break
         return out
     try:
+        if not out.stat().st_mode & stat.S_IWUSR:
+            raise _refuse(
+                out, f"is read-only (mode {stat.S_IMODE(out.stat().st_mode):o}), so it is kept as it is"
+            )
         if not any(out.iterdir()):
             return out
         listed = _listed_files(out)
@@ -307,8 +353,16 @@ def atomic_output_dir(out: str | Path, protect: Iterable[str | Path] = ()) -> It
         raise
     try:
         with interrupts.held():
+            # the rule again, at the swap: a file saved into OUT while the command ran is kept
+            check_output_dir(out, protect)
             _swap_in(tmp, out.absolute())
             _committed.append(out)
+    except OutputRefused as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise StageError(
+            f"-o {out}: {exc.why} (it changed while the command ran); the folder was kept as it is "
+            "and the new output was not written"
+        ) from None
     except OSError as exc:
         shutil.rmtree(tmp, ignore_errors=True)
         raise StageError(f"{out}: cannot move the finished output into place ({exc.strerror})") from None
@@ -335,20 +389,34 @@ def _exchange(a: Path, b: Path) -> bool:
     raise OSError(err, os.strerror(err), str(b))
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def _swap_in(tmp: Path, out: Path) -> None:
-    os.chmod(tmp, 0o755)  # mkdtemp makes it private; an output folder is an ordinary folder
+    """Put ``tmp`` at ``out``. An earlier ``out`` is checked once more after it was moved aside (a
+    file written into it in the last instant, by a program that had it open, is caught there) and
+    put back, with :class:`OutputRefused`, if it now holds anything of the user's."""
+    os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; an output is an ordinary folder
     if not out.exists():
         os.replace(tmp, out)
         return
     if _exchange(tmp, out):  # tmp now holds the earlier output
+        try:
+            check_output_dir(tmp)
+        except OutputRefused:
+            _exchange(tmp, out)  # back as it was; tmp holds the new output again
+            raise
         shutil.rmtree(tmp, ignore_errors=True)
         return
     old = tmp.with_name(tmp.name.removesuffix(".partial") + ".old")
     os.replace(out, old)
     try:
+        check_output_dir(old)
         os.replace(tmp, out)
     except BaseException:
         os.replace(old, out)
-        shutil.rmtree(tmp, ignore_errors=True)
         raise
     shutil.rmtree(old, ignore_errors=True)

@@ -15,8 +15,7 @@ from typing import Any
 
 from sponge_fab import __version__
 from sponge_fab.design import Design
-from sponge_fab.errors import StageError
-from sponge_fab.export.atomic import MANIFEST_NAME, list_files
+from sponge_fab.export.atomic import MANIFEST_NAME, write_manifest
 from sponge_fab.export.part import CellData, Metadata
 from sponge_fab.export.writers import PartRecord
 from sponge_fab.geometry.volumes import derived
@@ -82,14 +81,7 @@ class Manifest:
         """Write ``out_dir/manifest.json`` (sorted keys, indented) and return its path. Write it
         last: its ``files`` list names every other file in ``out_dir`` with its SHA-256, which is
         how a later run recognises the folder as an earlier output it may replace."""
-        path = Path(out_dir) / MANIFEST_NAME
-        data = {**self.as_dict(), "files": list_files(out_dir)}
-        try:
-            text = json.dumps(data, indent=2, sort_keys=True, allow_nan=False)
-        except ValueError as exc:  # NaN or infinity: not JSON, and never a figure to hand on
-            raise StageError(f"{MANIFEST_NAME}: {exc}") from None
-        path.write_text(text + "\n")
-        return path
+        return write_manifest(Path(out_dir), self.as_dict())
 
 
 def read_manifest(out_dir: Path) -> dict[str, Any]:
