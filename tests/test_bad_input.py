@@ -180,3 +180,43 @@ def test_bad_input_is_refused_in_one_line(case, content, fragments, command, tmp
     for frag in fragments:
         assert frag in lines[0], lines[0]
     assert _tree(tmp_path) == before  # nothing written
+
+
+# -- issue 40: options that must be finite, in range, and refused in one line ---------------------
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["tolerance", "{design}", "--seed", "-1"], "--seed -1: must be a whole number from 0"),
+        (
+            ["inflate", "{design}", "-o", "{out}", "--to-volume", "inf"],
+            "--to-volume inf: must be a positive number",
+        ),
+        (
+            ["inflate", "{design}", "-o", "{out}", "--to-pressure", "nan"],
+            "--to-pressure nan: must be a positive",
+        ),
+        (["schedule", "{fluidic}", "--ratio", "0.2", "--volume", "inf", "-o", "{out}.csv"], "--volume = inf"),
+        (["schedule", "{fluidic}", "--ratio", "0.2", "--time", "inf", "-o", "{out}.csv"], "--time = inf"),
+        (
+            ["schedule", "{fluidic}", "--ratio", "0.2", "--volume", "1", "--time", "1", "-o", "{out}.csv"],
+            "not both",
+        ),
+    ],
+    ids=["seed", "to-volume-inf", "to-pressure-nan", "volume-inf", "time-inf", "volume-and-time"],
+)
+def test_numeric_options_are_finite_and_in_range(args, fragment, tmp_path, templates):
+    """Issue 40 (8, 9, 10): `tolerance --seed -1` gave a numpy traceback, `inflate --to-volume inf`
+    ran without end, `schedule --volume inf` wrote inf/nan times, and `--volume 1 --time 1` was
+    told to give the batch size."""
+    fill = {
+        "design": str(templates / "gripper4x2.yaml"),
+        "fluidic": str(templates / "fluidic2x1.yaml"),
+        "out": str(tmp_path / "out"),
+    }
+    res = CliRunner().invoke(app, [a.format(**fill) for a in args])
+    assert res.exit_code == 2, (res.exit_code, res.stderr, res.exception)
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in res.stderr and fragment in lines[0], res.stderr
+    assert list(tmp_path.iterdir()) == []  # nothing written

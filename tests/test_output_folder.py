@@ -332,3 +332,74 @@ def test_the_output_folder_follows_the_umask(tmp_path):
         os.umask(old)
     assert stat.S_IMODE(out.stat().st_mode) == 0o700
     assert stat.S_IMODE((out / "part.stl").stat().st_mode) == 0o600
+
+
+# -- issue 40: a single file is never replaced unless the user asks with --force -----------------
+
+
+def _one_line(res, code: int, *words: str) -> None:
+    assert res.exit_code == code, (res.exit_code, res.stderr, res.exception)
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+
+
+FLUIDIC = ROOT / "templates" / "fluidic2x1.yaml"
+SINGLE_FILE_COMMANDS = {  # name -> (arguments, the file they would replace)
+    "design": (["design", "my.yaml", "--target", "1.0", "-o", "my.yaml"], "my.yaml"),
+    "new": (["new", "gripper4x2", "-o", "my.yaml"], "my.yaml"),
+    "map": (["map", "-o", "map.png"], "map.csv"),  # PNG + CSV: either one is kept
+    "schedule": (["schedule", str(FLUIDIC), "--ratio", "0.2", "--volume", "1", "-o", "s.csv"], "s.png"),
+}
+
+
+@pytest.mark.parametrize("name", list(SINGLE_FILE_COMMANDS))
+def test_an_existing_file_is_kept_unless_force(name, tmp_path, templates, monkeypatch):
+    """Issue 40 (3): `design my.yaml -o my.yaml` replaced the hand-written file it read; every
+    command that writes single files keeps an existing one, and replaces it only with --force."""
+    from typer.testing import CliRunner
+
+    from sponge_fab.cli import app
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "my.yaml").write_text((templates / "gripper4x2.yaml").read_text() + "# my comment\n")
+    args, kept = SINGLE_FILE_COMMANDS[name]
+    if kept != "my.yaml":
+        (tmp_path / kept).write_text("mine")
+    before = tree(tmp_path)
+    res = CliRunner().invoke(app, args)
+    _one_line(res, 2, f"-o {kept}" if kept == "my.yaml" else kept, "exists and is kept", "--force")
+    assert tree(tmp_path) == before
+    res = CliRunner().invoke(app, [*args, "--force"])
+    assert res.exit_code == 0, (res.stderr, res.exception)
+    assert tree(tmp_path)[kept] != before[kept]
+
+
+def test_design_into_a_folder_is_one_line(tmp_path, templates):
+    """Issue 40 (8): `design -o .` gave a 40-line OSError traceback."""
+    from typer.testing import CliRunner
+
+    from sponge_fab.cli import app
+
+    res = CliRunner().invoke(
+        app, ["design", str(templates / "gripper4x2.yaml"), "--target", "1", "-o", str(tmp_path)]
+    )
+    _one_line(res, 2, "is a folder")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_file_that_appears_while_the_command_runs_is_kept(tmp_path):
+    """The single-file rule holds again at the move (a hard link never replaces)."""
+    from sponge_fab.cli.app import write_files
+    from sponge_fab.errors import StageError
+
+    a, b = tmp_path / "a.csv", tmp_path / "a.png"
+
+    def write_b(p: Path) -> None:
+        p.write_text("new png")
+        b.write_text("the user's")  # appears meanwhile
+
+    with pytest.raises(StageError, match="appeared while the command ran"):
+        write_files((a, lambda p: p.write_text("new csv")), (b, write_b))
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["a.png"] and b.read_text() == "the user's"

@@ -458,6 +458,7 @@ def test_design_cli_writes_a_design_that_loads_back(tmp_path, templates):
         "--model",
         "sanders",
         "--json",
+        "--force",  # the file of the first run is replaced only when asked (issue 40)
     )
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["model"] == "sanders"

@@ -9,7 +9,18 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from sponge_fab.choices import MODELS
-from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, example, user_errors
+from sponge_fab.cli.app import (
+    DesignFile,
+    ForceFlag,
+    JsonFlag,
+    app,
+    check_new_files,
+    choice,
+    console,
+    example,
+    user_errors,
+    write_files,
+)
 from sponge_fab.errors import DesignError
 
 if TYPE_CHECKING:
@@ -173,9 +184,16 @@ def map_cmd(
         list[float] | None, typer.Option("--h-over-r", metavar="FLOAT", help="Curves (repeat).")
     ] = None,
     model: ModelOpt = None,
+    force: ForceFlag = False,
 ) -> None:
     """Draw pcr/E against R/L with lobe regions (PNG) and write the data beside it (CSV)."""
-    from sponge_fab.analytical.designspace import DEFAULT_H_OVER_R, design_space, plot_map, write_csv
+    from sponge_fab.analytical.designspace import (
+        DEFAULT_H_OVER_R,
+        DEFAULT_MODEL,
+        design_space,
+        plot_map,
+        write_csv,
+    )
     from sponge_fab.design import load_design
 
     _check_model(model)
@@ -187,12 +205,12 @@ def map_cmd(
     kwargs: dict[str, Any] = {"model": chosen} if chosen else {}
     if design is not None:
         kwargs.update(d_over_r=design.d / design.R, nu=design.material.nu)
-    curves = design_space(hr, points=points, **kwargs)
-    output.parent.mkdir(parents=True, exist_ok=True)
-    if chosen:
-        plot_map(curves, output, design, model=chosen)
-    else:
-        plot_map(curves, output, design)
     csv_path = output.with_suffix(".csv")
-    write_csv(curves, csv_path)
+    check_new_files([output, csv_path], force)  # before any work
+    curves = design_space(hr, points=points, **kwargs)
+    write_files(
+        (output, lambda p: plot_map(curves, p, design, model=chosen or DEFAULT_MODEL)),
+        (csv_path, lambda p: write_csv(curves, p)),
+        force=force,
+    )
     console.print(f"wrote {output} and {csv_path}")

@@ -22,7 +22,7 @@ from rich.markup import escape
 
 from sponge_fab import __version__
 from sponge_fab.cli import signals
-from sponge_fab.errors import SpongeError
+from sponge_fab.errors import DesignError, SpongeError, StageError
 
 
 def _version(value: bool) -> None:
@@ -94,6 +94,7 @@ OutputDir = Annotated[
     ),
 ]
 JsonFlag = Annotated[bool, typer.Option("--json", help="Print JSON for scripts.")]
+ForceFlag = Annotated[bool, typer.Option("--force", help="Replace files of the same names (kept otherwise).")]
 
 
 def _interrupted(before: int, signum: int) -> NoReturn:
@@ -128,13 +129,33 @@ def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
-def write_files(*outputs: tuple[Path, Callable[[Path], object]]) -> None:
+def check_new_files(paths: Sequence[Path], force: bool = False) -> None:
+    """The single-file rule, before any work: a file is written only where none is, unless the
+    user asked with ``--force``; a folder or a path under a file is refused (one line, exit 2)."""
+    for path in paths:
+        name = f"-o {path}" if path == paths[0] else f"{path} (written beside -o {paths[0]})"
+        if path.is_dir():
+            raise DesignError(f"{name}: is a folder; give the name of a file to write")
+        if not force and (path.exists() or path.is_symlink()):
+            raise DesignError(f"{name}: the file exists and is kept; choose a new name or add --force")
+        for parent in path.absolute().parents:
+            if parent.exists():
+                if not parent.is_dir():
+                    raise DesignError(f"-o {path}: {parent} is a file, not a folder")
+                break
+
+
+def write_files(*outputs: tuple[Path, Callable[[Path], object]], force: bool = False) -> None:
     """Write each ``(path, writer)`` to a temporary file beside it, then move them all in place: a
-    failure in any writer leaves no half-written file and the earlier files untouched. The files
-    get the usual mode 0644 less the umask (``mkstemp`` makes them 0600)."""
+    failure in any writer leaves no half-written file and the earlier files untouched. The rule of
+    :func:`check_new_files` holds again at the move (a hard link, which never replaces): a file
+    that appeared meanwhile is kept and none of these is written. The files get the usual mode
+    0644 less the umask (``mkstemp`` makes them 0600)."""
+    check_new_files([path for path, _ in outputs], force)
     umask = os.umask(0)
     os.umask(umask)
     temps: list[Path] = []
+    placed: list[Path] = []
     try:
         for path, write in outputs:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -144,7 +165,19 @@ def write_files(*outputs: tuple[Path, Callable[[Path], object]]) -> None:
             write(temps[-1])
             os.chmod(temps[-1], 0o644 & ~umask)
         for (path, _), tmp in zip(outputs, temps, strict=True):
-            os.replace(tmp, path)
+            if force:
+                os.replace(tmp, path)
+                continue
+            try:
+                os.link(tmp, path)
+            except FileExistsError:
+                for done in placed:
+                    done.unlink(missing_ok=True)
+                raise StageError(
+                    f"-o {path}: a file of that name appeared while the command ran and is kept; "
+                    "nothing was written"
+                ) from None
+            placed.append(path)
     finally:
         for tmp in temps:
             tmp.unlink(missing_ok=True)

@@ -4,6 +4,7 @@ sponge_fab.solve.inflate)."""
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -149,8 +150,8 @@ def _check(
     if to_volume is not None and to_pressure is not None:
         raise DesignError("--to-volume and --to-pressure: give one of them, not both")
     for name, value in (("--to-volume", to_volume), ("--to-pressure", to_pressure)):
-        if value is not None and not value > 0:
-            raise DesignError(f"{name} {value}: must be a positive number")
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise DesignError(f"{name} {value}: must be a positive number (finite)")
     if fidelity not in FIDELITIES:
         raise DesignError(f"--fidelity {fidelity!r}: must be one of {', '.join(FIDELITIES)}")
     if not 0 <= imperfection < 1:

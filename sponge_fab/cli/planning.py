@@ -12,7 +12,18 @@ import typer
 import yaml
 
 from sponge_fab.cli.analytical import ModelOpt, OnsetsOpt, _check_model, read_onsets
-from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, example, user_errors, write_files
+from sponge_fab.cli.app import (
+    DesignFile,
+    ForceFlag,
+    JsonFlag,
+    app,
+    check_new_files,
+    choice,
+    console,
+    example,
+    user_errors,
+    write_files,
+)
 from sponge_fab.errors import DesignError, StageError
 
 NAME = re.compile(r"^[A-Za-z0-9_.\-]+$")
@@ -55,6 +66,7 @@ def design_cmd(
         ),
     ] = 0.02,
     as_json: JsonFlag = False,
+    force: ForceFlag = False,
 ) -> None:
     """Inverse design: solve the wall thickness of each group (or one L) for target pcr values."""
     from sponge_fab.design import load_design
@@ -68,7 +80,8 @@ def design_cmd(
     targets = parse_targets(target, base)
     solve = partial(inverse_h if vary == "h" else inverse_L, base, model=model)
     fe = solve_fe_pcr() if check_fe else None
-    result = solve(targets)
+    result = solve(targets)  # analytical, milliseconds: unreachable targets are named first
+    check_new_files([output], force)  # before the FE check, the long part
     check = None
     if fe is not None:
         check = fe_corrected(solve, targets, fe, tol=fe_tol)
@@ -96,7 +109,7 @@ def design_cmd(
     if base.actuation is not None and base.actuation.grasp is not None:
         header.append("# actuation.grasp was dropped: it was measured on the base design's walls.")
     text = "\n".join(header) + "\n" + yaml.safe_dump(mapping, sort_keys=False)
-    write_files((output, lambda p: p.write_text(text)))
+    write_files((output, lambda p: p.write_text(text)), force=force)
     record = {
         "design": mapping["name"],
         "output": str(output),
@@ -153,6 +166,7 @@ def schedule_cmd(
     model: ModelOpt = None,
     onsets: OnsetsOpt = None,
     as_json: JsonFlag = False,
+    force: ForceFlag = False,
 ) -> None:
     """Two-fluid mixing: time in each pressure state for a concentration, as a pressure program."""
     from sponge_fab.design import load_design
@@ -161,6 +175,9 @@ def schedule_cmd(
     _check_model(model)
     eta = _ratio(ratio)
     design = load_design(design_file)
+    csv_path = output or Path("build") / f"{design.name}_schedule.csv"
+    png_path = csv_path.with_suffix(".png")
+    check_new_files([csv_path, png_path], force)  # before any work
     sched = mixing_schedule(
         design,
         eta,
@@ -169,11 +186,11 @@ def schedule_cmd(
         model=model,
         onsets=read_onsets(onsets, design),
     )
-    csv_path = output or Path("build") / f"{design.name}_schedule.csv"
-    png_path = csv_path.with_suffix(".png")
     title = f"{design.name}: eta = {100 * eta:.3g} %, T = {sched.T:.3f}"
     write_files(
-        (csv_path, lambda p: write_program_csv(sched, p)), (png_path, lambda p: plot_program(sched, p, title))
+        (csv_path, lambda p: write_program_csv(sched, p)),
+        (png_path, lambda p: plot_program(sched, p, title)),
+        force=force,
     )
     if as_json:
         print(json.dumps({**sched.as_dict(), "csv": str(csv_path), "png": str(png_path)}, indent=2))

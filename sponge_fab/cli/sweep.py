@@ -167,6 +167,8 @@ def tolerance_cmd(
     from sponge_fab.sweep.tolerance import tolerance_summary
 
     _check_cluster_options(scheduler, workers)
+    if not 0 <= seed < 2**32:
+        raise DesignError(f"--seed {seed}: must be a whole number from 0 to {2**32 - 1}")
     design = load_design(design_file)
     result = tolerance_summary(
         design, samples, seed, process=process, fe=fe, scheduler=scheduler, workers=workers

@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 import yaml
 
-from sponge_fab.cli.app import app, console, example, user_errors, write_files
+from sponge_fab.cli.app import ForceFlag, app, console, example, user_errors, write_files
 from sponge_fab.errors import DesignError
 
 
@@ -47,18 +47,17 @@ def new_cmd(
             "-o",
             "--output",
             metavar="NEW.yaml",
-            help="Design file to write (an existing file is not replaced).",
+            help="Design file to write (an existing file is kept unless --force).",
         ),
     ],
+    force: ForceFlag = False,
 ) -> None:
     """Copy the bundled TEMPLATE to a new design file to start from."""
     files = template_files()
     name = template.removesuffix(".yaml")
     if name not in files:
         raise DesignError(f"template {template!r}: unknown; known: {', '.join(files)}")
-    if output.exists():
-        raise DesignError(f"-o {output}: the file exists; choose a new name")
-    write_files((output, lambda p: p.write_text(files[name])))
+    write_files((output, lambda p: p.write_text(files[name])), force=force)
     console.print(
         f"wrote {output} (from template {name}); build it with: sponge-fab build {output}",
         highlight=False,

@@ -196,11 +196,13 @@ def mixing_schedule(
     """The schedule giving concentration ``ratio`` of fluid 2, for a total dispensed volume (mL) or a
     total flow time (s) (exactly one). ``onsets``: predicted pinch onsets (kPa by cell) for tubes
     without a measured pinch pressure. Raises :class:`DesignError` for unreachable requests."""
-    if (volume_ml is None) == (total_time_s is None):
+    if volume_ml is not None and total_time_s is not None:
+        raise DesignError("--volume and --time: give one of them, not both (the other follows)")
+    if volume_ml is None and total_time_s is None:
         raise DesignError("give the batch size: --volume ML (total dispensed) or --time S (total flow time)")
     for name, v in (("--volume", volume_ml), ("--time", total_time_s)):
-        if v is not None and not v > 0:
-            raise DesignError(f"{name} = {v:g}: must be positive")
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise DesignError(f"{name} = {v:g}: must be positive and finite")
     margin = model_margin(model or design.model)
     ch1, ch2 = channels(design, margin, model, onsets)
     q1, q2 = ch1.flow_ml_s, ch2.flow_ml_s
