@@ -323,6 +323,7 @@ def atomic_output_dir(out: str | Path, protect: Iterable[str | Path] = ()) -> It
     :class:`StageError` (exit 1). ``out`` is checked with :func:`check_output_dir` first (before
     any work is done), and temporaries of earlier killed runs beside it are cleaned up.
     """
+    protect = tuple(protect)  # checked three times: at the start, after the clean-up, at the swap
     out = check_output_dir(out, protect)
     parent = out.absolute().parent
     try:
