@@ -21,7 +21,7 @@ from sponge_fab.analytical import CellPrediction, predict
 from sponge_fab.choices import check_build_options
 from sponge_fab.design import Design, load_design
 from sponge_fab.errors import DesignError, SpongeError, StageError
-from sponge_fab.export.atomic import MANIFEST_NAME, atomic_output_dir, check_output_dir
+from sponge_fab.export.atomic import MANIFEST_NAME, atomic_output_dir
 from sponge_fab.export.body import body_part
 from sponge_fab.export.manifest import Manifest
 from sponge_fab.export.writers import write_part
@@ -457,8 +457,7 @@ def build(
         design = load_design(design_file)
         sha = design_sha256(Path(design_file))
         protect = (Path(design_file),)
-    check_output_dir(out, protect=protect)
-    with atomic_output_dir(out, protect=protect) as tmp:
+    with atomic_output_dir(out, protect=protect) as tmp:  # checks OUT first, and again at the swap
         ctx = BuildContext(design, sha, tmp, options, Manifest.for_design(design))
         for name, stage in STAGES:
             if on_stage:

@@ -152,8 +152,9 @@ def write_files(*outputs: tuple[Path, Callable[[Path], object]], force: bool = F
     that appeared meanwhile is kept and none of these is written. The files get the usual mode
     0644 less the umask (``mkstemp`` makes them 0600)."""
     check_new_files([path for path, _ in outputs], force)
-    umask = os.umask(0)
-    os.umask(umask)
+    from sponge_fab.export.atomic import current_umask
+
+    umask = current_umask()
     temps: list[Path] = []
     placed: list[Path] = []
     try:

@@ -390,7 +390,8 @@ def _exchange(a: Path, b: Path) -> bool:
     raise OSError(err, os.strerror(err), str(b))
 
 
-def _umask() -> int:
+def current_umask() -> int:
+    """The process's umask (read by setting it and setting it back)."""
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
@@ -400,7 +401,7 @@ def _swap_in(tmp: Path, out: Path) -> None:
     """Put ``tmp`` at ``out``. An earlier ``out`` is checked once more after it was moved aside (a
     file written into it in the last instant, by a program that had it open, is caught there) and
     put back, with :class:`OutputRefused`, if it now holds anything of the user's."""
-    os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; an output is an ordinary folder
+    os.chmod(tmp, 0o777 & ~current_umask())  # mkdtemp makes it private; an output is an ordinary folder
     if not out.exists():
         os.replace(tmp, out)
         return
