@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 from sponge_fab import progress
 from sponge_fab.analytical import CellPrediction, predict
+from sponge_fab.casting.layout import check_moldable
 from sponge_fab.choices import check_build_options
 from sponge_fab.design import Design, load_design
 from sponge_fab.errors import DesignError, SpongeError, StageError
@@ -26,7 +27,9 @@ from sponge_fab.export.body import body_part
 from sponge_fab.export.manifest import Manifest
 from sponge_fab.export.writers import write_part
 from sponge_fab.mesh import FIDELITIES
+from sponge_fab.mesh.budget import check_size
 from sponge_fab.planning import pressure_windows
+from sponge_fab.profiles import load_profile
 from sponge_fab.report import Check, ReportData, render_report
 
 if TYPE_CHECKING:
@@ -194,11 +197,11 @@ def _analytical(ctx: BuildContext) -> None:
 # Monte Carlo samples of the report's fabrication-tolerance section (analytical model, fixed seed:
 # the same design gives the same numbers); about 1-2 s for a 4 x 4 design.
 TOLERANCE_SAMPLES = 1000
+NONLINEAR_FIDELITY = "coarse"  # the nonlinear stage's solid mesh
 
 
 def _tolerance(ctx: BuildContext) -> None:
     """Probability that each pressure window stays open under the process's fabrication errors."""
-    from sponge_fab.profiles import load_profile
     from sponge_fab.sweep.tolerance import tolerance_summary
 
     if load_profile(ctx.design.process).tolerances is None:
@@ -284,7 +287,7 @@ def _nonlinear(ctx: BuildContext) -> None:
 
     folder = ctx.out / "inflate"
     writer = PathWriter(folder)
-    result = inflate(ctx.design, fidelity="coarse", on_step=writer)
+    result = inflate(ctx.design, fidelity=NONLINEAR_FIDELITY, on_step=writer)
     analytical_kpa = min(c.pcr_kpa for c in ctx.analytical)
     write_summary(result, analytical_kpa, folder)
     ctx.nonlinear = result
@@ -457,6 +460,11 @@ def build(
         design = load_design(design_file)
         sha = design_sha256(Path(design_file))
         protect = (Path(design_file),)
+    check_moldable(design, load_profile(design.process))  # before any work (and any CAD)
+    if options.fe:  # the FE models' size bound, before the body is made (mesh/budget.py)
+        check_size(design, "shell", options.fidelity)
+    if options.nonlinear:
+        check_size(design, "solid", NONLINEAR_FIDELITY)
     with atomic_output_dir(out, protect=protect) as tmp:  # checks OUT first, and again at the swap
         ctx = BuildContext(design, sha, tmp, options, Manifest.for_design(design))
         for name, stage in STAGES:

@@ -19,10 +19,12 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import IO, Protocol
 
+from sponge_fab import interrupts
+
 
 class _Reporter(Protocol):
     def start(self, label: str, depth: int) -> object: ...
-    def done(self, token: object, label: str, depth: int, seconds: float) -> None: ...
+    def done(self, token: object, label: str, depth: int, seconds: float, outcome: str = "done") -> None: ...
     def note(self, text: str, depth: int) -> None: ...
     def close(self) -> None: ...
 
@@ -33,7 +35,9 @@ _depth: list[int] = [0]
 
 @contextmanager
 def step(label: str) -> Iterator[None]:
-    """Report ``label`` when the block starts and when it ends (with its wall time)."""
+    """Report ``label`` when the block starts and when it ends (with its wall time). A Ctrl-C that
+    a library swallowed during the steps before stops the work here (:mod:`sponge_fab.interrupts`)."""
+    interrupts.deliver_lost()
     if not _active:
         yield
         return
@@ -41,11 +45,18 @@ def step(label: str) -> Iterator[None]:
     token = rep.start(label, depth)
     t0 = time.perf_counter()
     _depth[0] += 1
+    outcome = "done"
     try:
         yield
+    except KeyboardInterrupt:
+        outcome = "interrupted after"
+        raise
+    except BaseException:
+        outcome = "failed after"  # not "done": the error follows
+        raise
     finally:
         _depth[0] -= 1
-        rep.done(token, label, depth, time.perf_counter() - t0)
+        rep.done(token, label, depth, time.perf_counter() - t0, outcome)
 
 
 def note(text: str) -> None:
@@ -83,8 +94,8 @@ class _Plain:
         self._line(f"{'  ' * depth}{label} ...")
         return None
 
-    def done(self, token: object, label: str, depth: int, seconds: float) -> None:
-        self._line(f"{'  ' * depth}{label} ... done {seconds:.1f} s")
+    def done(self, token: object, label: str, depth: int, seconds: float, outcome: str = "done") -> None:
+        self._line(f"{'  ' * depth}{label} ... {outcome} {seconds:.1f} s")
 
     def note(self, text: str, depth: int) -> None:
         self._line(f"{'  ' * depth}{text}")
@@ -110,7 +121,11 @@ class _Rich:
     def start(self, label: str, depth: int) -> object:
         return self.progress.add_task(f"{'  ' * depth}{label}", total=None)
 
-    def done(self, token: object, label: str, depth: int, seconds: float) -> None:
+    def done(self, token: object, label: str, depth: int, seconds: float, outcome: str = "done") -> None:
+        if outcome != "done":  # the spinner stops where it was, the line says why
+            self.progress.update(token, description=f"{'  ' * depth}{label} ({outcome.split()[0]})")  # type: ignore[arg-type]
+            self.progress.stop_task(token)  # type: ignore[arg-type]
+            return
         self.progress.update(token, total=1, completed=1)  # type: ignore[arg-type]
 
     def note(self, text: str, depth: int) -> None:

@@ -1,6 +1,8 @@
 """Random designs across the whole design space, valid and not, and the one question asked of each:
-does the design model refuse it (exit 2), or does it build body and molds (``build --no-fe``
-without the report)? Shared by the property test and ``validate/property_build.py``."""
+is it refused before any CAD (by the design model, or by the mold rules that numbers decide; exit
+2), or does it build body and molds (``build --no-fe`` without the report)? A refusal after the
+CAD, or any other failure, is an error. Used by tests/test_property_build.py (50 designs in the
+fast suite, 1,000 in the soak)."""
 
 from __future__ import annotations
 
@@ -11,13 +13,16 @@ from hypothesis import strategies as st
 
 from sponge_fab.analytical import predict
 from sponge_fab.casting.export import export_molds
+from sponge_fab.casting.layout import check_moldable
 from sponge_fab.design import design_from_dict
 from sponge_fab.design.model import INLET_MARGIN_MM, MIN_L_OVER_R
 from sponge_fab.errors import DesignError
 from sponge_fab.planning import pressure_windows
-from sponge_fab.profiles import profile_names
+from sponge_fab.profiles import load_profile, profile_names
 
-REFUSED, REFUSED_BY_MOLDS, BUILT = "refused", "refused by the molds stage (exit 2)", "accepted and built"
+REFUSED = "refused by validation"
+REFUSED_BY_MOLD_RULES = "refused by the mold rules, before any CAD"
+BUILT = "accepted and built"
 
 
 @st.composite
@@ -65,19 +70,25 @@ def designs(draw) -> dict:
 
 
 def build_or_refuse(data: dict, out: Path | None = None) -> str:
-    """:data:`REFUSED` if validation refuses ``data``; :data:`REFUSED_BY_MOLDS` if the molds stage
-    refuses it with a DesignError (exit 2, nothing written); :data:`BUILT` once body (STEP, STL,
-    3MF) and molds are built, checked, written and read back. Any other exception propagates:
-    a valid design that fails (exit 1)."""
+    """:data:`REFUSED` if validation refuses ``data``; :data:`REFUSED_BY_MOLD_RULES` if
+    :func:`check_moldable` does (both before any CAD, exit 2, nothing written); :data:`BUILT` once
+    body (STEP, STL, 3MF) and molds are built, checked, written and read back. A DesignError
+    after that point is a late refusal (issue 40: 32 of 60 designs were refused only by the molds
+    stage, after the body was made) and raises AssertionError; any other exception propagates
+    (a valid design that fails, exit 1)."""
     try:
         design = design_from_dict(data)
     except DesignError:
         return REFUSED
     predict(design)
     pressure_windows(design)
+    try:
+        check_moldable(design, load_profile(design.process))
+    except DesignError:
+        return REFUSED_BY_MOLD_RULES
     with tempfile.TemporaryDirectory() as tmp:
         try:
             export_molds(design, Path(out or tmp) / "out")
-        except DesignError:
-            return REFUSED_BY_MOLDS
+        except DesignError as exc:
+            raise AssertionError(f"refused after the CAD: {exc}\ndesign: {data}") from None
     return BUILT

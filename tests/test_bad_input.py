@@ -5,7 +5,11 @@ nothing written."""
 from __future__ import annotations
 
 import copy
+import io
+import json
 import math
+import signal
+import sys
 from pathlib import Path
 
 import pytest
@@ -13,6 +17,7 @@ import yaml
 from typer.testing import CliRunner
 
 from sponge_fab.cli import app
+from sponge_fab.errors import DesignError
 
 BASE = {
     "name": "bad",
@@ -220,3 +225,120 @@ def test_numeric_options_are_finite_and_in_range(args, fragment, tmp_path, templ
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in res.stderr and fragment in lines[0], res.stderr
     assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+# -- issue 40 (10): a bad command line is one line too, not Click's usage block -------------------
+
+
+def _main(args: list[str], capsys) -> tuple[int, str]:
+    """Run the console script's entry point in-process (CliRunner bypasses it)."""
+    import sponge_fab.cli as cli
+
+    old = sys.argv
+    sys.argv = ["sponge-fab", *args]
+    try:
+        with pytest.raises(SystemExit) as exc:
+            cli.main()
+    finally:
+        sys.argv = old
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        import builtins
+
+        from sponge_fab.cli import signals as cli_signals
+
+        builtins.__import__ = cli_signals._plain_import
+    return exc.value.code, capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (
+            ["tolerance", "{design}", "--samples", "0"],
+            "'--samples': Input should be greater than or equal to 10",
+        ),
+        (["map", "--points", "0"], "'--points'"),
+        (["build", "{design}", "--bogus"], "No such option: --bogus"),
+        (["predict"], "Missing argument 'DESIGN.yaml'"),
+    ],
+    ids=["samples-0", "points-0", "unknown-option", "missing-argument"],
+)
+def test_a_bad_command_line_is_one_line(args, fragment, templates, capsys, tmp_path, monkeypatch):
+    """``--samples 0`` and ``--points 0`` got Click's four-line usage block."""
+    monkeypatch.chdir(tmp_path)
+    code, err = _main([a.format(design=templates / "gripper4x2.yaml") for a in args], capsys)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], err
+    assert "--help" in lines[0] and "Usage:" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_failing_stage_is_not_reported_as_done(tmp_path, templates, monkeypatch):
+    """The progress line of a stage that fails says so ("failed after"), not "done 0.0 s" just
+    before its error."""
+    from sponge_fab import progress
+
+    stream = io.StringIO()
+    with pytest.raises(RuntimeError), progress.reporting(stream, live=False), progress.step("the stage"):
+        raise RuntimeError("broke")
+    lines = stream.getvalue().splitlines()
+    assert lines[0].endswith("the stage ...") and " the stage ... failed after 0.0 s" in lines[1]
+    assert "done" not in stream.getvalue()
+
+
+# -- issue 40 (9): a stated bound on the FE models' size, refused before the work -----------------
+
+TINY = {**BASE, "rows": 1, "cols": 1, "d": 10, "R": 0.05, "L": 2, "h": 0.01, "inlet": {"tube_od": 0.01}}
+
+
+@pytest.mark.parametrize(
+    ("command", "model"),
+    [
+        (["validate", "{design}", "-o", "{out}", "--fidelity", "coarse"], "shell"),
+        (["validate", "{design}", "-o", "{out}", "--model", "solid", "--fidelity", "coarse"], "solid"),
+        (["inflate", "{design}", "-o", "{out}"], "solid"),
+        (["inflate", "{design}", "-o", "{out}", "--periodic"], "solid"),
+    ],
+)
+def test_a_model_beyond_the_size_bound_is_refused_before_it_starts(command, model, tmp_path, monkeypatch):
+    """A tiny valid 1 x 1 cell (R 0.05, h 0.01) made `validate --fidelity coarse` assemble 10.9 M
+    unknowns in about 13 GB. It is now refused in one line before NGSolve is imported, naming
+    the count, the memory, the limit and the variable that changes it."""
+    design = tmp_path / "tiny.yaml"
+    design.write_text(json.dumps({**TINY, "name": "tiny"}))
+    fill = {"design": str(design), "out": str(tmp_path / "out")}
+    res = CliRunner().invoke(app, [a.format(**fill) for a in command])
+    assert res.exit_code == 2, (res.stderr, res.exception)
+    line = res.stderr.strip()
+    assert (
+        "\n" not in line and f"the {model} FE model" in line and "unknowns (estimated before meshing)" in line
+    )
+    assert "GB" in line and "SPONGE_FAB_MAX_UNKNOWNS=N" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny.yaml"]
+
+
+def test_the_size_bound_is_the_users_to_change(tmp_path, templates, monkeypatch):
+    """The limit comes from SPONGE_FAB_MAX_UNKNOWNS (a bad value is one line too); the memory
+    bound from SPONGE_FAB_MAX_MEMORY_GB. The exact count, after meshing, is checked too."""
+    from sponge_fab.design import load_design
+    from sponge_fab.mesh import budget
+
+    design = load_design(templates / "fluidic2x1.yaml")
+    est = budget.check_size(design, "shell", "coarse")  # within the default bound
+    monkeypatch.setenv(budget.ENV, str(est - 1))
+    with pytest.raises(DesignError, match=f"above the limit of {est - 1:,} unknowns"):
+        budget.check_size(design, "shell", "coarse")
+    with pytest.raises(DesignError, match=r"has 5,000,000 unknowns and would need about 12\.9 GB"):
+        budget.check_size(design, "shell", "coarse", exact=5_000_000)
+    monkeypatch.setenv(budget.ENV, "lots")
+    with pytest.raises(DesignError, match="SPONGE_FAB_MAX_UNKNOWNS = 'lots': must be a positive number"):
+        budget.check_size(design, "shell", "coarse")
+    monkeypatch.delenv(budget.ENV)
+    monkeypatch.setenv(budget.MEMORY_ENV, "0.5")
+    with pytest.raises(
+        DesignError,
+        match=r"above the 0\.5 GB this machine allows \(raise it with SPONGE_FAB_MAX_MEMORY_GB=GB\)",
+    ):
+        budget.check_size(design, "solid", "coarse")

@@ -646,3 +646,30 @@ def test_vertex_modes_are_scaled_by_the_longest_displacement_vector():
     disp = run.vertex_modes(0)
     assert np.linalg.norm(disp, axis=1).max() == pytest.approx(1.0, abs=1e-12)
     assert np.abs(disp).max() < 1.0 - 1e-6  # a real 3-D mode: no single component carries it all
+
+
+@pytest.mark.parametrize(
+    ("name", "model", "periodic"),
+    [
+        ("paper_L36", "shell", False),
+        ("fluidic2x1", "shell", False),
+        ("gripper4x2", "shell", True),
+        ("paper_L25", "solid", True),
+    ],
+)
+def test_the_size_estimate_follows_the_real_meshes(name, model, periodic, templates, report):
+    """The size bound's estimate (mesh/budget.py, no mesher) against the real mesh's unknowns at
+    coarse: within 15 % on the templates it was fitted to (validate/size_estimate.py gives all
+    of them), so a refusal on the estimate is a refusal of the real model."""
+    from sponge_fab.mesh.budget import estimate_unknowns, mesh_unknowns
+
+    design = load_design(templates / f"{name}.yaml")
+    est, real = (
+        estimate_unknowns(design, model, "coarse", periodic),
+        mesh_unknowns(design, model, "coarse", periodic),
+    )
+    report(
+        f"size estimate, {name} {model} coarse{' periodic' if periodic else ''}: "
+        f"{est} / {real} = {est / real:.3f}"
+    )
+    assert 0.85 < est / real < 1.15

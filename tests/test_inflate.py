@@ -746,11 +746,16 @@ def test_ctrl_c_ends_the_path_and_keeps_what_it_computed(tmp_path, templates):
         cwd=root,
         env={**os.environ, "PYTHONPATH": str(root)},
     )
-    csv_path, deadline = out / "pv.csv", time.monotonic() + 600
-    while not (csv_path.exists() and len(csv_path.read_text().splitlines()) >= 4):  # header + 3 states
+    deadline = time.monotonic() + 600
+
+    def states() -> int:  # the run writes into a new folder beside OUT, swapped in at the end
+        return max((len(p.read_text().splitlines()) - 1 for p in tmp_path.glob(".sfab-*/pv.csv")), default=0)
+
+    while states() < 3:
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() < deadline, "no three states in 10 min"
         time.sleep(0.2)
+    assert not out.exists()  # OUT appears whole, once the path has ended
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 130, stderr
@@ -761,7 +766,8 @@ def test_ctrl_c_ends_the_path_and_keeps_what_it_computed(tmp_path, templates):
     data = json.loads(stdout[stdout.index("{") :])
     assert data["stopped"].startswith("interrupted (Ctrl-C) after ")
     assert json.loads((out / "inflate.json").read_text())["stopped"] == data["stopped"]
-    rows = list(csv.DictReader(csv_path.open()))
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".sfab-")] == []
+    rows = list(csv.DictReader((out / "pv.csv").open()))
     assert len(rows) == len(data["steps"]) >= 3
     assert [float(r["p_kpa"]) for r in rows] == pytest.approx([st["p_kpa"] for st in data["steps"]])
     assert (out / "pv_states.pvd").read_text().count("<DataSet") == len(rows)

@@ -403,3 +403,158 @@ def test_a_file_that_appears_while_the_command_runs_is_kept(tmp_path):
     with pytest.raises(StageError, match="appeared while the command ran"):
         write_files((a, lambda p: p.write_text("new csv")), (b, write_b))
     assert sorted(x.name for x in tmp_path.iterdir()) == ["a.png"] and b.read_text() == "the user's"
+
+
+# -- issue 40 (2): inflate -o and validate -o follow the output rule ----------------------------
+
+
+@pytest.mark.parametrize(
+    ("command", "theirs"),
+    [
+        (["validate", "--fidelity", "coarse"], "fe_result.json"),
+        (["inflate", "--periodic"], "pv.csv"),
+        (["inflate"], "inflate.json"),
+    ],
+)
+def test_validate_and_inflate_keep_a_users_files(command, theirs, tmp_path, templates):
+    """They replaced a user's ``pv.csv``, ``inflate.json`` or ``fe_result.json`` in any existing
+    folder. Now a folder that is not an earlier sponge-fab output is refused before any work."""
+    from typer.testing import CliRunner
+
+    from sponge_fab.cli import app
+
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / theirs).write_text("the user's")
+    before = tree(tmp_path)
+    res = CliRunner().invoke(
+        app, [command[0], str(templates / "fluidic2x1.yaml"), "-o", str(out), *command[1:]]
+    )
+    _one_line(res, 2, f"-o {out}", "not an earlier sponge-fab output")
+    assert tree(tmp_path) == before
+
+
+class _FakePath:
+    """Stands in for the solver in :func:`sponge_fab.cli.inflate.inflate_cmd`: ``steps`` states
+    through ``on_step`` (each a CSV row and a VTU, as the real writer does), then a result that
+    ended as ``ending`` says: done, stopped (a step did not converge), interrupted, or an error."""
+
+    def __init__(self, steps: int, ending: str = "done") -> None:
+        self.steps, self.ending = steps, ending
+
+    def inflate(self, design, on_step, **kwargs):
+        from types import SimpleNamespace
+
+        for k in range(self.steps):
+            on_step(k, k, None)
+        if self.ending == "error":
+            raise RuntimeError("the solver broke")
+        return SimpleNamespace(
+            design=design.name,
+            supports="periodic",
+            dofs=10,
+            points=list(range(self.steps)),
+            pcr_kpa=None,
+            stopped={"done": "", "stopped": "step 2 did not converge"}.get(self.ending, "interrupted"),
+            interrupted=2 if self.ending == "interrupted" else None,
+        )
+
+
+class _FakeWriter:
+    def __init__(self, out: Path) -> None:
+        self.out, self.paths, self.rows = Path(out), [], []
+
+    def __call__(self, k, point, problem) -> None:
+        self.rows.append(str(k))
+        (self.out / "pv_states").mkdir(exist_ok=True)
+        (self.out / "pv_states" / f"step_{k:04d}.vtu").write_text(f"state {k}")
+        (self.out / "pv.csv").write_text("\n".join(self.rows))
+        self.paths = [self.out / "pv.csv", *sorted((self.out / "pv_states").iterdir())]
+
+
+def _fake_summary(result, analytical_kpa, out_dir):
+    (Path(out_dir) / "inflate.json").write_text(json.dumps({"steps": len(result.points)}))
+    return [Path(out_dir) / "inflate.json"]
+
+
+@pytest.fixture
+def fake_inflate(monkeypatch):
+    import sponge_fab.solve.inflate as solver
+    import sponge_fab.solve.inflate_output as output
+
+    def use(path: _FakePath) -> None:
+        monkeypatch.setattr(solver, "inflate", path.inflate)
+        monkeypatch.setattr(output, "PathWriter", _FakeWriter)
+        monkeypatch.setattr(output, "write_summary", _fake_summary)
+        monkeypatch.setattr(output, "result_dict", lambda result, kpa: {"steps": len(result.points)})
+
+    return use
+
+
+def test_inflate_replaces_its_earlier_output_whole(fake_inflate, tmp_path, templates):
+    """Re-running ``inflate`` into the same folder kept the old run's ``step_*.vtu`` beside the new
+    ones (11 files on disk, 2 in the .pvd). The states now go into a new folder that replaces OUT
+    once the path has ended; while it runs, OUT is the earlier output, whole."""
+    from typer.testing import CliRunner
+
+    from sponge_fab.cli import app
+
+    out = tmp_path / "out"
+    args = ["inflate", str(templates / "fluidic2x1.yaml"), "-o", str(out), "--json"]
+    fake_inflate(_FakePath(5))
+    assert CliRunner().invoke(app, args).exit_code == 0
+    assert sorted(p.name for p in (out / "pv_states").iterdir()) == [f"step_{k:04d}.vtu" for k in range(5)]
+    earlier = tree(out)
+    seen_during: list[dict] = []
+    path = _FakePath(2)
+    run = path.inflate
+
+    def watching(design, on_step, **kwargs):
+        result = run(design, on_step, **kwargs)
+        seen_during.append(tree(out))  # OUT while the new run is at its end, before the swap
+        return result
+
+    path.inflate = watching
+    fake_inflate(path)
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0, (res.stderr, res.exception)
+    assert seen_during == [earlier]
+    assert sorted(p.name for p in (out / "pv_states").iterdir()) == ["step_0000.vtu", "step_0001.vtu"]
+    listed = {e["path"] for e in read_manifest(out)["files"]}
+    assert listed == {p for p, kind in tree(out).items() if kind != "dir"} - {MANIFEST_NAME}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no temporaries left beside it
+
+
+@pytest.mark.parametrize(("ending", "code"), [("stopped", 1), ("interrupted", 130)])
+def test_a_path_that_ended_early_is_kept(ending, code, fake_inflate, tmp_path, templates):
+    """A step that did not converge (exit 1), or Ctrl-C (exit 130), ends the path: what it computed
+    replaces OUT, and the next run may replace it in turn (it is an earlier sponge-fab output)."""
+    from typer.testing import CliRunner
+
+    from sponge_fab.cli import app
+
+    out = tmp_path / "out"
+    args = ["inflate", str(templates / "fluidic2x1.yaml"), "-o", str(out), "--json"]
+    fake_inflate(_FakePath(3, ending))
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == code, (res.stderr, res.exception)
+    assert (out / "pv.csv").read_text() == "0\n1\n2" and (out / "inflate.json").is_file()
+    fake_inflate(_FakePath(1))
+    assert CliRunner().invoke(app, args).exit_code == 0
+    assert (out / "pv.csv").read_text() == "0"
+
+
+def test_a_failed_path_leaves_the_earlier_output(fake_inflate, tmp_path, templates):
+    from typer.testing import CliRunner
+
+    from sponge_fab.cli import app
+
+    out = tmp_path / "out"
+    args = ["inflate", str(templates / "fluidic2x1.yaml"), "-o", str(out), "--json"]
+    fake_inflate(_FakePath(2))
+    assert CliRunner().invoke(app, args).exit_code == 0
+    before = tree(tmp_path)
+    fake_inflate(_FakePath(4, "error"))
+    res = CliRunner().invoke(app, args)
+    assert isinstance(res.exception, RuntimeError)
+    assert tree(tmp_path) == before

@@ -1,5 +1,5 @@
 """Every design the model accepts builds its body and molds; every one it refuses is refused with
-exit 2 (a DesignError). Designs are drawn across the whole design space (tests/design_space.py)
+exit 2 (a DesignError) before any CAD. Designs are drawn across the whole design space (tests/design_space.py)
 with a fixed seed, so a run is repeatable."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from collections import Counter
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from tests.design_space import BUILT, REFUSED, REFUSED_BY_MOLDS, build_or_refuse, designs
+from tests.design_space import BUILT, REFUSED, REFUSED_BY_MOLD_RULES, build_or_refuse, designs
 
 
 def _run(examples: int) -> Counter:
@@ -33,7 +33,8 @@ def _run(examples: int) -> Counter:
 def _check(counts: Counter, report) -> None:
     report(
         f"property build ({sum(counts.values())} designs): {counts[BUILT]} accepted and built, "
-        f"{counts[REFUSED]} refused, {counts[REFUSED_BY_MOLDS]} refused by the molds stage, 0 failed"
+        f"{counts[REFUSED]} refused by validation, {counts[REFUSED_BY_MOLD_RULES]} by the mold rules "
+        "(both before any CAD), 0 refused late or failed"
     )
     assert counts[BUILT] > 0 and counts[REFUSED] > 0  # both sides of the rules were exercised
 

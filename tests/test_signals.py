@@ -17,6 +17,7 @@ import pytest
 from typer.testing import CliRunner
 
 import sponge_fab.cli.body as body_cli
+from sponge_fab import interrupts
 from sponge_fab.cli import app, signals
 from sponge_fab.design import load_design
 from sponge_fab.errors import DesignError
@@ -197,12 +198,12 @@ def test_an_interrupt_that_surfaces_as_another_error_is_reported_as_interrupted(
     import sponge_fab.export as export
 
     def import_interrupted(*args, **kwargs):
-        signals._received.append(signal.SIGINT)
+        interrupts._received.append(signal.SIGINT)
         raise ImportError("initialization failed")
 
     monkeypatch.setattr(export, "export_body", import_interrupted)
-    monkeypatch.setattr(signals, "_received", [])  # a fresh record of signals, none reported yet
-    monkeypatch.setattr(signals, "_reported_upto", [0])
+    monkeypatch.setattr(interrupts, "_received", [])  # a fresh record of signals, none reported yet
+    monkeypatch.setattr(interrupts, "_reported_upto", [0])
     res = CliRunner().invoke(app, ["body", str(templates / "fluidic2x1.yaml"), "-o", str(tmp_path / "o")])
     assert res.exit_code == 130 and res.stderr == "interrupted\n"
     assert list(tmp_path.iterdir()) == []
@@ -211,16 +212,20 @@ def test_an_interrupt_that_surfaces_as_another_error_is_reported_as_interrupted(
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_during_argument_parsing_is_reported(sig, monkeypatch, capsys):
     """Typer turns a KeyboardInterrupt outside a command (while it parses the arguments) into a
-    silent exit 130, whatever the signal. The entry point reports it as any other interrupt:
+    silent exit 130 (a return value of 130 in the entry point's non-standalone mode), whatever the
+    signal. The entry point reports it as any other interrupt:
     ``interrupted`` on stderr and exit 128 + the signal's number (143 for SIGTERM, not 130)."""
     import sponge_fab.cli as cli
 
-    def typer_parsing() -> None:  # what typer.core does around its parser
+    def typer_parsing(standalone_mode: bool = True) -> int:  # what typer.core does around its parser
         try:
             os.kill(os.getpid(), sig)
             time.sleep(5)  # the handler raises at once
         except KeyboardInterrupt:
-            raise SystemExit(130) from None
+            if standalone_mode:
+                raise SystemExit(130) from None
+            return 130
+        return 0
 
     previous = {s: signal.getsignal(s) for s in signals.HANDLED}
     monkeypatch.setattr(cli, "app", typer_parsing)
@@ -270,3 +275,93 @@ def test_a_held_signal_arrives_right_after_the_block(by_another_thread):
     finally:
         signal.signal(signal.SIGINT, previous)
     assert done == ["block"]
+
+
+@pytest.fixture
+def cli_handlers():
+    """The command line's handlers (:func:`signals.ready`) for one test, and the ones of before
+    (pytest's, and the plain ``__import__``) back after it."""
+    import builtins
+
+    previous = {s: signal.getsignal(s) for s in signals.HANDLED}
+    plain = builtins.__import__
+    signals.ready()
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+        builtins.__import__ = plain
+
+
+def test_a_signal_during_a_compiled_import_acts_once_the_import_is_done(cli_handlers, tmp_path, monkeypatch):
+    """Issue 40 (6): Ctrl-C while cadquery imported VTK's extension modules segfaulted the build
+    (exit 139, 4 of 24 tries at 1.5-2.0 s; ``validate/kill_test.py`` gives the real runs). The
+    imports of compiled libraries now run with the signals held: the KeyboardInterrupt comes from
+    the import statement once the module is whole. Here a stand-in module sends itself the signal
+    half-way through its own import."""
+    (tmp_path / "slow_extension.py").write_text(
+        "import os, signal, time\nos.kill(os.getpid(), signal.SIGINT)\ntime.sleep(0.3)\nWHOLE = True\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(signals, "COMPILED", signals.COMPILED | {"slow_extension"})
+    monkeypatch.delitem(sys.modules, "slow_extension", raising=False)
+    with pytest.raises(KeyboardInterrupt):
+        import slow_extension  # noqa: F401
+    assert sys.modules["slow_extension"].WHOLE is True
+    interrupts.mark_reported()
+
+
+def test_a_signal_that_a_library_swallows_still_stops_the_command(
+    cli_handlers, templates, tmp_path, monkeypatch
+):
+    """Issue 40 (6): in 3 of 42 tries the signal was lost and the build replaced OUT (trimesh's
+    optional imports catch ``BaseException``). A signal that reached the handler but not the
+    command is raised again before the output is swapped in: exit 130, nothing written."""
+    import sponge_fab.export as export
+
+    real = export.export_body
+
+    def swallowing(*args, **kwargs):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(2)  # the handler raises KeyboardInterrupt here...
+        except BaseException:
+            pass  # ...and a library catches it, as trimesh does
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(export, "export_body", swallowing)
+    res = CliRunner().invoke(app, ["body", str(templates / "fluidic2x1.yaml"), "-o", str(tmp_path / "o")])
+    assert res.exit_code == 130 and res.stderr == "interrupted\n", (res.stderr, res.exception)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_swallowed_signal_stops_the_work_at_the_next_step(cli_handlers, monkeypatch):
+    """Between stages: the next ``progress.step`` raises it, so the work does not run on to the end."""
+    from sponge_fab import interrupts, progress
+
+    done = []
+    with pytest.raises(KeyboardInterrupt), interrupts.command():
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(2)
+        except BaseException:
+            pass
+        with progress.step("the next stage"):
+            done.append("ran")
+    assert done == []
+    interrupts.mark_reported()
+
+
+def test_outside_a_command_a_swallowed_signal_is_left_to_the_caller(cli_handlers):
+    """Library use (no command running): :func:`interrupts.deliver_lost` does nothing."""
+    from sponge_fab import interrupts, progress
+
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(2)
+    except BaseException:
+        pass
+    with progress.step("a step"):
+        pass
+    interrupts.mark_reported()

@@ -1,14 +1,16 @@
-"""Kill test: interrupt ``sponge-fab build --no-fe`` with SIGINT, SIGTERM and SIGKILL at several
-points of its run, then run the next build, and count:
+"""Kill test: interrupt ``sponge-fab build --no-fe`` with SIGINT, SIGTERM and SIGKILL at 20 delays
+from 0.1 s to 5 s after its start (start-up, the imports of the CAD kernel, the body and molds
+stages), then run the next build, and count:
 
+* segfaults (exit 139, or Python's "Fatal Python error") and lost signals (exit 0 without the
+  "stopped after writing" line that says the signal came once the output was in place);
 * OUT intact after the signal: the earlier output byte-identical, or a complete new output (its
   manifest lists every file, each with its SHA-256);
 * the next build succeeds, and leaves no temporaries (``.sfab-*``) beside OUT.
 
-Usage: ``python validate/kill_test.py [DESIGN] [--fractions 0.02,0.2,...] [--signals SIGINT,...]``.
-The signal times are fractions of one measured uninterrupted build, so they land in start-up,
-the body and molds stages, the export and the report; on a shared machine the stage each one hits
-varies.
+Usage: ``python validate/kill_test.py [DESIGN] [--delays 0.1,0.5,...] [--signals SIGINT,...]
+[--hog N]``. ``--hog N`` runs N busy processes beside it (a loaded machine: the signals then land
+in other parts of the run than on a quiet one).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SIGNALS = {"SIGINT": signal.SIGINT, "SIGTERM": signal.SIGTERM, "SIGKILL": signal.SIGKILL}
+DELAYS = [0.1 + (5.0 - 0.1) * k / 19 for k in range(20)]  # 20 delays, 0.1 s to 5 s
 
 
 def tree(folder: Path) -> dict[str, str]:
@@ -66,12 +69,22 @@ def build(design: Path, out: Path) -> subprocess.Popen:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("design", nargs="?", default=str(ROOT / "templates" / "fluidic2x1.yaml"))
-    ap.add_argument("--fractions", default="0.01,0.15,0.4,0.7,0.9,0.98")
+    ap.add_argument("design", nargs="?", default=str(ROOT / "templates" / "gripper4x2.yaml"))
+    ap.add_argument("--delays", default=",".join(f"{d:.2f}" for d in DELAYS), help="seconds")
     ap.add_argument("--signals", default=",".join(SIGNALS), help="e.g. SIGINT,SIGKILL")
+    ap.add_argument("--hog", type=int, default=0, help="busy processes beside the builds")
     args = ap.parse_args()
     design = Path(args.design).resolve()
-    fractions = [float(f) for f in args.fractions.split(",")]
+    delays = [float(f) for f in args.delays.split(",")]
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(args.hog)]
+    try:
+        return _run(design, delays, args.signals.split(","), args.hog)
+    finally:
+        for hog in hogs:
+            hog.kill()
+
+
+def _run(design: Path, delays: list[float], signals: list[str], hog: int) -> int:
     work = Path(tempfile.mkdtemp(prefix="kill_test_"))
     out = work / "out"
     t0 = time.perf_counter()
@@ -81,9 +94,11 @@ def main() -> int:
         print(f"the first build failed: {err.strip()}", file=sys.stderr)
         return 1
     full = time.perf_counter() - t0
-    print(f"one build --no-fe: {full:.1f} s (shared machine); signals at {fractions} of it")
+    print(f"one build --no-fe: {full:.1f} s ({hog} busy processes beside it); signals at {delays} s")
     counts = {
         "trials": 0,
+        "segfaults": 0,
+        "lost_signals": 0,
         "out_intact_after_signal": 0,
         "earlier_kept": 0,
         "new_complete": 0,
@@ -93,12 +108,12 @@ def main() -> int:
         "temporaries_after_next_build": 0,
         "tracebacks": 0,
     }
-    for name in args.signals.split(","):
+    for name in signals:
         sig = SIGNALS[name]
-        for frac in fractions:
+        for delay in delays:
             earlier = tree(out)
             proc = build(design, out)
-            time.sleep(frac * full)
+            time.sleep(delay)
             proc.send_signal(sig)
             _, err = proc.communicate()
             code = proc.returncode
@@ -106,6 +121,10 @@ def main() -> int:
             left = temporaries(work)
             expected = {"SIGINT": (130, 0), "SIGTERM": (143, 0), "SIGKILL": (-9, 0)}[name]
             counts["trials"] += 1
+            segfault = code in (139, -signal.SIGSEGV) or "Fatal Python error" in err
+            lost = sig != signal.SIGKILL and code == 0 and "stopped after writing" not in err
+            counts["segfaults"] += segfault
+            counts["lost_signals"] += lost
             counts["out_intact_after_signal"] += kept or new
             counts["earlier_kept"] += kept
             counts["new_complete"] += new and not kept
@@ -119,18 +138,21 @@ def main() -> int:
             left_after = temporaries(work)
             counts["temporaries_after_next_build"] += bool(left_after)
             state = "earlier" if kept else "new" if new else "BROKEN"
+            state += " SEGFAULT" if segfault else " LOST SIGNAL" if lost else ""
             after = "ok" if ok else "FAILED: " + err2.strip()[-200:]
             note = " [traceback]" if "Traceback" in err else ""
             if code not in expected:
                 note += f" stderr: {err.strip()[-120:]!r}"
             print(
-                f"{name:7s} at {frac:4.2f}: exit {code:4d}, OUT {state}, temporaries {len(left)} -> "
+                f"{name:7s} at {delay:4.2f} s: exit {code:4d}, OUT {state}, temporaries {len(left)} -> "
                 f"{len(left_after)} after the next build ({after}){note}",
                 flush=True,
             )
     print(json.dumps(counts))
     bad = (
-        counts["out_intact_after_signal"] < counts["trials"]
+        counts["segfaults"]
+        or counts["lost_signals"]
+        or counts["out_intact_after_signal"] < counts["trials"]
         or counts["next_build_ok"] < counts["trials"]
         or counts["temporaries_after_next_build"]
         or counts["tracebacks"]

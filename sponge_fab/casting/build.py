@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from sponge_fab.casting.checks import place_on_bed
+from sponge_fab.casting.layout import check_moldable
 from sponge_fab.casting.model import MoldSet
 from sponge_fab.casting.strategy import DEFAULT_STRATEGY, STRATEGIES
 from sponge_fab.design import Design
@@ -25,5 +26,6 @@ def build_molds(design: Design, process: str | None = None, strategy: str = DEFA
     if strategy not in STRATEGIES:
         raise DesignError(f"strategy {strategy!r}: unknown; choose from {', '.join(STRATEGIES)}")
     profile = resolve_profile(design, process)
+    check_moldable(design, profile)  # the rules numbers decide, before the parts are made
     molds = STRATEGIES[strategy](design, profile)
     return replace(molds, parts=tuple(place_on_bed(p, profile) for p in molds.parts))

@@ -110,6 +110,38 @@ def plate_layout(design: Design, profile: ProcessProfile) -> PlateLayout:
     return PlateLayout(outline, z_rim, z_floor, z_floor + 2 * wall, align)
 
 
+def check_moldable(design: Design, profile: ProcessProfile) -> tuple[TrayLayout, PlateLayout]:
+    """Every mold rule that numbers alone decide, before any CAD: the inlet boss below the tray's
+    open face, the cavity core's webs and the walls against the clearance (:func:`tray_layout`),
+    and each mold block against the process's bed. Returns both layouts; raises
+    :class:`DesignError` naming the field, the value and the rule.
+
+    A block's size here is its box (the outline, and the height from the lid's underside to the
+    parting plane, from there to the core's base, and the plate's rim to its floor), which each
+    part reaches or exceeds; :func:`sponge_fab.casting.checks.place_on_bed` checks the parts
+    themselves once they are made, so a design passed here is refused there only if a part
+    reaches beyond its block (the property test over random designs holds that to none)."""
+    lay_a = tray_layout(design, profile)
+    lay_b = plate_layout(design, profile)
+    blocks = {
+        "tray_lid": (lay_a.outline, lay_a.z_part - lay_a.z_bottom),
+        "tray_core": (lay_a.outline, lay_a.z_top - lay_a.z_part),
+        "top_plate": (lay_b.outline, lay_b.z_top - lay_b.z_rim),
+    }
+    bx, by, bz = (float(v) for v in profile.bed_mm)
+    for name, ((x0, y0, x1, y1), z) in blocks.items():
+        x, y = x1 - x0, y1 - y0
+        if z <= bz and ((x <= bx and y <= by) or (y <= bx and x <= by)):
+            continue
+        raise DesignError(
+            f"rows = {design.rows}, cols = {design.cols}, d = {design.d:g} mm: mold part {name} is at "
+            f"least {x:.1f} x {y:.1f} x {z:.1f} mm, which does not fit the bed of process "
+            f"{profile.name!r} ({bx:g} x {by:g} x {bz:g} mm); choose fewer cells, a smaller d, or "
+            "another process"
+        )
+    return lay_a, lay_b
+
+
 def _check_core_webs(design: Design, profile: ProcessProfile) -> None:
     """The cavity core must stay printable: between two neighbouring holes, and between an outer
     hole and the core's drafted side face at its narrow tip, at least ``min_feature_mm`` of core;

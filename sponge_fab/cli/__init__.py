@@ -34,18 +34,40 @@ def _outside_a_command(signum: int, before: int) -> NoReturn:
     sys.exit(0 if done else 128 + signum)
 
 
+def _usage_error() -> type[Exception]:
+    """Click's exception for bad command lines (typer >= 0.22 carries its own copy of Click)."""
+    try:
+        from typer._click.exceptions import ClickException
+    except ImportError:  # an older typer, on Click itself
+        from click.exceptions import ClickException
+    return ClickException
+
+
 def main() -> None:
-    """Entry point of the ``sponge-fab`` console script."""
+    """Entry point of the ``sponge-fab`` console script.
+
+    A bad command line (an unknown option, an integer option out of its range, a missing or
+    unreadable argument) is one line, ``error: ...`` and exit 2, as every other refusal: Click's
+    usage block is not printed (``sponge-fab COMMAND --help`` shows the usage)."""
     _signals.ready()
     start, before = len(_signals.received()), len(committed())  # earlier in-process runs' are theirs
+    usage_error = _usage_error()
     try:
-        app()
+        code = app(standalone_mode=False)
     except KeyboardInterrupt as exc:  # outside a command (argument parsing, or after it returned)
         _outside_a_command(getattr(exc, "signum", 2), before)
-    except SystemExit as exc:
-        late = _signals.unreported(start)
-        if late and exc.code == 130:  # Typer turned a signal during its parsing into a silent exit 130
-            _outside_a_command(late[-1], before)
-        raise
+    except usage_error as exc:
+        if type(exc).__name__ == "NoArgsIsHelpError":  # no arguments at all: the help, as Click shows it
+            exc.show()
+            sys.exit(exc.exit_code)
+        ctx = getattr(exc, "ctx", None)
+        command = ctx.info_name if ctx is not None and ctx.parent is not None else None
+        hint = f"; see sponge-fab {command} --help" if command else "; see sponge-fab --help"
+        sys.stderr.write(f"error: {exc.format_message().rstrip('.')}{hint}\n")
+        sys.exit(exc.exit_code)
     finally:
         _signals.ignore()  # the command is over: a late signal during shutdown changes nothing
+    late = _signals.unreported(start)
+    if late and code == 130:  # Typer turned a signal during its parsing into a silent exit 130
+        _outside_a_command(late[-1], before)
+    sys.exit(code if isinstance(code, int) else 0)

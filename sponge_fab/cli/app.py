@@ -20,7 +20,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-from sponge_fab import __version__
+from sponge_fab import __version__, interrupts
 from sponge_fab.cli import signals
 from sponge_fab.errors import DesignError, SpongeError, StageError
 
@@ -114,7 +114,8 @@ def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         before, seen = len(committed()), len(signals.received())
         try:
-            return fn(*args, **kwargs)
+            with interrupts.command():
+                return fn(*args, **kwargs)
         except KeyboardInterrupt as exc:
             _interrupted(before, getattr(exc, "signum", signal.SIGINT))
         except Exception as exc:
@@ -127,6 +128,15 @@ def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
             raise typer.Exit(exc.exit_code) from None
 
     return wrapper
+
+
+def command_manifest(command: str, design: str, **fields: Any) -> dict[str, Any]:
+    """What a command's ``manifest.json`` says besides its file list (which
+    :func:`sponge_fab.export.atomic.write_manifest` adds, and which makes OUT an earlier
+    sponge-fab output that the next run may replace)."""
+    from sponge_fab.export.manifest import SCHEMA
+
+    return {"schema": SCHEMA, "command": command, "design": design, **fields}
 
 
 def check_new_files(paths: Sequence[Path], force: bool = False) -> None:

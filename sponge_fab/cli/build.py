@@ -86,6 +86,10 @@ def build_cmd(
     from sponge_fab.export.atomic import check_output_dir
 
     design = load_design(design_file)  # bad input fails here, before the CAD kernel is imported
+    from sponge_fab.casting.layout import check_moldable
+    from sponge_fab.profiles import load_profile
+
+    check_moldable(design, load_profile(design.process))  # and designs that cannot be molded
     out = output or Path("build") / design.name
     check_output_dir(out, protect=(design_file,))  # checked again by build(), at the start and the swap
 

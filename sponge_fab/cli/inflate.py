@@ -16,8 +16,10 @@ from sponge_fab.cli import signals
 from sponge_fab.cli.app import (
     DesignFile,
     JsonFlag,
+    OutputDir,
     app,
     choice,
+    command_manifest,
     console,
     err_console,
     example,
@@ -33,9 +35,7 @@ from sponge_fab.errors import DesignError, StageError
 @user_errors
 def inflate_cmd(
     design_file: DesignFile,
-    output: Annotated[
-        Path, typer.Option("-o", "--output", metavar="DIR", help="Directory for the path's files.")
-    ] = Path("build/inflate"),
+    output: OutputDir = Path("build/inflate"),
     to_volume: Annotated[
         float | None,
         typer.Option(
@@ -97,19 +97,27 @@ def inflate_cmd(
     from sponge_fab import progress
     from sponge_fab.analytical import predict
     from sponge_fab.design import load_design
+    from sponge_fab.export.atomic import atomic_output_dir, check_output_dir, write_manifest
 
     design = load_design(design_file)  # bad input fails here, before any work
+    check_output_dir(output, protect=(design_file,))  # the output rule, before the work
+    from sponge_fab.mesh.budget import check_size
+
+    check_size(design, "solid", fidelity, periodic)  # the size bound, before NGSolve is imported
     from sponge_fab.solve.inflate import inflate  # NGSolve: only when needed
     from sponge_fab.solve.inflate_output import PathWriter, result_dict, write_summary
 
-    output.mkdir(parents=True, exist_ok=True)
-    writer = PathWriter(output)
+    # The states are written into a new folder beside OUT (.sfab-*.partial, where ParaView can
+    # follow them) and OUT is replaced once the path has ended: completed, stopped by a step that
+    # did not converge, or by Ctrl-C. A failure before the path, or a second Ctrl-C while the
+    # summary is written, leaves OUT as it was.
+    with progress.reporting(), atomic_output_dir(output, protect=(design_file,)) as tmp:
+        writer = PathWriter(tmp)
 
-    def on_step(k, point, problem) -> None:  # a state's CSV row, VTU and PVD entry go in together
-        with interrupts.held():
-            writer(k, point, problem)
+        def on_step(k, point, problem) -> None:  # a state's CSV row, VTU and PVD entry go in together
+            with interrupts.held():
+                writer(k, point, problem)
 
-    with progress.reporting():
         result = inflate(
             design,
             fidelity=fidelity,
@@ -125,7 +133,9 @@ def inflate_cmd(
         )
         analytical_kpa = min(c.pcr_kpa for c in predict(design))
         with progress.step("writing pv.png and inflate.json"):
-            paths = writer.paths + write_summary(result, analytical_kpa, output)
+            written = writer.paths + write_summary(result, analytical_kpa, tmp)
+            written.append(write_manifest(tmp, _manifest(result, analytical_kpa)))
+    paths = [output / p.relative_to(tmp) for p in written]
     if as_json:
         print(json.dumps(result_dict(result, analytical_kpa), indent=2))
     else:
@@ -144,6 +154,20 @@ def inflate_cmd(
         raise StageError(f"inflate: {result.stopped}; kept pv.csv and the series up to there in {output}")
 
 
+def _manifest(result, analytical_kpa: float) -> dict:
+    return command_manifest(
+        "inflate",
+        result.design,
+        supports=result.supports,
+        dofs=result.dofs,
+        steps=len(result.points) - 1,
+        pcr_kpa=result.pcr_kpa,
+        analytical_pcr_kpa=analytical_kpa,
+        stopped=result.stopped or None,
+        interrupted=result.interrupted,
+    )
+
+
 def _check(
     to_volume, to_pressure, fidelity: str, imperfection: float, seed_window: float, output: Path
 ) -> None:
@@ -158,8 +182,6 @@ def _check(
         raise DesignError(f"--imperfection {imperfection}: must be a fraction of h in [0, 1)")
     if not 0 <= seed_window < 1:
         raise DesignError(f"--seed-window {seed_window}: must be a fraction of mode 1's pcr in [0, 1)")
-    if output.exists() and not output.is_dir():
-        raise DesignError(f"-o {output}: exists and is not a folder")
 
 
 def _print(result, analytical_kpa: float, paths) -> None:

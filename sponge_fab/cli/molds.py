@@ -40,6 +40,10 @@ def molds_cmd(
 
     design = load_design(design_file)
     check_output_dir(output, protect=(design_file,))  # before any work
+    from sponge_fab.casting.layout import check_moldable
+    from sponge_fab.profiles import load_profile
+
+    check_moldable(design, load_profile(process or design.process))  # before any CAD
     from sponge_fab.casting import DEFAULT_STRATEGY  # the mesh kernel: imported only when needed
     from sponge_fab.casting.export import CASTING_TEXT, export_molds, plan
 

@@ -8,18 +8,17 @@ its subclass :class:`Terminated`), so an output being written is removed as on a
 
 from __future__ import annotations
 
+import builtins
 import os
 import signal
 import sys
 from types import FrameType
 
+from sponge_fab.interrupts import Terminated, held, mark_reported, received, record, unreported
+
+__all__ = ["HANDLED", "Terminated", "mark_reported", "ready", "received", "unreported"]
+
 HANDLED = (signal.SIGINT, signal.SIGTERM)
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, handled like Ctrl-C; ``signum`` gives the exit code 128 + signum."""
-
-    signum = signal.SIGTERM
 
 
 def _quit_now(signum: int, frame: FrameType | None) -> None:
@@ -28,32 +27,44 @@ def _quit_now(signum: int, frame: FrameType | None) -> None:
     os._exit(128 + signum)  # nothing has been written yet: there is nothing to clean up
 
 
-_received: list[int] = []
-_reported_upto = [0]  # the signals received before this index have been reported by a command
-
-
-def received() -> list[int]:
-    """The signals that arrived since :func:`ready` (an interrupt may surface as another error,
-    e.g. an ImportError from a C extension interrupted while it loads)."""
-    return list(_received)
-
-
-def mark_reported() -> None:
-    """A command has reported the signals received so far to the user (and chose the exit code)."""
-    _reported_upto[0] = len(_received)
-
-
-def unreported(since: int = 0) -> list[int]:
-    """Signals received after index ``since`` of :func:`received` that no command reported: one
-    that landed outside a command (Typer's argument parsing turns it into a silent exit 130)."""
-    return _received[max(since, _reported_upto[0]) :]
-
-
 def _raise(signum: int, frame: FrameType | None) -> None:
-    _received.append(signum)
-    if signum == signal.SIGTERM:
-        raise Terminated()
-    raise KeyboardInterrupt()
+    raise record(signum)
+
+
+# Compiled libraries whose import a signal must not cut short: an exception raised inside a C
+# extension's initialisation (VTK's, loaded by cadquery, calls back into Python) can crash the
+# interpreter (SIGSEGV, exit 139), and trimesh's optional imports swallow it. Their imports run
+# with the signals held; a Ctrl-C then acts as soon as the import is done (about 1.5 s at most,
+# for cadquery with OCP and VTK).
+COMPILED = frozenset(
+    {
+        "cadquery",
+        "OCP",
+        "vtkmodules",
+        "vtk",
+        "ngsolve",
+        "netgen",
+        "pyngcore",
+        "gmsh",
+        "manifold3d",
+        "trimesh",
+        "scipy",
+        "matplotlib",
+        "cvxopt",
+        "meshio",
+        "pyarrow",
+        "dask",
+        "distributed",
+    }
+)
+_plain_import = builtins.__import__
+
+
+def _held_import(name, globals=None, locals=None, fromlist=(), level=0):  # type: ignore[no-untyped-def]
+    if level == 0 and name not in sys.modules and name.partition(".")[0] in COMPILED:
+        with held():
+            return _plain_import(name, globals, locals, fromlist, level)
+    return _plain_import(name, globals, locals, fromlist, level)
 
 
 def quiet_until_ready() -> None:
@@ -66,6 +77,7 @@ def ready() -> None:
     """From now on SIGINT and SIGTERM raise KeyboardInterrupt / Terminated."""
     for s in HANDLED:
         signal.signal(s, _raise)
+    builtins.__import__ = _held_import
 
 
 def ignore() -> None:

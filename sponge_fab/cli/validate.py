@@ -10,7 +10,18 @@ import typer
 
 from sponge_fab.choices import FE_MODELS as MODELS
 from sponge_fab.choices import LOADS
-from sponge_fab.cli.app import DesignFile, JsonFlag, app, choice, console, err_console, example, user_errors
+from sponge_fab.cli.app import (
+    DesignFile,
+    JsonFlag,
+    OutputDir,
+    app,
+    choice,
+    command_manifest,
+    console,
+    err_console,
+    example,
+    user_errors,
+)
 from sponge_fab.cli.build import FidelityOpt, MeshCheckOpt, WallsOpt
 
 
@@ -20,9 +31,7 @@ from sponge_fab.cli.build import FidelityOpt, MeshCheckOpt, WallsOpt
 @user_errors
 def validate_cmd(
     design_file: DesignFile,
-    output: Annotated[
-        Path, typer.Option("-o", "--output", metavar="DIR", help="Directory for the FE files.")
-    ] = Path("build/fe"),
+    output: OutputDir = Path("build/fe"),
     as_json: JsonFlag = False,
     fidelity: FidelityOpt = "default",
     periodic: Annotated[bool, typer.Option("--periodic", help="2x2 periodic supercell, no walls.")] = False,
@@ -60,9 +69,17 @@ def validate_cmd(
     Exits 1 when a cell gets no FE buckling pressure (the coverage check failed)."""
     from sponge_fab import progress
     from sponge_fab.design import load_design
-    from sponge_fab.solve import analyse, write_outputs  # NGSolve: only when needed
+    from sponge_fab.export.atomic import atomic_output_dir, check_output_dir, write_manifest
 
     design = load_design(design_file)
+    check_output_dir(output, protect=(design_file,))  # the output rule, before the work
+    from sponge_fab.choices import FIDELITIES
+    from sponge_fab.mesh.budget import check_size
+
+    if fidelity in FIDELITIES and model in MODELS:  # (a bad choice is refused by analyse)
+        check_size(design, model, fidelity, periodic)  # the size bound, before NGSolve is imported
+    from sponge_fab.solve import analyse, write_outputs  # NGSolve: only when needed
+
     with progress.reporting():
         result, run = analyse(
             design,
@@ -74,8 +91,9 @@ def validate_cmd(
             mesh_check=mesh_check,
             walls=walls,
         )
-        with progress.step("writing the FE files"):
-            paths = write_outputs(result, run, output)
+        with progress.step("writing the FE files"), atomic_output_dir(output, (design_file,)) as tmp:
+            paths = [output / p.relative_to(tmp) for p in write_outputs(result, run, tmp)]
+            paths.append(output / write_manifest(tmp, _manifest(result)).name)
     if as_json:
         print(json.dumps(result.as_dict(), indent=2))
     else:
@@ -88,6 +106,19 @@ def validate_cmd(
                 soft_wrap=True,
             )
         raise typer.Exit(1)
+
+
+def _manifest(result) -> dict:
+    return command_manifest(
+        "validate",
+        result.design,
+        model=result.model,
+        supports=result.supports,
+        load=result.load,
+        dofs=result.dofs,
+        pcr_kpa=result.pcr_kpa,
+        cells_without_fe_pcr=[[c.row, c.col] for c in result.unreached],
+    )
 
 
 def _print(name: str, result, paths) -> None:

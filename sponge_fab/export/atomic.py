@@ -344,6 +344,7 @@ def atomic_output_dir(out: str | Path, protect: Iterable[str | Path] = ()) -> It
         raise
     try:
         yield tmp
+        interrupts.deliver_lost()  # a Ctrl-C that a library swallowed: the output is not swapped in
     except OSError as exc:
         shutil.rmtree(tmp, ignore_errors=True)
         _remove_created(created)

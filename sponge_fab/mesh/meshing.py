@@ -11,22 +11,14 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from functools import cache
-from importlib import resources
 
 import ngsolve as ngs
-import yaml
 from netgen.occ import OCCGeometry
 
 from sponge_fab.choices import FIDELITIES as FIDELITIES  # re-exported by sponge_fab.mesh
+from sponge_fab.mesh.sizes import fidelity_table as fidelity_table  # re-exported
+from sponge_fab.mesh.sizes import shell_maxh
 from sponge_fab.mesh.surfaces import MidSurface
-
-
-@cache
-def fidelity_table() -> dict[str, dict]:
-    """Mesh settings per fidelity level, from ``sponge_fab/data/fe_fidelity.yaml``."""
-    text = resources.files("sponge_fab").joinpath("data/fe_fidelity.yaml").read_text()
-    return yaml.safe_load(text)
 
 
 @dataclass(frozen=True)
@@ -50,13 +42,7 @@ class ShellMesh:
 
 def maxh_for(surface: MidSurface, R: float, level: str) -> dict[str, float]:
     """Target element size (mm) per region kind at a fidelity level (sizes scale with R)."""
-    cfg = fidelity_table()[level]
-    return {
-        "cyl": cfg["maxh_cyl_per_R"] * R,
-        "plate": cfg["maxh_plate_per_R"] * R,
-        "wall": cfg["maxh_wall_per_R"] * R,
-        "tube": cfg["maxh_cyl_per_R"] * R,
-    }
+    return shell_maxh(R, level)
 
 
 def mesh_surface(surface: MidSurface, maxh: dict[str, float], order: int) -> ShellMesh:

@@ -25,31 +25,20 @@ from __future__ import annotations
 import functools
 import time
 from dataclasses import dataclass
-from functools import cache
-from importlib import resources
 
 import ngsolve as ngs
 import numpy as np
-import yaml
 from netgen import occ
 from netgen.occ import OCCGeometry
 
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
+from sponge_fab.mesh.sizes import solid_fidelity_table as solid_fidelity_table  # re-exported
+from sponge_fab.mesh.sizes import solid_maxh as solid_maxh  # re-exported
 
 CAVITY = "cyl_.*|plate_.*|wall_.*"
 SUPPORTS = "outer_x.*|outer_y.*"
 _EPS = 1e-6
-# Largest cylinder element size as a multiple of the thinnest wall: P3 tets of 4 h (h = 1.5 mm) are
-# converged to 0.03 %; at h = 1 mm and 6 mm tets (6 h) the solve returned a spurious 0.003 kPa mode.
-MAX_ASPECT = 4.0
-
-
-@cache
-def solid_fidelity_table() -> dict[str, dict]:
-    """Element sizes and order per fidelity level, from ``sponge_fab/data/fe_solid_fidelity.yaml``."""
-    text = resources.files("sponge_fab").joinpath("data/fe_solid_fidelity.yaml").read_text()
-    return yaml.safe_load(text)
 
 
 @dataclass(frozen=True)
@@ -181,19 +170,6 @@ def _identify_periodic(shape, hi) -> None:
             key = f.bounding_box[0][2]
             partner = min(highs, key=functools.partial(_z_distance, z=key))
             f.Identify(partner, f"periodic_{tag}", occ.IdentificationType.PERIODIC, trafo)
-
-
-def solid_maxh(design: Design, level: str) -> dict[str, float]:
-    """Element sizes (mm) at a fidelity level: cylinders, plates, walls (scale with R)."""
-    if level not in solid_fidelity_table():
-        raise StageError(f"solid FE: no fidelity level {level!r}")
-    cfg = solid_fidelity_table()[level]
-    h_min = min(h for row in design.h for h in row)
-    return {
-        "cyl": min(cfg["maxh_cyl_per_R"] * design.R, MAX_ASPECT * h_min),
-        "plate": cfg["maxh_plate_per_R"] * design.R,
-        "wall": cfg["maxh_wall_per_R"] * design.R,
-    }
 
 
 def netgen_mesh(design: Design, level: str = "default", periodic: bool = False):

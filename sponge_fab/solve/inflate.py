@@ -49,11 +49,12 @@ import numpy as np
 from ngsolve import Cof, Det, Grad, Id, Trace, log, specialcf
 from scipy.sparse.linalg import LinearOperator, eigsh
 
-from sponge_fab import progress
+from sponge_fab import interrupts, progress
 from sponge_fab.analytical import predict
 from sponge_fab.choices import IMPERFECTION_H, SEED_WINDOW
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
+from sponge_fab.mesh.budget import check_size
 from sponge_fab.mesh.solid import CAVITY, SolidMesh, mesh_body
 from sponge_fab.solve.buckling import FIRST_SHIFTS, definite_shift, window
 from sponge_fab.solve.modes import CellMode, cell_modes, classify, lobes_of
@@ -639,10 +640,13 @@ def inflate(
     times: dict[str, float] = {}
     cell_pcrs = [c.buckling.pcr_mpa for c in predict(design)]  # analytical, MPa
     p_an = min(cell_pcrs)
+    if body is None:
+        check_size(design, "solid", fidelity, periodic)  # refused before the mesh is made
     with progress.step(f"mesh the body ({fidelity}{', periodic 2x2 cell' if periodic else ''})"):
         body = body or mesh_body(design, fidelity, periodic)
     mat = design.material
     space = solid_space(body, mat.E_mpa, mat.nu, periodic=periodic)
+    check_size(design, "solid", fidelity, periodic, exact=space.fes.ndof)  # and before any assembly
     times["mesh"] = time.perf_counter() - t0
     h_min = min(h for row in design.h for h in row)
     imperfection = {"shape": "none", "amplitude_h": 0.0, "amplitude_mm": 0.0}
@@ -731,6 +735,7 @@ def inflate(
 
 def _interrupted(result: InflationResult, signum: int) -> None:
     """The path was interrupted (Ctrl-C or SIGTERM): say where, and close a jump it was in."""
+    interrupts.mark_reported()  # handled here: the result says so, and the command reports it
     result.interrupted = int(signum)
     last = result.points[-1]
     name = "SIGTERM" if signum == signal.SIGTERM else "Ctrl-C"

@@ -21,6 +21,7 @@ from sponge_fab import progress
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
 from sponge_fab.mesh import ShellMesh, cavity_surface, fidelity_table, maxh_for, mesh_surface
+from sponge_fab.mesh.budget import check_size
 from sponge_fab.solve.buckling import Forms, assemble_forms, definite_shift, window
 from sponge_fab.solve.modes import CellMode, cell_modes, vertex_displacement
 from sponge_fab.solve.shell import shell_space
@@ -129,12 +130,14 @@ def build_model(
     force: the cavity pressure on the closed surface is self-equilibrated)."""
     t0 = time.perf_counter()
     cfg = fidelity_table()[fidelity]
+    check_size(design, "shell", fidelity, periodic)  # refused before the mesh is made
     with progress.step(f"mesh ({fidelity})"):
         surface = cavity_surface(design, periodic)
         shell = mesh_surface(surface, maxh_for(surface, design.R, fidelity), cfg["order"])
     mat = design.material
     clamped = None if periodic or walls == "free" else "wall_.*"
     space = shell_space(shell, mat.E_mpa, mat.nu, clamped=clamped, periodic=periodic)
+    check_size(design, "shell", fidelity, periodic, exact=space.fes.ndof)  # and before any assembly
     fixed = _pin_one_vertex(space) if periodic else (_pin_3_2_1(space) if walls == "free" else None)
     try:
         forms = assemble_forms(space, sign=1.0, follower=follower, extra_fixed=fixed)

@@ -18,6 +18,7 @@ import numpy as np
 from sponge_fab import progress
 from sponge_fab.design import Design
 from sponge_fab.errors import StageError
+from sponge_fab.mesh.budget import check_size
 from sponge_fab.mesh.solid import SolidMesh, mesh_body
 from sponge_fab.solve.model import ModelRun
 from sponge_fab.solve.solid import SolidSpace, assemble_solid_forms, solid_space
@@ -53,10 +54,12 @@ def build_solid_model(
 ) -> SolidModelRun:
     """Mesh the body of ``design`` at ``fidelity`` and assemble its forms (no eigen-solve yet)."""
     t0 = time.perf_counter()
+    check_size(design, "solid", fidelity, periodic)  # refused before the mesh is made
     with progress.step(f"solid mesh ({fidelity})"):
         body = mesh_body(design, fidelity, periodic)
     mat = design.material
     space = solid_space(body, mat.E_mpa, mat.nu, periodic=periodic)
+    check_size(design, "solid", fidelity, periodic, exact=space.fes.ndof)  # and before any assembly
     try:
         forms = assemble_solid_forms(space, follower)
     except StageError:
