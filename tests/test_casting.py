@@ -282,12 +282,21 @@ def test_cast_transform_is_the_inverse_rigid_print_pose(molds):
         assert ((back - part.solid) + (part.solid - back)).volume() < 1e-6 * part.solid.volume()
 
 
-def test_too_large_a_design_is_refused_naming_part_and_bed():
+def test_too_large_a_design_is_refused_naming_part_and_bed(monkeypatch):
+    """Refused by the numbers (casting.layout.check_moldable), before any part is made: a 64 x 64
+    design was refused only after 68 s of work (issue 40, 11)."""
+    import sponge_fab.casting.strategy as strategy
+
     big = design_from_dict({**CHECKER, "name": "big8", "rows": 8, "cols": 8, "h": 1.5})
+
+    def no_parts(*args):
+        raise AssertionError("the parts were made")
+
+    monkeypatch.setitem(strategy.STRATEGIES, "two-pour", no_parts)
     with pytest.raises(
         DesignError,
-        match=r"mold part tray_(lid|core): .* does not fit the bed of process "
-        r"'fdm-0\.4' \(220 x 220 x 250 mm\)",
+        match=r"rows = 8, cols = 8, d = [0-9.]+ mm: mold part tray_lid is at least [0-9.]+ x [0-9.]+ x "
+        r"[0-9.]+ mm, which does not fit the bed of process 'fdm-0\.4' \(220 x 220 x 250 mm\)",
     ):
         build_molds(big)
 
@@ -545,3 +554,49 @@ def test_failed_check_exits_1_and_writes_nothing(tmp_path, templates, monkeypatc
     assert res.exit_code == 1 and "mold check withdrawal failed" in res.output
     assert len(res.output.strip().splitlines()) == 1
     assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+MINI = {
+    "name": "mini",
+    "material": "elite-double-8",
+    "rows": 1,
+    "cols": 1,
+    "d": 11.86,
+    "R": 4.44,
+    "L": 35,
+    "t": 3,
+    "a": 3,
+    "h": 0.5,
+    "inlet": {"tube_od": 2.4},
+    "process": "resin",
+}
+
+
+@pytest.mark.parametrize("tube_od", [1.0, 1.6, 2.4, 3.2, 4.0, 6.0])
+@pytest.mark.parametrize("process", ["resin", "fdm-0.4"])
+def test_the_boss_vent_is_never_tangent_to_the_boss_step(tube_od, process):
+    """Issue 40 (7): with tube_od 2.4 and the resin profile the boss vent (r 1 mm at s = 1.4 mm)
+    ended exactly on the boss's step face (s = 2.4 mm). The lid touched itself along a line;
+    manifold3d 3.x kept it as coincident vertices and mini_tray_lid.stl read back with open edges
+    (exit 1 after all the work). The vent's circle now keeps a tenth of its radius off the face,
+    on one side or the other, and keeps the process's min_feature_mm of mold against the wall."""
+    from sponge_fab.casting.layout import CREST_VENT_SHIFT
+    from sponge_fab.geometry.inlet import BARB_BOSS
+    from sponge_fab.geometry.layout import inlet_frame
+
+    design = design_from_dict({**MINI, "d": 14, "inlet": {"tube_od": tube_od}, "process": process})
+    profile = load_profile(process)
+    (centre, r, _), _crest = tray_layout(design, profile).fitting_vents
+    frame = inlet_frame(design)
+    s = float(np.dot(np.subtract(centre, frame.origin[:2]), frame.axis[:2]))
+    step = BARB_BOSS * tube_od
+    assert abs(s + r - step) >= CREST_VENT_SHIFT * r - 1e-12
+    assert s - r >= profile.min_feature_mm - 1e-12  # mold left between the vent and the wall
+
+
+def test_the_mini_resin_design_builds_through_export(tmp_path):
+    """The issue's shortest failing design, through export and read-back."""
+    export_molds(design_from_dict(MINI), tmp_path / "out")
+    manifest = read_manifest(tmp_path / "out")
+    names = [p["name"] for p in manifest["parts"]]
+    assert names == ["mini_body", "mini_tray_lid", "mini_tray_core", "mini_inlet_pin", "mini_top_plate"]

@@ -250,6 +250,8 @@ def _fitting_vents(design: Design, profile: ProcessProfile) -> tuple[tuple[Point
     r_boss = min(r_vent, 0.75 * rb)
     s_boss = max(BARB_BOSS * inlet.tube_od / 2, r_boss + keep)
     if inlet.fitting == "barb":
+        s_step = BARB_BOSS * inlet.tube_od  # where the boss steps down to the barb's shank
+        s_boss = _off_the_step(s_boss, r_boss, s_step, keep)
         spots = [(s_boss, r_boss, rb)]
         s_crest = (BARB_BOSS + BARB_SHANK_LEN) * inlet.tube_od
         r_crest = BARB_MAX_D * inlet.tube_od / 2
@@ -261,3 +263,17 @@ def _fitting_vents(design: Design, profile: ProcessProfile) -> tuple[tuple[Point
     else:
         spots = [(max(inlet.boss_length / 2, r_boss + keep), r_boss, rb)]
     return tuple(((ox + ax * s, oy + ay * s), r, z_in - rr) for s, r, rr in spots)
+
+
+def _off_the_step(s: float, r: float, s_step: float, keep: float) -> float:
+    """The boss vent's centre ``s``, moved so that its circle is not tangent to the boss's step
+    face at ``s_step``: a circle that ends exactly on the face (tube_od 2.4 mm with the resin
+    profile: the vent from s = 0.4 to 2.4 mm, the step at 2.4 mm) leaves the lid touching itself
+    along a line, which manifold3d 3.x keeps as coincident vertices and an STL reads back with
+    open edges. The circle ends :data:`CREST_VENT_SHIFT` of its radius short of the face where
+    ``keep`` of mold still stands against the wall, else as far past it."""
+    gap = CREST_VENT_SHIFT * r
+    if abs(s + r - s_step) >= gap:
+        return s
+    inside = s_step - r - gap
+    return inside if inside - r >= keep else s_step - r + gap

@@ -11,7 +11,7 @@ from sponge_fab.cli import signals as _signals
 
 _signals.quiet_until_ready()  # before the imports below (typing too): Ctrl-C there gives no traceback
 
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from sponge_fab.cli import analytical as _analytical  # noqa: F401  (predict, map)
 from sponge_fab.cli import body as _body  # noqa: F401  (body)
@@ -34,13 +34,14 @@ def _outside_a_command(signum: int, before: int) -> NoReturn:
     sys.exit(0 if done else 128 + signum)
 
 
-def _usage_error() -> type[Exception]:
+def _usage_error() -> Any:
     """Click's exception for bad command lines (typer >= 0.22 carries its own copy of Click)."""
+    import importlib
+
     try:
-        from typer._click.exceptions import ClickException
+        return importlib.import_module("typer._click.exceptions").ClickException
     except ImportError:  # an older typer, on Click itself
-        from click.exceptions import ClickException
-    return ClickException
+        return importlib.import_module("click.exceptions").ClickException
 
 
 def main() -> None:

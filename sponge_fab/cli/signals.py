@@ -60,7 +60,7 @@ COMPILED = frozenset(
 _plain_import = builtins.__import__
 
 
-def _held_import(name, globals=None, locals=None, fromlist=(), level=0):  # type: ignore[no-untyped-def]
+def _held_import(name, globals=None, locals=None, fromlist=(), level=0):  # noqa: A002 (as __import__)
     if level == 0 and name not in sys.modules and name.partition(".")[0] in COMPILED:
         with held():
             return _plain_import(name, globals, locals, fromlist, level)
