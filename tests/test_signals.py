@@ -227,8 +227,12 @@ def test_a_signal_during_argument_parsing_is_reported(sig, monkeypatch, capsys):
             return 130
         return 0
 
+    def exit_after_a_signal(code: int):  # the real one ends the process at once (os._exit)
+        raise SystemExit(code)
+
     previous = {s: signal.getsignal(s) for s in signals.HANDLED}
     monkeypatch.setattr(cli, "app", typer_parsing)
+    monkeypatch.setattr(cli, "_exit_after_a_signal", exit_after_a_signal)
     try:
         with pytest.raises(SystemExit) as exc:
             cli.main()
@@ -365,3 +369,33 @@ def test_outside_a_command_a_swallowed_signal_is_left_to_the_caller(cli_handlers
     with progress.step("a step"):
         pass
     interrupts.mark_reported()
+
+
+def test_an_interrupted_command_exits_130_even_when_a_c_extension_saw_the_interrupt(templates, tmp_path):
+    """A C extension that ran Python code while the KeyboardInterrupt was raised leaves CPython's
+    "unhandled KeyboardInterrupt" flag set, and the interpreter killed itself with SIGINT after
+    the command had reported it (status -2, 2 of 40 kill-test runs). The flag is set here by hand
+    (as that extension did); the command still exits 130 with one line."""
+    script = (
+        "import ctypes, os, signal, sys\n"
+        "import sponge_fab.export as export\n"
+        "def interrupted(*a, **k):\n"
+        "    ctypes.c_int.in_dll(ctypes.pythonapi, '_Py_UnhandledKeyboardInterrupt').value = 1\n"
+        "    os.kill(os.getpid(), signal.SIGINT)\n"
+        "    signal.pause()\n"
+        "export.export_body = interrupted\n"
+        "from sponge_fab.cli import main\n"
+        f"sys.argv = ['sponge-fab', 'body', {str(templates / 'fluidic2x1.yaml')!r}, "
+        f"'-o', {str(tmp_path / 'o')!r}]\n"
+        "main()\n"
+    )
+    (tmp_path / "run_body.py").write_text(script)  # run as `python -m` runs sponge_fab, which
+    proc = subprocess.run(  # checks the flag at its exit (a script run with -c or by path does not)
+        [sys.executable, "-m", "run_body"],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{tmp_path}"},
+        timeout=120,
+    )
+    assert (proc.returncode, proc.stderr) == (130, "interrupted\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run_body.py"]

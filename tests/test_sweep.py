@@ -161,6 +161,37 @@ def test_foreign_folder_is_refused(tmp_path):
     assert (out / "mine.txt").read_text() == "keep"
 
 
+@pytest.mark.parametrize("damage", ["a file of yours", "an edited results.csv"])
+def test_a_fresh_sweep_keeps_what_is_not_the_sweeps(damage, tmp_path):
+    """Issue 40 (the output rule, everywhere): a fresh start on an earlier sweep output deleted
+    the sweep's own file names whatever they held, and wrote beside a user's files. Now a file
+    that is not a sweep's, or a result edited since (sweep.json lists them with their SHA-256),
+    is refused before any work; --resume still adds to the folder and deletes nothing."""
+    from sponge_fab.errors import DesignError
+
+    spec = load_spec(_spec_file(tmp_path, {"vary": {"L": [30, 34]}}))
+    out = tmp_path / "out"
+    run_sweep(spec, out, workers=1, plots=False)
+    assert set(json.loads((out / "sweep.json").read_text())["files"]) == {"results.csv", "results.parquet"}
+    run_sweep(spec, out, workers=1, plots=False)  # an untouched earlier output is replaced
+    if damage == "a file of yours":
+        (out / "notes.txt").write_text("mine")
+        words = "holds 'notes.txt', which a sweep does not write"
+    else:
+        (out / "results.csv").write_text("my edits")
+        words = "'results.csv' was changed since the sweep wrote it"
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    with pytest.raises(DesignError, match=words):
+        run_sweep(spec, out, workers=1, plots=False)
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    res = CliRunner().invoke(
+        app, ["sweep", str(_spec_file(tmp_path, {"vary": {"L": [30, 34]}})), "-o", str(out)]
+    )
+    assert res.exit_code == 2 and words in res.stderr and len(res.stderr.strip().splitlines()) == 1
+    run_sweep(spec, out, workers=1, plots=False, resume=True)
+    assert (out / "notes.txt").exists() or damage != "a file of yours"
+
+
 # -- the vectorised analytical model -------------------------------------------------------------
 @pytest.mark.parametrize("model", ["donnell", "sanders"])
 def test_critical_pressures_equals_critical_pressure(model):

@@ -5,6 +5,7 @@ are imported inside the commands so that ``--help`` and ``predict`` start fast.
 """
 # ruff: noqa: E402  (the signal handlers go in before the other imports)
 
+import os
 import sys
 
 from sponge_fab.cli import signals as _signals
@@ -26,12 +27,27 @@ from sponge_fab.cli import validate as _validate  # noqa: F401  (validate)
 from sponge_fab.cli.app import app, committed
 
 
+def _exit_after_a_signal(code: int) -> NoReturn:
+    """End the process with ``code`` once a signal has been handled and reported. Not through
+    the interpreter's own exit: a C extension that ran Python code while the KeyboardInterrupt
+    was raised (seen in 2 of 40 kill-test runs) leaves CPython's "unhandled KeyboardInterrupt"
+    flag set, and the interpreter then kills itself with SIGINT after the command's clean exit
+    (status -2 in place of 130, or of 0 when the output was complete). The command has already
+    cleaned up; only the buffered output is left to flush."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code)
+
+
 def _outside_a_command(signum: int, before: int) -> NoReturn:
     _signals.ignore()
     done = committed()[before:]  # outputs this run completed
     if not done:
         sys.stderr.write("interrupted\n")
-    sys.exit(0 if done else 128 + signum)
+    _exit_after_a_signal(0 if done else 128 + signum)
 
 
 def _usage_error() -> Any:
@@ -71,4 +87,7 @@ def main() -> None:
     late = _signals.unreported(start)
     if late and code == 130:  # Typer turned a signal during its parsing into a silent exit 130
         _outside_a_command(late[-1], before)
-    sys.exit(code if isinstance(code, int) else 0)
+    code = code if isinstance(code, int) else 0
+    if len(_signals.received()) > start:  # a signal came and the command reported it
+        _exit_after_a_signal(code)
+    sys.exit(code)

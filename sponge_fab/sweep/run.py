@@ -131,6 +131,7 @@ def run_sweep(
             "seconds": round(seconds, 3),
             "worker_peak_rss_bytes": peaks,
             "worker_cpu_s": cpu,
+            "files": store.own_outputs(out),
         },
     )
     return SweepResult(prog, tuple(p.key for p in todo), files, tuple(pictures), info, seconds, peaks, cpu)

@@ -2,12 +2,16 @@
 results arrive, so a killed sweep loses only the points in flight), ``OUT/sweep.json`` (marks the
 folder as a sweep output), and the consolidated ``results.parquet`` / ``results.csv``.
 
-Folder rule: ``OUT`` must be new, empty, or an earlier sweep output. Starting afresh on an earlier
-sweep output removes only the files a sweep writes; foreign files are never deleted.
+Folder rule: ``OUT`` must be new, empty, or an earlier sweep output. ``--resume`` adds to it and
+deletes nothing. Starting afresh on an earlier sweep output removes the files a sweep writes, and
+only when the folder holds nothing else and the results and plots are as the sweep wrote them
+(``sweep.json`` lists them with their SHA-256): a file of yours there, or an edited
+``results.csv``, is refused with one line, and nothing is touched.
 """
 
 from __future__ import annotations
 
+import fnmatch
 import hashlib
 import json
 import os
@@ -49,15 +53,66 @@ _TYPES = {
 }
 
 
+OWN = (
+    MARKER,
+    f"{POINTS}/*.parquet",
+    f"{POINTS}/.*.tmp",
+    f"{PLOTS}/*.png",
+    f"{RESULTS}.parquet",
+    f"{RESULTS}.csv",
+)
+
+
+def _own(rel: str) -> bool:
+    return any(fnmatch.fnmatchcase(rel, pattern) for pattern in OWN)
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
 def check_out(out: Path, resume: bool) -> None:
-    """Refuse an ``OUT`` that is a file or a non-empty folder that is no sweep output (exit 2)."""
-    if out.exists() and not out.is_dir():
+    """Refuse an ``OUT`` that may not be written (module doc; exit 2, nothing touched)."""
+    if out.is_symlink() or (out.exists() and not out.is_dir()):
         raise DesignError(f"-o {out}: exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()) and not (out / MARKER).is_file():
+    if not out.is_dir() or not any(out.iterdir()):
+        return
+    if not (out / MARKER).is_file():
         raise DesignError(
             f"-o {out}: folder is not empty and holds no {MARKER}, so it is not an earlier "
             "sweep output; choose an empty or new folder"
         )
+    if resume:
+        return
+    try:
+        listed = json.loads((out / MARKER).read_text()).get("files", {})
+    except (OSError, ValueError, AttributeError):
+        listed = {}
+    for path in sorted(out.rglob("*")):
+        rel = path.relative_to(out).as_posix()
+        if path.is_dir() and not path.is_symlink() and rel in (POINTS, PLOTS):
+            continue
+        if path.is_symlink() or not path.is_file() or not _own(rel):
+            raise DesignError(
+                f"-o {out}: holds {rel!r}, which a sweep does not write, so starting afresh would "
+                "mix it with new results; move it, choose a new folder, or add --resume"
+            )
+        if rel in listed and _sha256(path) != listed[rel]:
+            raise DesignError(
+                f"-o {out}: {rel!r} was changed since the sweep wrote it, so starting afresh would "
+                "lose the change; move it, choose a new folder, or add --resume"
+            )
+
+
+def own_outputs(out: Path) -> dict[str, str]:
+    """The results and plots in ``out`` with their SHA-256 (``sweep.json``'s ``files``), so that a
+    later fresh start sees an edit to any of them."""
+    names = [
+        f"{RESULTS}.parquet",
+        f"{RESULTS}.csv",
+        *(f"{PLOTS}/{p.name}" for p in (out / PLOTS).glob("*.png")),
+    ]
+    return {rel: _sha256(out / rel) for rel in sorted(names) if (out / rel).is_file()}
 
 
 def start(out: Path, resume: bool, record: dict) -> dict[str, list[dict]]:
@@ -73,14 +128,7 @@ def start(out: Path, resume: bool, record: dict) -> dict[str, list[dict]]:
 
 
 def _remove_own_files(out: Path) -> None:
-    for pattern in (
-        f"{POINTS}/*.parquet",
-        f"{POINTS}/.*.tmp",
-        f"{PLOTS}/*.png",
-        f"{RESULTS}.parquet",
-        f"{RESULTS}.csv",
-        MARKER,
-    ):
+    for pattern in OWN:
         for f in out.glob(pattern):
             f.unlink()
 
