@@ -291,6 +291,28 @@ def test_a_failing_stage_is_not_reported_as_done(tmp_path, templates, monkeypatc
 # -- issue 40 (9): a stated bound on the FE models' size, refused before the work -----------------
 
 TINY = {**BASE, "rows": 1, "cols": 1, "d": 10, "R": 0.05, "L": 2, "h": 0.01, "inlet": {"tube_od": 0.01}}
+LONG = {
+    **BASE,
+    "rows": 1,
+    "cols": 6,
+    "d": 4,
+    "R": 1,
+    "L": 400,
+    "h": 0.3,
+    "inlet": {"tube_od": 2, "side": "-y"},
+}
+
+
+def test_a_long_thin_array_is_refused_before_it_starts(tmp_path):
+    """A 1 x 6 design with R 1 and L 400 ran `validate` past 400 s; its shell model at coarse has
+    about 5.3 M unknowns (13.7 GB)."""
+    design = tmp_path / "long.yaml"
+    design.write_text(json.dumps({**LONG, "name": "long"}))
+    res = CliRunner().invoke(
+        app, ["validate", str(design), "-o", str(tmp_path / "out"), "--fidelity", "coarse"]
+    )
+    assert res.exit_code == 2 and "the shell FE model at fidelity 'coarse' has about 5," in res.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["long.yaml"]
 
 
 @pytest.mark.parametrize(

@@ -600,3 +600,22 @@ def test_the_mini_resin_design_builds_through_export(tmp_path):
     manifest = read_manifest(tmp_path / "out")
     names = [p["name"] for p in manifest["parts"]]
     assert names == ["mini_body", "mini_tray_lid", "mini_tray_core", "mini_inlet_pin", "mini_top_plate"]
+
+
+def test_a_design_too_large_for_its_bed_names_the_process_that_fits_and_predict_warns(tmp_path):
+    """Issue 39 (9): refused before any CAD, naming the size the molds need and the bundled
+    process whose bed takes them; `predict` warns that build and molds will refuse it."""
+    from sponge_fab.casting.layout import check_moldable
+
+    wide = design_from_dict(
+        {**CHECKER, "name": "wide", "rows": 4, "cols": 7, "d": 26, "h": 1.5, "process": "resin"}
+    )
+    with pytest.raises(DesignError, match=r"'resin' \(218 x 123 x 250 mm\); process 'fdm-0\.4' fits it"):
+        check_moldable(wide, load_profile("resin"))
+    check_moldable(wide, load_profile("fdm-0.4"))
+    f = tmp_path / "wide.yaml"
+    f.write_text(
+        json.dumps({**CHECKER, "name": "wide", "rows": 4, "cols": 7, "d": 26, "h": 1.5, "process": "resin"})
+    )
+    res = CliRunner().invoke(app, ["predict", str(f)])
+    assert res.exit_code == 0 and "warning: the molds cannot be made, so build and molds refuse" in res.output

@@ -110,7 +110,9 @@ def plate_layout(design: Design, profile: ProcessProfile) -> PlateLayout:
     return PlateLayout(outline, z_rim, z_floor, z_floor + 2 * wall, align)
 
 
-def check_moldable(design: Design, profile: ProcessProfile) -> tuple[TrayLayout, PlateLayout]:
+def check_moldable(
+    design: Design, profile: ProcessProfile, _suggest: bool = True
+) -> tuple[TrayLayout, PlateLayout]:
     """Every mold rule that numbers alone decide, before any CAD: the inlet boss below the tray's
     open face, the cavity core's webs and the walls against the clearance (:func:`tray_layout`),
     and each mold block against the process's bed. Returns both layouts; raises
@@ -131,15 +133,39 @@ def check_moldable(design: Design, profile: ProcessProfile) -> tuple[TrayLayout,
     bx, by, bz = (float(v) for v in profile.bed_mm)
     for name, ((x0, y0, x1, y1), z) in blocks.items():
         x, y = x1 - x0, y1 - y0
-        if z <= bz and ((x <= bx and y <= by) or (y <= bx and x <= by)):
+        if _fits((x, y, z), profile.bed_mm):
             continue
         raise DesignError(
             f"rows = {design.rows}, cols = {design.cols}, d = {design.d:g} mm: mold part {name} is at "
             f"least {x:.1f} x {y:.1f} x {z:.1f} mm, which does not fit the bed of process "
-            f"{profile.name!r} ({bx:g} x {by:g} x {bz:g} mm); choose fewer cells, a smaller d, or "
-            "another process"
+            f"{profile.name!r} ({bx:g} x {by:g} x {bz:g} mm); "
+            + (_other_processes(design, profile) if _suggest else "")
         )
     return lay_a, lay_b
+
+
+def _fits(size: tuple[float, float, float], bed) -> bool:
+    """A block of ``size`` fits ``bed`` as it stands or turned a quarter about z."""
+    (x, y, z), (bx, by, bz) = size, (float(v) for v in bed)
+    return z <= bz and ((x <= bx and y <= by) or (y <= bx and x <= by))
+
+
+def _other_processes(design: Design, profile: ProcessProfile) -> str:
+    """What to do about a design too large for the bed: the processes whose molds it does fit."""
+    from sponge_fab.profiles import load_profile, profile_names
+
+    fitting = []
+    for other in profile_names():
+        if other == profile.name:
+            continue
+        try:
+            check_moldable(design, load_profile(other), _suggest=False)
+        except DesignError:
+            continue
+        fitting.append(repr(other))
+    if fitting:
+        return f"process {', '.join(fitting)} fits it; or choose fewer cells or a smaller d"
+    return "no bundled process fits it; choose fewer cells or a smaller d, or a profile with a larger bed"
 
 
 def _check_core_webs(design: Design, profile: ProcessProfile) -> None:

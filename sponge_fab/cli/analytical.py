@@ -53,6 +53,19 @@ def read_onsets(path: Path | None, design) -> dict[tuple[int, int], float] | Non
     return load_onsets(path, design)
 
 
+def _mold_warnings(design) -> list[str]:
+    """``build`` and ``molds`` refuse a design the mold rules refuse; ``predict`` says so."""
+    from sponge_fab.casting.layout import check_moldable
+    from sponge_fab.errors import DesignError
+    from sponge_fab.profiles import load_profile
+
+    try:
+        check_moldable(design, load_profile(design.process))
+    except DesignError as exc:
+        return [f"the molds cannot be made, so build and molds refuse this design: {exc}"]
+    return []
+
+
 def _check_model(model: str | None) -> None:
     if model is not None and model not in MODELS:
         raise DesignError(f"--model = {model!r}: must be one of {', '.join(MODELS)}")
@@ -78,7 +91,7 @@ def predict_cmd(
     cells = predict(design, model)
     plan = pressure_windows(design, model, cells, onsets=read_onsets(onsets, design))
     groups = plan.groups
-    warnings = design.warnings() + list(plan.warnings)
+    warnings = design.warnings() + list(plan.warnings) + _mold_warnings(design)
     if as_json:
         print(
             json.dumps(
