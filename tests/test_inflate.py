@@ -23,6 +23,7 @@ from typer.testing import CliRunner
 
 from sponge_fab.cli import app
 from sponge_fab.design import load_design
+from sponge_fab.errors import DesignError
 from sponge_fab.geometry.volumes import cavity_volume_mm3
 from sponge_fab.mesh.solid import CAVITY, mesh_body
 from sponge_fab.solve import pores
@@ -883,3 +884,32 @@ def test_halving_the_step_changes_pcr_by_under_one_percent(short_cell):
     half = inflate(design, step_scale=0.5, **kw)
     assert full.pcr_kpa is not None and half.pcr_kpa is not None, (full.notes, half.notes)
     assert abs(half.pcr_kpa / full.pcr_kpa - 1) < 0.01
+
+
+def test_periodic_inflation_of_a_design_with_several_walls_names_its_cell(templates, tmp_path):
+    """Issue 39 (3): `inflate --periodic` on fluidic2x1 built the supercell of cell (0,0) (h 2.5)
+    while pv.png and the target volume used the thin cell's 0.63 kPa, and exited 0. Now it is
+    refused in one line unless --cell says which cell, and then every number is that cell's."""
+    from sponge_fab.analytical import predict
+    from sponge_fab.cli.inflate import periodic_cell
+
+    out = tmp_path / "out"
+    res = CliRunner().invoke(
+        app, ["inflate", str(templates / "fluidic2x1.yaml"), "-o", str(out), "--periodic"]
+    )
+    assert (
+        res.exit_code == 2
+        and "2 wall thicknesses (1.5, 2.5 mm)" in res.stderr
+        and "--cell ROW,COL" in res.stderr
+    )
+    assert not out.exists()
+    design = load_design(templates / "fluidic2x1.yaml")
+    for col in (0, 1):
+        cell = periodic_cell(design, True, f"0,{col}")
+        assert {h for row in cell.h for h in row} == {design.h[0][col]}
+        assert min(c.pcr_kpa for c in predict(cell)) == pytest.approx(predict(design)[col].pcr_kpa)
+    assert periodic_cell(design, False, None) is design
+    with pytest.raises(DesignError, match="only with --periodic"):
+        periodic_cell(design, False, "0,1")
+    with pytest.raises(DesignError, match="no such cell; rows 0-0, cols 0-1"):
+        periodic_cell(design, True, "1,0")

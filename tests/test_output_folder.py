@@ -412,7 +412,7 @@ def test_a_file_that_appears_while_the_command_runs_is_kept(tmp_path):
     ("command", "theirs"),
     [
         (["validate", "--fidelity", "coarse"], "fe_result.json"),
-        (["inflate", "--periodic"], "pv.csv"),
+        (["inflate", "--periodic", "--cell", "0,1"], "pv.csv"),
         (["inflate"], "inflate.json"),
     ],
 )

@@ -50,6 +50,15 @@ def inflate_cmd(
         typer.Option("--to-pressure", metavar="KPA", help="Inflate until the pressure reaches this (kPa)."),
     ] = None,
     periodic: Annotated[bool, typer.Option("--periodic", help="2x2 periodic supercell, no walls.")] = False,
+    cell: Annotated[
+        str | None,
+        typer.Option(
+            "--cell",
+            metavar="ROW,COL",
+            help="With --periodic: the cell whose wall thickness the supercell has (needed when "
+            "the design's cells differ; every number of the run is then that cell's).",
+        ),
+    ] = None,
     fidelity: Annotated[
         str, typer.Option("--fidelity", "--mesh", metavar=choice(FIDELITIES), help="Solid FE mesh level.")
     ] = "coarse",
@@ -99,7 +108,7 @@ def inflate_cmd(
     from sponge_fab.design import load_design
     from sponge_fab.export.atomic import atomic_output_dir, check_output_dir, write_manifest
 
-    design = load_design(design_file)  # bad input fails here, before any work
+    design = periodic_cell(load_design(design_file), periodic, cell)  # bad input fails here
     check_output_dir(output, protect=(design_file,))  # the output rule, before the work
     from sponge_fab.mesh.budget import check_size
 
@@ -152,6 +161,33 @@ def inflate_cmd(
         raise typer.Exit(128 + result.interrupted)
     if result.stopped:
         raise StageError(f"inflate: {result.stopped}; kept pv.csv and the series up to there in {output}")
+
+
+def periodic_cell(design, periodic: bool, cell: str | None):
+    """The design the run models. The periodic supercell repeats one cell: with ``--cell ROW,COL``
+    that cell (a copy of the design whose every cell has its h, so the analytical pcr, the default
+    target volume and the plot's reference are that cell's too); without it, a design whose cells
+    differ is refused (the supercell would model cell (0,0) and the numbers the thinnest cell)."""
+    if cell is not None and not periodic:
+        raise DesignError(f"--cell {cell}: only with --periodic (the walled body models every cell)")
+    if not periodic:
+        return design
+    walls = sorted({h for row in design.h for h in row})
+    if cell is None:
+        if len(walls) > 1:
+            raise DesignError(
+                f"--periodic: the design's cells have {len(walls)} wall thicknesses "
+                f"({', '.join(f'{h:g}' for h in walls)} mm) and the supercell repeats one cell; "
+                "add --cell ROW,COL to choose it"
+            )
+        return design
+    try:
+        row, col = (int(v) for v in cell.split(","))
+    except ValueError:
+        raise DesignError(f"--cell {cell!r}: must be ROW,COL, two whole numbers") from None
+    if not (0 <= row < design.rows and 0 <= col < design.cols):
+        raise DesignError(f"--cell {cell}: no such cell; rows 0-{design.rows - 1}, cols 0-{design.cols - 1}")
+    return design.replace(h=design.h[row][col], name=f"{design.name}_cell_{row}_{col}")
 
 
 def _manifest(result, analytical_kpa: float) -> dict:
