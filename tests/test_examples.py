@@ -54,6 +54,67 @@ def test_build_gripper(tmp_path, capsys):
     assert result.manifest["design"]["h"][0][0] == 1.4
 
 
-@pytest.mark.parametrize("script", sorted(p.name for p in EXAMPLES.glob("*.py")))
+@pytest.mark.parametrize("script", sorted(p.name for p in [*EXAMPLES.glob("*.py"), *EXAMPLES.glob("*.yaml")]))
 def test_every_example_has_a_test(script):
-    assert script.removesuffix(".py") in Path(__file__).read_text()
+    assert script.removesuffix(".py").removesuffix(".yaml") in Path(__file__).read_text()
+
+
+# -- the example SPECs of `sponge-fab sweep` (issue 39, 4: both documented SPECs failed) ---------
+
+DOCS = [EXAMPLES.parent / "README.md", *sorted((EXAMPLES.parent / "docs").glob("*.md"))]
+
+
+def _shown_specs() -> dict[str, list[str]]:
+    """Every YAML block of the docs that starts with ``# examples/NAME.yaml``: NAME -> the blocks."""
+    import re
+
+    shown: dict[str, list[str]] = {}
+    for doc in DOCS:
+        for body in re.findall(r"```yaml\n(.*?)```", doc.read_text(), flags=re.S):
+            first = body.splitlines()[0]
+            m = re.match(r"# examples/([\w.-]+\.yaml)", first)
+            if m:
+                shown.setdefault(m.group(1), []).append(body)
+    return shown
+
+
+def test_the_docs_show_the_example_specs_as_they_are():
+    """The docs include the example files verbatim (a test, not a copy by hand), and every
+    example SPEC is shown somewhere."""
+    shown = _shown_specs()
+    specs = sorted(p.name for p in EXAMPLES.glob("sweep_*.yaml"))
+    assert specs and sorted(shown) == specs
+    for name, blocks in shown.items():
+        assert all(b == (EXAMPLES / name).read_text() for b in blocks), name
+
+
+def _run_spec(name: str, tmp_path: Path):
+    from sponge_fab.sweep import load_spec, run_sweep
+
+    return run_sweep(load_spec(EXAMPLES / name), tmp_path / "out", workers=2, plots=False)
+
+
+@pytest.mark.parametrize("name", ["sweep_L_and_h.yaml", "sweep_lhs_E.yaml"])
+def test_sweep_spec_examples_run(name, tmp_path):
+    import pyarrow.parquet as pq
+
+    result = _run_spec(name, tmp_path)
+    rows = pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()
+    points = {"sweep_L_and_h.yaml": 12, "sweep_lhs_E.yaml": 200}[name]
+    assert result.progress.done == points and result.progress.failed == 0
+    assert len(rows) == points * 8 and all(r["status"] == "ok" and r["analytical_pcr_kpa"] > 0 for r in rows)
+    if name == "sweep_L_and_h.yaml":
+        assert {r["molds_status"] for r in rows} <= {"pass", "warn"}
+
+
+@pytest.mark.slow  # 8 FE solves at coarse: a few minutes
+def test_the_gripper_L_sweep_covers_every_cell_with_fe(tmp_path, report):
+    """Issue 39 (5): the gripper's L from 25 to 46 mm at coarse FE: every point, every cell has
+    an FE pcr."""
+    import pyarrow.parquet as pq
+
+    result = _run_spec("sweep_L_fe.yaml", tmp_path)
+    rows = pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()
+    missing = [(r["L_mm"], r["cell_row"], r["cell_col"], r["reason"]) for r in rows if r["fe_pcr_kpa"] is None]
+    report(f"gripper L sweep 25-46 mm, coarse FE: {len(rows)} cells, {len(missing)} without an FE pcr")
+    assert result.progress.failed == 0 and missing == []

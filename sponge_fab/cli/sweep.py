@@ -11,7 +11,7 @@ from typing import Annotated, Any
 import typer
 from rich.table import Table
 
-from sponge_fab.cli.app import DesignFile, app, console, user_errors
+from sponge_fab.cli.app import DesignFile, app, console, example, user_errors
 from sponge_fab.errors import DesignError
 
 SchedulerOpt = Annotated[
@@ -96,7 +96,12 @@ class _Reporter:
             print(f"sweep: {text} of {p.total}", flush=True)
 
 
-@app.command("sweep")
+@app.command(
+    "sweep",
+    epilog="SPEC.yaml: a base design, what varies, the sampling and the stages (docs/sweep.md); "
+    "examples/ has three.\n\n"
+    + example("sponge-fab sweep examples/sweep_L_and_h.yaml -o build/sweep", design=False),
+)
 @user_errors
 def sweep_cmd(
     spec_file: Annotated[Path, typer.Argument(help="Sweep SPEC (YAML), see docs/sweep.md.")],
