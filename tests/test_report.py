@@ -145,6 +145,23 @@ def test_every_stage_warning_gets_plain_advice(templates):
     assert odd.title == "Something new" and odd.detail == "something new: 3 things"
 
 
+def test_a_group_designed_to_buckle_together_is_not_told_to_differ():
+    """Issue 39 (2): the gripper's four identical row-0 cells (h 1.5 mm) buckle within 2 % of
+    each other, as designed, yet got "make the wall thicknesses of the groups differ more". Near
+    modes that move cells of one wall thickness are a note that says so; near modes of cells with
+    different walls keep the warning."""
+    row0 = {(0, j): 1.5 for j in range(4)} | {(1, j): 2.5 for j in range(4)}
+    together = tuple(FEMode(0.922 + 0.002 * j, "localized", 2, ((0, j),)) for j in range(4))
+    (note, *_) = _notes(together, 8, row0)
+    a = advise(note)
+    assert "of one wall thickness (h = 1.5 mm), which are designed to buckle together" in note
+    assert a.level == "note" and "as designed" in a.title and "differ more" not in a.todo
+    mixed = (FEMode(0.922, "localized", 2, ((0, 0),)), FEMode(0.925, "localized", 2, ((1, 0),)))
+    (note, *_) = _notes(mixed, 8, row0)
+    a = advise(note)
+    assert a.level == "warning" and "differ more" in a.todo
+
+
 def test_nonlinear_section_tells_a_computed_jump_from_one_read_off_the_path(templates):
     """A path with two snap-backs, one the path came back past by itself and one it jumped at
     fixed volume: the report's nonlinear section names each jump's volume and pressures and how

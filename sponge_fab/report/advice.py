@@ -39,6 +39,20 @@ def _near_modes(m: re.Match, text: str) -> Advice:
     )
 
 
+def _near_modes_one_group(m: re.Match, text: str) -> Advice:
+    return Advice(
+        f"For information: the cells with h = {m['h']} mm buckle together, as designed",
+        f"{m['k']} buckling shapes lie within 2 % of the lowest pressure, and all of them move "
+        "only cells of one wall thickness: the group buckles at one pressure, which is what it is "
+        "designed for. Which of its cells go first, and the pattern they make, are chosen by small "
+        "differences in the printed part.",
+        "Nothing to change for a group that is to act together; expect the order within the group "
+        "to vary from print to print.",
+        text,
+        level="note",
+    )
+
+
 def _lobes(m: re.Match, text: str) -> Advice:
     return Advice(
         "For information: lowest pressure for each number of lobes",
@@ -279,6 +293,10 @@ RULES: tuple[Rule, ...] = (
         _nl_failed_jump,
     ),
     (re.compile(r"^nonlinear: the path ends on a branch that is unstable"), _nl_open_snap),
+    (
+        re.compile(r"^(?P<k>\d+) modes lie within 2 % .*? of one wall thickness \(h = (?P<h>[\d.]+) mm\)"),
+        _near_modes_one_group,
+    ),
     (re.compile(r"^(?P<k>\d+) modes lie within 2 %"), _near_modes),
     (re.compile(r"^lowest mode per lobe count"), _lobes),
     (re.compile(r"^first collective mode .*?: (?P<p>[\d.]+) kPa"), _collective),

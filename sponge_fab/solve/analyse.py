@@ -136,7 +136,7 @@ def analyse(
         chosen = MeshLevel(fidelity, pcr_kpa[0], run.ndof)
         conv = _mesh_check(design, chosen, run.pcr_mpa[0], levels, build, mesh_check, periodic, follower)
         timings["mesh_check_total"] = time.perf_counter() - t1
-    notes = _notes(modes, len(cells))
+    notes = _notes(modes, len(cells), _wall_of(design, periodic))
     if periodic and len({h for row in design.h for h in row}) > 1:
         notes = (
             f"periodic supercell: all four cells use h = {design.h[0][0]:g} mm of cell (0, 0); "
@@ -407,16 +407,35 @@ def _cells(predictions, readings, pcr_kpa, periodic: bool, unreached) -> tuple[F
     return tuple(out)
 
 
-def _notes(modes: tuple[FEMode, ...], n_cells: int) -> tuple[str, ...]:
+def _wall_of(design, periodic: bool) -> dict[tuple[int, int], float]:
+    """Each modelled cell's wall thickness h (mm); the periodic supercell repeats cell (0, 0)."""
+    if periodic:
+        return {(i, j): design.h[0][0] for i in range(2) for j in range(2)}
+    return {(c.row, c.col): c.h for c in design.cells}
+
+
+def _notes(
+    modes: tuple[FEMode, ...], n_cells: int, wall_of: dict[tuple[int, int], float] | None = None
+) -> tuple[str, ...]:
     notes = []
     m1 = modes[0]
     close = [m for m in modes[1:] if m.pcr_kpa <= m1.pcr_kpa * 1.02]
     if close:
-        notes.append(
-            f"{len(close) + 1} modes lie within 2 % of mode 1 ({m1.pcr_kpa:.3f}-"
-            f"{close[-1].pcr_kpa:.3f} kPa): the cells buckle almost together and the "
-            "pattern is chosen by small differences (or after buckling)"
+        walls = sorted({(wall_of or {}).get(tuple(c), -1.0) for m in (m1, *close) for c in m.cells})
+        span = (
+            f"{len(close) + 1} modes lie within 2 % of mode 1 ({m1.pcr_kpa:.3f}-{close[-1].pcr_kpa:.3f} kPa)"
         )
+        if len(walls) == 1 and walls[0] > 0:  # one designed group: its cells are meant to go together
+            notes.append(
+                f"{span} and move only cells of one wall thickness (h = {walls[0]:g} mm), which "
+                "are designed to buckle together: which of them go first, and their pattern, are "
+                "chosen by small differences (or after buckling)"
+            )
+        else:
+            notes.append(
+                f"{span}: the cells buckle almost together and the pattern is chosen by small "
+                "differences (or after buckling)"
+            )
     collective = next((m for m in modes if len(m.cells) >= COLLECTIVE * n_cells), None)
     if collective is not None:
         notes.append(
