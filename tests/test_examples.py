@@ -115,6 +115,8 @@ def test_the_gripper_L_sweep_covers_every_cell_with_fe(tmp_path, report):
 
     result = _run_spec("sweep_L_fe.yaml", tmp_path)
     rows = pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()
-    missing = [(r["L_mm"], r["cell_row"], r["cell_col"], r["reason"]) for r in rows if r["fe_pcr_kpa"] is None]
+    missing = [
+        (r["L_mm"], r["cell_row"], r["cell_col"], r["reason"]) for r in rows if r["fe_pcr_kpa"] is None
+    ]
     report(f"gripper L sweep 25-46 mm, coarse FE: {len(rows)} cells, {len(missing)} without an FE pcr")
     assert result.progress.failed == 0 and missing == []

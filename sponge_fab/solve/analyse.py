@@ -421,7 +421,7 @@ def _notes(
     m1 = modes[0]
     close = [m for m in modes[1:] if m.pcr_kpa <= m1.pcr_kpa * 1.02]
     if close:
-        walls = sorted({(wall_of or {}).get(tuple(c), -1.0) for m in (m1, *close) for c in m.cells})
+        walls = sorted({(wall_of or {}).get((c[0], c[1]), -1.0) for m in (m1, *close) for c in m.cells})
         span = (
             f"{len(close) + 1} modes lie within 2 % of mode 1 ({m1.pcr_kpa:.3f}-{close[-1].pcr_kpa:.3f} kPa)"
         )
