@@ -107,7 +107,8 @@ def test_sweep_spec_examples_run(name, tmp_path):
         assert {r["molds_status"] for r in rows} <= {"pass", "warn"}
 
 
-@pytest.mark.slow  # 8 FE solves at coarse: a few minutes
+@pytest.mark.slow
+@pytest.mark.soak  # 8 FE solves at coarse, about 4 min: `pytest -m soak` (tests/test_fe.py holds L = 46)
 def test_the_gripper_L_sweep_covers_every_cell_with_fe(tmp_path, report):
     """Issue 39 (5): the gripper's L from 25 to 46 mm at coarse FE: every point, every cell has
     an FE pcr."""

@@ -673,3 +673,22 @@ def test_the_size_estimate_follows_the_real_meshes(name, model, periodic, templa
         f"{est} / {real} = {est / real:.3f}"
     )
     assert 0.85 < est / real < 1.15
+
+
+@pytest.mark.slow  # one coarse FE analysis of the gripper, about 25 s
+def test_every_cell_of_the_gripper_at_l46_gets_an_fe_pcr(templates, report):
+    """Issue 39 (5): at L = 46 mm the windows stopped at 3.609 kPa (1.47 x the thick row's
+    analytical 2.452 kPa) and left the corner cells (1,0) and (1,3), held by the clamped side
+    walls, without an FE pcr. The windows now tile on upwards until every cell is moved (up to
+    2 x the group's analytical pcr): the corners buckle at about 3.68 kPa with three lobes."""
+    from sponge_fab.solve import analyse
+
+    design = load_design(templates / "gripper4x2.yaml").replace(L=46)
+    result, _ = analyse(design, fidelity="coarse", mesh_check="off")
+    corners = {(c.row, c.col): c for c in result.cells if c.row == 1 and c.col in (0, 3)}
+    report(
+        "gripper L = 46 coarse: corner cells "
+        + ", ".join(f"({r},{c}) {x.pcr_kpa:.3f} kPa n = {x.n}" for (r, c), x in corners.items())
+    )
+    assert not result.unreached
+    assert all(3.4 < x.pcr_kpa < 4.0 and x.n == 3 for x in corners.values())

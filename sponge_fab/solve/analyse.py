@@ -50,6 +50,12 @@ GROUP_SHIFT = 0.9
 RETRY_SHIFT = 0.7
 RETRY_MODES = 16
 UPPER_SHIFTS = (1.05, 1.2, 1.4)
+# Beyond those, windows tile the spectrum upwards from the highest pressure found (as for the
+# first group) until every cell of the group is moved, up to this multiple of the group's
+# analytical pcr: the clamped side walls hold a corner cell of the gripper at L = 46 mm 50 % above
+# it (issue 39), and no template's cell lies beyond 1.6 x. At most MAX_TILE_WINDOWS of them.
+SEARCH_LIMIT = 2.0
+MAX_TILE_WINDOWS = 8
 # Cells of the first group no mode of the first window moves get further windows, each centred at
 # the upper end of the spectrum known so far (so they tile it without gaps), at most this many.
 MAX_ABOVE_WINDOWS = 4
@@ -308,6 +314,21 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
                 windows.append(_pending(run, shift, found, cells))
                 shift = fraction * pcr_kpa / 1000.0
                 found = run.solve_window(shift, RETRY_MODES, f" for group {g + 1}, above ({step + 2})")
+            limit = min(SEARCH_LIMIT * pcr_kpa, max_pcr_kpa if max_pcr_kpa is not None else float("inf"))
+            for step in range(MAX_TILE_WINDOWS):
+                top = 1000.0 * max((float(run.pcr_mpa[k]) for k in found), default=0.0)
+                if set(cells) <= _moved(run) or not found or top >= limit:
+                    break
+                windows.append(_pending(run, shift, found, cells))
+                shift = top / 1000.0  # the next window starts where this one's modes end
+                again = int(
+                    (
+                        (run.pcr_mpa >= min(float(run.pcr_mpa[k]) for k in found)) & (run.pcr_mpa <= shift)
+                    ).sum()
+                )
+                found = run.solve_window(
+                    shift, RETRY_MODES + again, f" for group {g + 1}, above ({len(UPPER_SHIFTS) + step + 2})"
+                )
         windows.append(_pending(run, shift, found, cells))
     moved = _moved(run)
     for pcr_kpa, cells in groups:
@@ -316,7 +337,8 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
                 lo, hi = (1000.0 * min(w[1] for w in run.windows), 1000.0 * max(w[2] for w in run.windows))
                 unreached[key] = (
                     f"no computed mode moves it: the windows found pressures from {lo:.3f} "
-                    f"to {hi:.3f} kPa (its analytical pcr {pcr_kpa:.3f} kPa)"
+                    f"to {hi:.3f} kPa (its analytical pcr {pcr_kpa:.3f} kPa; the search goes up to "
+                    f"{SEARCH_LIMIT:g} x that, {SEARCH_LIMIT * pcr_kpa:.3f} kPa, or --max-pcr-kpa)"
                 )
     numbered = []
     for w in windows:
