@@ -1,5 +1,5 @@
 """Kill test: interrupt ``sponge-fab build --no-fe`` with SIGINT, SIGTERM and SIGKILL at 20 delays
-from 0.1 s to 5 s after its start (start-up, the imports of the CAD kernel, the body and molds
+from 0.1 s to 5 s after its start (from its exec; start-up, the imports of the CAD kernel, the body and molds
 stages), then run the next build, and count:
 
 * segfaults (exit 139, or Python's "Fatal Python error") and lost signals (exit 0 without the
@@ -54,6 +54,22 @@ def complete(out: Path) -> bool:
 
 def temporaries(parent: Path) -> list[str]:
     return sorted(n for n in os.listdir(parent) if n.startswith(".sfab-") or n.endswith((".partial", ".old")))
+
+
+def started(proc: subprocess.Popen, timeout: float = 30.0) -> None:
+    """Wait until the child runs Python (its command line is ours: it has exec'd). A signal sent
+    between fork and exec reaches the copy of this script's own handler in the child and is lost
+    when exec replaces it (seen once under load at 0.1 s), before sponge-fab exists; the delays
+    count from here."""
+    path = Path(f"/proc/{proc.pid}/cmdline")
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            if b"sponge_fab" in path.read_bytes():
+                return
+        except OSError:
+            return  # no /proc here, or the child is gone: nothing to wait for
+        time.sleep(0.001)
 
 
 def build(design: Path, out: Path) -> subprocess.Popen:
@@ -113,6 +129,7 @@ def _run(design: Path, delays: list[float], signals: list[str], hog: int) -> int
         for delay in delays:
             earlier = tree(out)
             proc = build(design, out)
+            started(proc)
             time.sleep(delay)
             proc.send_signal(sig)
             _, err = proc.communicate()
