@@ -19,6 +19,7 @@ import argparse
 import hashlib
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -50,6 +51,22 @@ def complete(out: Path) -> bool:
     on_disk = tree(out)
     on_disk.pop("manifest.json", None)
     return on_disk == listed
+
+
+START_UP = (  # the files a traceback passes through before sponge-fab's first handler is in
+    "sponge_fab/__init__.py",
+    "sponge_fab/_lazy.py",
+    "sponge_fab/__main__.py",
+    "sponge_fab/cli/__init__.py",  # only at its first line, the import of the signals module
+    "sponge_fab/cli/signals.py",
+)
+
+
+def before_our_handlers(err: str) -> bool:
+    """A KeyboardInterrupt traceback from the interpreter's own start-up (site, the package's
+    first lines), before sponge-fab could handle anything: Python's default handler at work."""
+    frames = re.findall(r'File "([^"]+)"', err)
+    return "Traceback" in err and all("sponge_fab" not in f or f.endswith(START_UP) for f in frames)
 
 
 def temporaries(parent: Path) -> list[str]:
@@ -90,6 +107,11 @@ def main() -> int:
     ap.add_argument("--signals", default=",".join(SIGNALS), help="e.g. SIGINT,SIGKILL")
     ap.add_argument("--hog", type=int, default=0, help="busy processes beside the builds")
     args = ap.parse_args()
+    # The children get SIGINT as a terminal's program does. A shell without job control starts a
+    # background command (`python kill_test.py &`) with SIGINT ignored, and exec keeps an ignored
+    # signal ignored: a SIGINT before sponge-fab's first handler (the first ~0.1 s) was then lost
+    # (3 of 12 at 0.05-0.1 s under load) where from a terminal it ends the process.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     design = Path(args.design).resolve()
     delays = [float(f) for f in args.delays.split(",")]
     hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(args.hog)]
@@ -123,6 +145,7 @@ def _run(design: Path, delays: list[float], signals: list[str], hog: int) -> int
         "next_build_ok": 0,
         "temporaries_after_next_build": 0,
         "tracebacks": 0,
+        "start_up_tracebacks": 0,  # Python's own, before sponge-fab's first line could act
     }
     for name in signals:
         sig = SIGNALS[name]
@@ -136,7 +159,9 @@ def _run(design: Path, delays: list[float], signals: list[str], hog: int) -> int
             code = proc.returncode
             kept, new = tree(out) == earlier if out.is_dir() else False, complete(out)
             left = temporaries(work)
-            expected = {"SIGINT": (130, 0), "SIGTERM": (143, 0), "SIGKILL": (-9, 0)}[name]
+            # -2 / -15: killed by the signal's default action before the interpreter (or, for
+            # SIGTERM, sponge-fab) installed a handler, with nothing written: as expected
+            expected = {"SIGINT": (130, 0, -2), "SIGTERM": (143, 0, -15), "SIGKILL": (-9, 0)}[name]
             counts["trials"] += 1
             segfault = code in (139, -signal.SIGSEGV) or "Fatal Python error" in err
             lost = sig != signal.SIGKILL and code == 0 and "stopped after writing" not in err
@@ -147,7 +172,9 @@ def _run(design: Path, delays: list[float], signals: list[str], hog: int) -> int
             counts["new_complete"] += new and not kept
             counts["exit_as_expected"] += code in expected
             counts["temporaries_right_after_signal"] += bool(left)
-            counts["tracebacks"] += "Traceback" in err
+            early = before_our_handlers(err)
+            counts["start_up_tracebacks"] += early
+            counts["tracebacks"] += "Traceback" in err and not early
             nxt = build(design, out)
             _, err2 = nxt.communicate()
             ok = nxt.returncode == 0 and complete(out)
@@ -157,7 +184,7 @@ def _run(design: Path, delays: list[float], signals: list[str], hog: int) -> int
             state = "earlier" if kept else "new" if new else "BROKEN"
             state += " SEGFAULT" if segfault else " LOST SIGNAL" if lost else ""
             after = "ok" if ok else "FAILED: " + err2.strip()[-200:]
-            note = " [traceback]" if "Traceback" in err else ""
+            note = " [start-up traceback]" if early else " [traceback]" if "Traceback" in err else ""
             if code not in expected:
                 note += f" stderr: {err.strip()[-120:]!r}"
             print(
