@@ -38,12 +38,28 @@ if TYPE_CHECKING:
 REPORT_NAME = "report.html"
 CHECK_LABELS = {
     "is_volume": "every part is a closed volume",
-    "interference": "no two parts interfere in cast pose (mm³)",
-    "clearance": "clearance between mating parts respected (mm³ of overlap when grown)",
-    "enclosed_volume": "space enclosed per pour equals the body region (relative error)",
+    "interference": "no two parts interfere in cast pose",
+    "clearance": "clearance between mating parts respected (overlap when grown)",
+    "enclosed_volume": "space enclosed per pour equals the body region",
     "withdrawal": "every part withdraws along its pull direction (undercut points)",
-    "registration": "registration keys locate the halves",
-    "min_cast_wall": "cast walls not below the process's minimum (mm)",
+    "registration": "registration keys locate the halves (overlap when shifted)",
+    "min_cast_wall": "cast walls not below the process's minimum",
+}
+
+
+def _mm3(v: float) -> str:
+    """A volume for the checks table: rounding noise (-2.2e-15) reads as 0."""
+    return "0 mm³" if abs(v) < 5e-3 else f"{v:,.3g} mm³" if abs(v) < 1000 else f"{v / 1000:,.1f} cm³"
+
+
+CHECK_VALUES = {  # each check's value with its unit (casting.checks: what each value is)
+    "is_volume": _mm3,
+    "interference": _mm3,
+    "clearance": _mm3,
+    "enclosed_volume": lambda v: f"{100 * v:+.3f} %",
+    "withdrawal": lambda v: f"{v:.0f}",
+    "registration": _mm3,
+    "min_cast_wall": lambda v: f"{v:g} mm",
 }
 STAGE_LABELS = {
     "body": "body geometry",
@@ -153,7 +169,8 @@ def _molds(ctx: BuildContext) -> None:
     for name in names:
         mine = [c for c in checks if c.name == name]
         status = "warn" if any(c.status == "warn" for c in mine) else "pass"
-        detail = "; ".join(f"{c.subject}: {c.value:.3g}" for c in mine[:3])
+        show = CHECK_VALUES.get(name, lambda v: f"{v:.3g}")
+        detail = "; ".join(f"{c.subject}: {show(c.value)}" for c in mine[:3])
         ctx.checks.append(
             Check(
                 f"molds: {CHECK_LABELS.get(name, name)}",

@@ -373,3 +373,22 @@ def test_build_nonlinear_adds_the_inflation_and_the_onsets(tmp_path, templates):
     assert "<h2>Nonlinear inflation</h2>" in html and "pore widths against pressure" in html
     assert f"{onset:.3f}" in html
     assert f", whose own pattern is {data['imperfection']['pattern']}." in html  # the seed's lobes
+
+
+def test_the_checks_table_gives_each_value_its_unit(good_output):
+    """Issue 39 (10): the checks table printed "154" with no unit and values like "-2.23e-15"."""
+    import html as html_lib
+    import re
+
+    from sponge_fab.build import _mm3
+
+    assert _mm3(-2.23e-15) == "0 mm³" and _mm3(154.2) == "154 mm³" and _mm3(2.77e5) == "277.0 cm³"
+    page = (good_output / "report.html").read_text()
+    table = page[page.index("<th>check</th>") :]
+    table = table[: table.index("</table>")]
+    rows = dict(re.findall(r"<tr><td>(.*?)</td>.*?<td class='text'>(.*?)</td></tr>", table))
+    details = {html_lib.unescape(k): html_lib.unescape(v) for k, v in rows.items()}
+    assert "cm³" in details["molds: every part is a closed volume"]
+    assert "mm³" in details["molds: registration keys locate the halves (overlap when shifted)"]
+    assert "%" in details["molds: space enclosed per pour equals the body region"]
+    assert not any(re.search(r"\de[+-]\d", v) for v in details.values()), details
