@@ -392,3 +392,25 @@ def test_the_checks_table_gives_each_value_its_unit(good_output):
     assert "mm³" in details["molds: registration keys locate the halves (overlap when shifted)"]
     assert "%" in details["molds: space enclosed per pour equals the body region"]
     assert not any(re.search(r"\de[+-]\d", v) for v in details.values()), details
+
+
+def test_the_summary_table_cuts_no_header_at_100_columns(templates, tmp_path, monkeypatch):
+    """Issue 39 (10): a header read "analytic… n" in a 100-column terminal."""
+    import io
+
+    from rich.console import Console
+    from typer.testing import CliRunner
+
+    import sponge_fab.cli.build as build_cli
+    from sponge_fab.cli import app
+
+    page = io.StringIO()
+    narrow = Console(file=page, width=100, force_terminal=True, color_system=None)
+    monkeypatch.setattr(build_cli, "console", narrow)
+    res = CliRunner().invoke(
+        app, ["build", str(templates / "fluidic2x1.yaml"), "--no-fe", "-o", str(tmp_path / "o")]
+    )
+    assert res.exit_code == 0, res.stderr
+    text = page.getvalue()
+    assert "analytical" in text and "…" not in text, text
+    assert max(len(line) for line in text.splitlines()) <= 100

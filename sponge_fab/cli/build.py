@@ -131,7 +131,8 @@ def _summary(result: BuildResult, out: Path) -> bool:
         "FE share",
         "FE mode 1: n",
     ):
-        table.add_column(col, justify="right")
+        # no word of a header is cut ("analytic… n" at 100 columns): the column keeps its longest word
+        table.add_column(col, justify="right", min_width=max(len(w) for w in col.split()))
     fe_cells = {(c.row, c.col): c for c in result.fe.cells} if result.fe is not None else {}
     for a in result.analytical:
         fe = fe_cells.get((a.row, a.col))
