@@ -186,3 +186,35 @@ def test_nonlinear_section_tells_a_computed_jump_from_one_read_off_the_path(temp
     assert "Snap-backs: the volume turns back" in html
     assert first in html and second in html and html.index(first) < html.index(second)
     assert "(9 steps)" in html
+
+
+@pytest.mark.parametrize("name", ["gripper4x2", "paper_L36", "fluidic2x1"])
+def test_cell_map_labels_are_readable_at_the_size_shown(name, templates, tmp_path, monkeypatch):
+    """Issue 39 (10): the cell map's labels were about 6 px tall as the report shows them (5 pt
+    at 150 dpi, shown at 96 px per inch). Now at least 7.5 pt (10 CSS px), with a short label
+    where the full one does not fit the pore."""
+    import matplotlib.axes
+
+    from sponge_fab.analytical import predict
+    from sponge_fab.design import load_design
+    from sponge_fab.report import figures
+
+    sizes: list[float] = []
+    real = matplotlib.axes.Axes.text
+
+    def text(self, x, y, s, *args, **kwargs):
+        if "fontsize" in kwargs and "kPa" in s:
+            sizes.append(kwargs["fontsize"])
+        return real(self, x, y, s, *args, **kwargs)
+
+    monkeypatch.setattr(matplotlib.axes.Axes, "text", text)
+    design = load_design(templates / f"{name}.yaml")
+    cells = predict(design)
+    figures.lattice_map(
+        design,
+        {(c.row, c.col): c.pcr_kpa for c in cells},
+        {(c.row, c.col): c.buckling.n for c in cells},
+        tmp_path / "map.png",
+        name,
+    )
+    assert len(sizes) == len(cells) and min(sizes) * 96 / 72 >= 10.0

@@ -24,6 +24,7 @@ from sponge_fab.design import Design  # noqa: E402
 from sponge_fab.geometry.render import Shape, crop, render  # noqa: E402
 
 DPI = 150  # PNG pixels per inch; the report shows a figure at its width in inches x 96 CSS px
+MIN_LABEL_PT = 7.5  # the smallest label in a figure: 10 CSS px at the size the report shows it
 FIGURE_WIDTH_IN = 7.0
 PALETTE = ("#4c78a8", "#f58518", "#54a24b", "#b279a2", "#e45756", "#72b7b2", "#9d755d", "#bab0ac")
 
@@ -56,8 +57,14 @@ def lattice_map(
     # labels fit inside the thinnest-walled pore: its inner diameter in points over the longest line
     pt_per_mm = 0.8 * width * 72 / span_w
     inner_pt = 2 * (design.R - max(max(r) for r in design.h) / 2) * pt_per_mm
+    # At least MIN_LABEL_PT (10 CSS px as shown): where the full label (cell, pcr, n and h) does
+    # not fit the pore at that size, a short one (pcr and n; the cell and h are in the tables)
     lines = [f"n={lobes[(c.row, c.col)]}  h={c.h:g}" for c in design.cells] + ["0.00 kPa"]
-    fontsize = float(np.clip(0.7 * inner_pt / (0.6 * max(map(len, lines))), 5.0, 10.0))
+    fit = 0.7 * inner_pt / (0.6 * max(map(len, lines)))
+    short = fit < MIN_LABEL_PT
+    if short:
+        fit = 0.7 * inner_pt / (0.6 * len("0.00 kPa"))
+    fontsize = float(np.clip(fit, MIN_LABEL_PT, 10.0))
     for cell in design.cells:
         key = (cell.row, cell.col)
         ax.add_patch(
@@ -67,7 +74,9 @@ def lattice_map(
         ax.text(
             cell.x,
             cell.y,
-            f"({cell.row},{cell.col})\n{values_kpa[key]:.2f} kPa\nn={lobes[key]}  h={cell.h:g}",
+            f"{values_kpa[key]:.2f} kPa\nn={lobes[key]}"
+            if short
+            else f"({cell.row},{cell.col})\n{values_kpa[key]:.2f} kPa\nn={lobes[key]}  h={cell.h:g}",
             ha="center",
             va="center",
             fontsize=fontsize,
