@@ -619,3 +619,36 @@ def test_a_design_too_large_for_its_bed_names_the_process_that_fits_and_predict_
     )
     res = CliRunner().invoke(app, ["predict", str(f)])
     assert res.exit_code == 0 and "warning: the molds cannot be made, so build and molds refuse" in res.output
+
+
+SOAK_DESIGN = {  # the 1,000-design soak's one failure (issue 40): hypothesis's example, as drawn
+    "name": "prop",
+    "material": "elite-double-8",
+    "rows": 7,
+    "cols": 2,
+    "d": 24.39266017802382,
+    "R": 8.289905067866147,
+    "L": 39.286518227241686,
+    "t": 3.933515770909798,
+    "a": 6.8767641196695415,
+    "h": [
+        [1.875, 1.875],
+        [1.1393321423900846, 2.234483640459882],
+        [3.1225606664932606, 3.171507377299103],
+        [0.5, 2.839708911649761],
+        [1.4269067319998539, 3.0667945222111292],
+        [3.369282346000614, 0.7780857453932302],
+        [3.730457280539766, 2.2125098690219818],
+    ],
+    "process": "resin",
+    "inlet": {"side": "-x", "tube_od": 6.039827595182227, "fitting": "push-fit", "z": -2.294978507127774},
+}
+
+
+def test_a_sample_point_on_a_shared_face_is_not_an_undercut():
+    """A surface sample of the cast 5 microns from a pore's rim, moved up into the bottom plate,
+    cast its ray along the pin's face: the lid's withdrawal check counted it (1 point) and the
+    valid design failed after all the work. A counted point needs its four neighbours too."""
+    design = design_from_dict(SOAK_DESIGN)
+    molds = build_molds(design)
+    assert all(c.status == "pass" for c in ck.withdrawal(molds))

@@ -273,10 +273,22 @@ def undercut_points(
     if obstacles.is_empty():
         return 0
     direction = -np.asarray(pull, dtype=float)
+    # four rays around each one that counts must count too: a sample point that lies (to microns)
+    # on a face the part shares with the cast casts a ray along that face, "inside" the part for
+    # its whole length (1 of 1,000 random designs failed so: a point at a pore's rim, the ray up
+    # the pin's face), while around a real undercut every ray runs through the part
+    u = np.cross(direction, [1.0, 0.0, 0.0] if abs(direction[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(direction, u)
+    around = [2 * RAY_INSET_MM * w for w in (u, -u, v, -v)]
+
+    def runs_inside(p: np.ndarray) -> bool:
+        found = sorted(part.ray_cast(tuple(p), tuple(p + reach * direction)), key=lambda h: h.distance)
+        return bool(found) and _inside_length(found, p, direction) > PENETRATION_MM
+
     hits = 0
     for p in _sample_inside(obstacles, n):
-        found = sorted(part.ray_cast(tuple(p), tuple(p + reach * direction)), key=lambda h: h.distance)
-        if found and _inside_length(found, p, direction) > PENETRATION_MM:
+        if runs_inside(p) and all(runs_inside(p + w) for w in around):
             hits += 1
     return hits
 
