@@ -218,3 +218,25 @@ def test_cell_map_labels_are_readable_at_the_size_shown(name, templates, tmp_pat
         name,
     )
     assert len(sizes) == len(cells) and min(sizes) * 96 / 72 >= 10.0
+
+
+def test_the_3d_views_keep_the_y_and_z_ticks_apart():
+    """Issue 39 (10): in the 3-D views the y and z ticks piled onto one line at the left edge
+    (looked at in Chromium at 800 px): seen from the old eye the y axis stood 47 deg from the z
+    axis on screen. From the new eye it is 65 deg, and every axis has at most 5 small ticks."""
+    import re
+
+    from sponge_fab.report.interactive import SCRIPT
+
+    eye = re.search(r"eye: \{x: ([-\d.]+), y: ([-\d.]+), z: ([-\d.]+)\}", SCRIPT)
+    view = -np.array([float(v) for v in eye.groups()])
+    view /= np.linalg.norm(view)
+
+    def on_screen(axis):
+        a = np.array(axis, dtype=float)
+        p = a - a.dot(view) * view
+        return p / np.linalg.norm(p)
+
+    angle = np.degrees(np.arccos(abs(on_screen((0, 1, 0)).dot(on_screen((0, 0, 1))))))
+    assert angle > 60, angle
+    assert "nticks: 5" in SCRIPT and "tickfont: {size: 10}" in SCRIPT

@@ -134,8 +134,11 @@ SCRIPT = r"""
     return m;
   }
   const lighting = {ambient: 0.45, diffuse: 0.7, specular: 0.15, roughness: 0.6, fresnel: 0.1};
-  const scene = {aspectmode: 'data', xaxis: {title: {text: 'x (mm)'}}, yaxis: {title: {text: 'y (mm)'}},
-                 zaxis: {title: {text: 'z (mm)'}}, camera: {eye: {x: -1.1, y: -2.1, z: 1.3}}};
+  // The eye looks along the array's diagonal, so the y axis does not stand upright beside z and
+  // their ticks do not pile onto one line at the left edge; few ticks, small, on every axis.
+  const axis = function (t) { return {title: {text: t, font: {size: 12}}, nticks: 5, tickfont: {size: 10}}; };
+  const scene = {aspectmode: 'data', xaxis: axis('x (mm)'), yaxis: axis('y (mm)'), zaxis: axis('z (mm)'),
+                 camera: {eye: {x: -1.9, y: -2.1, z: 1.35}}};
   const config = {displaylogo: false, responsive: true, scrollZoom: false};
   function layout(d, extra) {
     return Object.assign({margin: {l: 0, r: 0, t: 30, b: 0},
