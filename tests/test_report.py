@@ -240,3 +240,14 @@ def test_the_3d_views_keep_the_y_and_z_ticks_apart():
     angle = np.degrees(np.arccos(abs(on_screen((0, 1, 0)).dot(on_screen((0, 0, 1))))))
     assert angle > 60, angle
     assert "nticks: 5" in SCRIPT and "tickfont: {size: 10}" in SCRIPT
+
+
+def test_a_heading_is_never_left_alone_at_the_foot_of_a_printed_page():
+    """Issue 39 (10): the PDF left "Casting plan" alone at the foot of a page; Chromium does not
+    keep a heading with the next block by ``break-after: avoid`` when that block is too tall to
+    follow it. Each heading now carries (for print) 8 lines of room it cannot be split from."""
+    from sponge_fab.report.html import CSS
+
+    print_rules = CSS[CSS.index("@media print") :]
+    assert "h2,h3{break-inside:avoid}" in print_rules
+    assert 'h2::after,h3::after{content:"";display:block;height:8em;margin-bottom:-8em}' in print_rules

@@ -271,6 +271,7 @@ li.fail{color:#c62828}td.disagree{background:#ffe0e0}td.agree{background:#e6f4e6
 @media print{
  body{max-width:none;margin:0;padding:0;font-size:10pt}.view3d{display:none}
  h2{break-after:avoid}h3{break-after:avoid}figure.pic,.advice,tr,.figrow{break-inside:avoid}
+ h2,h3{break-inside:avoid}h2::after,h3::after{content:"";display:block;height:8em;margin-bottom:-8em}
  table{break-inside:avoid}thead{display:table-header-group}
  .figrow{display:block}figure.pic{max-height:none}
 }
