@@ -245,9 +245,22 @@ def test_the_3d_views_keep_the_y_and_z_ticks_apart():
 def test_a_heading_is_never_left_alone_at_the_foot_of_a_printed_page():
     """Issue 39 (10): the PDF left "Casting plan" alone at the foot of a page; Chromium does not
     keep a heading with the next block by ``break-after: avoid`` when that block is too tall to
-    follow it. Each heading now carries (for print) 8 lines of room it cannot be split from."""
+    follow it. Each heading now carries (for print) 8 lines of room it cannot be split from, and
+    the casting plan's heading, first line and picture are one block (the printed PDF, rendered
+    and looked at: the section now starts its page with its picture)."""
     from sponge_fab.report.html import CSS
 
     print_rules = CSS[CSS.index("@media print") :]
-    assert "h2,h3{break-inside:avoid}" in print_rules
+    assert "h2,h3,.keep{break-inside:avoid}" in print_rules
     assert 'h2::after,h3::after{content:"";display:block;height:8em;margin-bottom:-8em}' in print_rules
+
+
+def test_the_casting_plan_heading_travels_with_its_picture(tmp_path):
+    from sponge_fab.report.html import _casting
+
+    data = type("D", (), {})()
+    data.casting = {"parts": [], "pours": [], "steps": [], "profile": "fdm-0.4"}
+    data.images = {"molds": None}
+    data.views = {}
+    out = _casting(data)
+    assert out.startswith("<div class='keep'><h2>Casting plan</h2><p>Process profile")

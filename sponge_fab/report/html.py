@@ -205,7 +205,7 @@ def _fe(data: ReportData) -> str:
 def _casting(data: ReportData) -> str:
     c = data.casting
     if c is None:
-        return "<p class='muted'>No mold parts were generated.</p>"
+        return "<h2>Casting plan</h2><p class='muted'>No mold parts were generated.</p>"
     parts = "".join(f"<li>{_e(p['name'])} (pour: {_e(p.get('pour', ''))})</li>" for p in c["parts"])
     pours = "".join(
         f"<tr><td>{_e(p['pour'])}</td><td>{_e(p.get('region', ''))}</td><td>{p['volume_ml']:.1f}</td>"
@@ -214,9 +214,11 @@ def _casting(data: ReportData) -> str:
     )
     steps = "".join(f"<li>{_e(s)}</li>" for s in c["steps"])
     return (
+        # the heading, the line under it and the picture go onto one printed page together
+        "<div class='keep'><h2>Casting plan</h2>"
         f"<p>Process profile: <b>{_e(c['profile'])}</b>. Strategy: {_e(c.get('strategy', ''))}. "
         f"Waste margin: {100 * c.get('waste_margin', 0):.0f} %.</p>"
-        f"{_img(data.images.get('molds'), 'mold parts, exploded')}{data.views.get('molds', '')}"
+        f"{_img(data.images.get('molds'), 'mold parts, exploded')}</div>{data.views.get('molds', '')}"
         f"<h3>Parts to print</h3><ul>{parts}</ul>"
         "<h3>Elastomer to mix</h3><table><tr><th>pour</th><th>forms</th><th>part volume (mL)</th>"
         f"<th>mix (mL)</th><th>mix (g)</th></tr>{pours}</table>"
@@ -271,7 +273,7 @@ li.fail{color:#c62828}td.disagree{background:#ffe0e0}td.agree{background:#e6f4e6
 @media print{
  body{max-width:none;margin:0;padding:0;font-size:10pt}.view3d{display:none}
  h2{break-after:avoid}h3{break-after:avoid}figure.pic,.advice,tr,.figrow{break-inside:avoid}
- h2,h3{break-inside:avoid}h2::after,h3::after{content:"";display:block;height:8em;margin-bottom:-8em}
+ h2,h3,.keep{break-inside:avoid}h2::after,h3::after{content:"";display:block;height:8em;margin-bottom:-8em}
  table{break-inside:avoid}thead{display:table-header-group}
  .figrow{display:block}figure.pic{max-height:none}
 }
@@ -367,7 +369,7 @@ def render_report(data: ReportData) -> str:
 <h2>Finite-element check</h2>{_fe(data)}
 {_nonlinear(data)}
 <h2>Design space</h2>{_img(data.images.get("map"), "design-space map")}
-<h2>Casting plan</h2>{_casting(data)}
+{_casting(data)}
 <h2>Checks</h2>{_checks(data.checks)}
 <p class="muted">Versions: {versions}</p>
 {scripts() if data.views else ""}
