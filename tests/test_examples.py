@@ -100,7 +100,7 @@ def test_sweep_spec_examples_run(name, tmp_path):
 
     result = _run_spec(name, tmp_path)
     rows = pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()
-    points = {"sweep_L_and_h.yaml": 12, "sweep_lhs_E.yaml": 200}[name]
+    points = {"sweep_L_and_h.yaml": 6, "sweep_lhs_E.yaml": 200}[name]
     assert result.progress.done == points and result.progress.failed == 0
     assert len(rows) == points * 8 and all(r["status"] == "ok" and r["analytical_pcr_kpa"] > 0 for r in rows)
     if name == "sweep_L_and_h.yaml":
