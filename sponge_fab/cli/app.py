@@ -134,7 +134,7 @@ def command_manifest(command: str, design: str, **fields: Any) -> dict[str, Any]
     """What a command's ``manifest.json`` says besides its file list (which
     :func:`sponge_fab.export.atomic.write_manifest` adds, and which makes OUT an earlier
     sponge-fab output that the next run may replace)."""
-    from sponge_fab.export.manifest import SCHEMA
+    from sponge_fab.export.atomic import SCHEMA  # not export.manifest: that imports the CAD kernel
 
     return {"schema": SCHEMA, "command": command, "design": design, **fields}
 

@@ -46,7 +46,12 @@ def export_fe_cmd(
     """Mesh the body (quadratic tetrahedra) or its mid-surface (6-node shells) and write a buckling
     deck (buckle.inp + README.md)."""
     from sponge_fab.design import load_design
-    from sponge_fab.export.atomic import atomic_output_dir, check_output_dir, write_manifest
+    from sponge_fab.export.atomic import (
+        SCHEMA,  # not export.manifest: that imports the CAD kernel
+        atomic_output_dir,
+        check_output_dir,
+        write_manifest,
+    )
     from sponge_fab.export.fe_deck import ELEMENTS, FORMATS, Deck, build_deck, readme_text, write_deck
     from sponge_fab.export.fe_shell_deck import (
         PERIODIC_REFUSAL,
@@ -55,7 +60,6 @@ def export_fe_cmd(
         shell_readme_text,
         write_shell_deck,
     )
-    from sponge_fab.export.manifest import SCHEMA
 
     if fmt not in FORMATS:
         raise DesignError(f"--format = {fmt!r}: must be one of {', '.join(FORMATS)}")

@@ -26,7 +26,8 @@ from sponge_fab import interrupts
 from sponge_fab.errors import DesignError, StageError
 
 MANIFEST_NAME = "manifest.json"
-MANIFEST_SCHEMA_PREFIX = "sponge-fab/manifest/"
+MANIFEST_SCHEMA_PREFIX = "sponge-fab/manifest/"  # what a later run reads (_listed_files)
+SCHEMA = MANIFEST_SCHEMA_PREFIX + "1"  # what every manifest sponge-fab writes says
 MAX_MANIFEST_BYTES = 64 << 20  # far above any real manifest; a bigger one is not ours
 _SHA256 = re.compile(r"^[0-9a-f]{64}$")
 

@@ -15,12 +15,10 @@ from typing import Any
 
 from sponge_fab import __version__
 from sponge_fab.design import Design
-from sponge_fab.export.atomic import MANIFEST_NAME, write_manifest
+from sponge_fab.export.atomic import MANIFEST_NAME, SCHEMA, write_manifest
 from sponge_fab.export.part import CellData, Metadata
 from sponge_fab.export.writers import PartRecord
 from sponge_fab.geometry.volumes import derived
-
-SCHEMA = "sponge-fab/manifest/1"
 
 
 @dataclass
