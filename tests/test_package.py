@@ -285,3 +285,20 @@ def test_api_names_and_build_stays_the_function():
     design = sponge_fab.load_design(ROOT / "templates" / "gripper4x2.yaml")
     cells = sponge_fab.predict(design)
     assert len(cells) == 8 and cells[0].pcr_kpa == pytest.approx(0.927391, rel=1e-5)
+
+
+def test_the_manifest_of_validate_and_inflate_needs_no_cad_kernel():
+    """The FE benchmark against the session's start found validate and inflate 250 MB and 2 s
+    heavier: their manifest's schema was read from export.manifest, which imports cadquery."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from sponge_fab.cli.app import command_manifest\n"
+        "assert command_manifest('validate', 'x')['schema'].startswith('sponge-fab/manifest/')\n"
+        "heavy = [m for m in ('cadquery', 'OCP', 'vtkmodules', 'ngsolve') if m in sys.modules]\n"
+        "assert not heavy, heavy\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 0, res.stderr
