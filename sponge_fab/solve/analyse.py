@@ -280,23 +280,20 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
             # no buckling pressure lies below the first shift (proved), so every mode up to the
             # highest found is known
             complete = float(run.pcr_mpa.max())
-            for step in range(MAX_ABOVE_WINDOWS):
-                if set(cells) <= _moved(run) or not found or complete == float("inf"):
-                    break  # all moved; or the last window found nothing / the whole spectrum
-                # cells of the first group still unmoved (e.g. the inner cells of an array, held
-                # by their neighbours): the next window is centred where the known spectrum ends,
-                # so windows tile it upwards and no mode between them is skipped
-                if max_pcr_kpa is not None and 1000.0 * complete > max_pcr_kpa:
-                    break
-                windows.append(_pending(run, shift, found, cells))
-                low = min(float(run.pcr_mpa[k]) for k in found)
-                shift = complete
-                # the known modes just below the shift come back again: ask for that many more
-                again = int(((run.pcr_mpa >= low) & (run.pcr_mpa <= shift)).sum())
-                found = run.solve_window(
-                    shift, RETRY_MODES + again, f" for group {g + 1}, above the modes found ({step + 2})"
-                )
-                complete = max(complete, _complete_to(shift, [float(run.pcr_mpa[k]) for k in found]))
+            # cells of the first group still unmoved (e.g. the inner cells of an array, held by
+            # their neighbours): windows tile the spectrum upwards from where it is known
+            shift, found = _tile_upwards(
+                run,
+                windows,
+                cells,
+                shift,
+                found,
+                complete,
+                max_pcr_kpa,
+                MAX_ABOVE_WINDOWS,
+                f" for group {g + 1}, above the modes found",
+                2,
+            )
         else:
             shift = GROUP_SHIFT * pcr_kpa / 1000.0
             found = run.solve_window(shift, WINDOW_MODES, f" for group {g + 1}")
@@ -314,21 +311,21 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
                 windows.append(_pending(run, shift, found, cells))
                 shift = fraction * pcr_kpa / 1000.0
                 found = run.solve_window(shift, RETRY_MODES, f" for group {g + 1}, above ({step + 2})")
+            # still some unmoved: tile upwards from the last window, up to SEARCH_LIMIT x pcr
             limit = min(SEARCH_LIMIT * pcr_kpa, max_pcr_kpa if max_pcr_kpa is not None else float("inf"))
-            for step in range(MAX_TILE_WINDOWS):
-                top = 1000.0 * max((float(run.pcr_mpa[k]) for k in found), default=0.0)
-                if set(cells) <= _moved(run) or not found or top >= limit:
-                    break
-                windows.append(_pending(run, shift, found, cells))
-                shift = top / 1000.0  # the next window starts where this one's modes end
-                again = int(
-                    (
-                        (run.pcr_mpa >= min(float(run.pcr_mpa[k]) for k in found)) & (run.pcr_mpa <= shift)
-                    ).sum()
-                )
-                found = run.solve_window(
-                    shift, RETRY_MODES + again, f" for group {g + 1}, above ({len(UPPER_SHIFTS) + step + 2})"
-                )
+            top = _complete_to(shift, [float(run.pcr_mpa[k]) for k in found])
+            shift, found = _tile_upwards(
+                run,
+                windows,
+                cells,
+                shift,
+                found,
+                top,
+                limit,
+                MAX_TILE_WINDOWS,
+                f" for group {g + 1}, above",
+                len(UPPER_SHIFTS) + 2,
+            )
         windows.append(_pending(run, shift, found, cells))
     moved = _moved(run)
     for pcr_kpa, cells in groups:
@@ -346,6 +343,39 @@ def _solve_windows(run: ModelRun, groups, max_pcr_kpa: float | None):
         ps = [run.pcr_mpa[n - 1] * 1000.0 for n in nums]
         numbered.append(Window(w.shift_kpa, min(ps, default=0.0), max(ps, default=0.0), nums, w.group))
     return tuple(numbered), unreached
+
+
+def _tile_upwards(
+    run: ModelRun,
+    windows: list,
+    cells,
+    shift: float,
+    found: list[int],
+    complete: float,
+    limit_kpa: float | None,
+    steps: int,
+    label: str,
+    first_number: int,
+) -> tuple[float, list[int]]:
+    """Windows that tile the spectrum upwards until every cell of ``cells`` is moved: each is
+    centred at ``complete`` (MPa), the upper end of the spectrum known so far, so no mode between
+    two windows is skipped, and asks again for the known modes just below its shift plus
+    RETRY_MODES. Stops when the last window found nothing, the whole spectrum is known, the known
+    spectrum passes ``limit_kpa`` or after ``steps`` windows; progress names them ``label (k)``
+    from ``first_number``. Returns the last window's shift and modes (the caller records that
+    window)."""
+    for step in range(steps):
+        if set(cells) <= _moved(run) or not found or complete == float("inf"):
+            break
+        if limit_kpa is not None and 1000.0 * complete > limit_kpa:
+            break
+        windows.append(_pending(run, shift, found, cells))
+        low = min(float(run.pcr_mpa[k]) for k in found)
+        shift = complete
+        again = int(((run.pcr_mpa >= low) & (run.pcr_mpa <= shift)).sum())
+        found = run.solve_window(shift, RETRY_MODES + again, f"{label} ({first_number + step})")
+        complete = max(complete, _complete_to(shift, [float(run.pcr_mpa[k]) for k in found]))
+    return shift, found
 
 
 def _complete_to(shift: float, pressures: list[float]) -> float:
